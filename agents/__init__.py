@@ -1,0 +1,4 @@
+"""Agents for LorentzPendulum-v0: analytic, optimal and learned (PPO) policies, and the CLI.
+
+Imports run one way: ``benchmarks -> agents -> lorentz_gym``.
+"""

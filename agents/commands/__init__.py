@@ -1,0 +1,1 @@
+"""One module per ``lorentz-gym`` verb (see :mod:`agents.cli`)."""

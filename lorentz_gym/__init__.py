@@ -1,0 +1,53 @@
+"""lorentz-gym: Lorentz-force attitude control of a charged satellite as a Gymnasium benchmark.
+
+Importing this package registers ``LorentzPendulum-v0`` (idempotent). It never
+imports SB3, torch or matplotlib; those come with the ``agents`` and
+``render`` extras and are loaded only where they are used.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from gymnasium.envs.registration import register, registry
+
+from lorentz_gym.config import EnvConfig
+from lorentz_gym.env import LorentzPendulumEnv
+from lorentz_gym.physics import SatelliteParams
+from lorentz_gym.task import RewardWeights
+
+__version__ = "0.1.0"
+
+ENV_ID = "LorentzPendulum-v0"
+MAX_EPISODE_STEPS = 400
+
+__all__ = [
+    "ENV_ID",
+    "MAX_EPISODE_STEPS",
+    "EnvConfig",
+    "LorentzPendulumEnv",
+    "RewardWeights",
+    "SatelliteParams",
+    "make_sb3_vec_env",
+]
+
+
+def _register() -> None:
+    if ENV_ID in registry:
+        return
+    register(
+        id=ENV_ID,
+        entry_point="lorentz_gym.env:LorentzPendulumEnv",
+        vector_entry_point="lorentz_gym.vector:LorentzPendulumVectorEnv",
+        max_episode_steps=MAX_EPISODE_STEPS,
+    )
+
+
+_register()
+
+
+def make_sb3_vec_env(n_envs: int, seed: int | None = None, **env_kwargs: Any) -> Any:
+    """A Stable-Baselines3 ``VecEnv`` over the native vector env (SB3 is imported lazily)."""
+    from lorentz_gym.sb3 import make_sb3_vec_env as _make
+
+    return _make(n_envs, seed=seed, **env_kwargs)

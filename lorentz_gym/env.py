@@ -1,0 +1,271 @@
+"""``LorentzPendulum-v0``: pitch control of a charged dumbbell satellite by its charge."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from lorentz_gym.config import EnvConfig
+from lorentz_gym.physics import SCALAR, distance, energy, rk4_step, wrap_to_2pi
+from lorentz_gym.task import observation_components, reward, target_energy_error
+
+__all__ = ["RESET_OPTION_KEYS", "LorentzPendulumEnv", "check_reset_options"]
+
+RESET_OPTION_KEYS = ("theta", "theta_dot", "target")
+
+
+def check_reset_options(options: dict[str, Any] | None) -> dict[str, float]:
+    """Validate reset ``options``: only ``theta`` (rad), ``theta_dot`` (rad/s), ``target`` (rad), finite."""
+    if options is None:
+        return {}
+    if not isinstance(options, dict):
+        raise ValueError(f"options must be a dict with keys from {RESET_OPTION_KEYS}, got {options!r}")
+    unknown = set(options) - set(RESET_OPTION_KEYS)
+    if unknown:
+        raise ValueError(f"unknown reset option(s) {sorted(unknown)}; allowed: {list(RESET_OPTION_KEYS)}")
+    out = {}
+    for key, value in options.items():
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+            raise ValueError(f"reset option {key!r} must be a real number, got {value!r}")
+        if not math.isfinite(float(value)):
+            raise ValueError(f"reset option {key!r} must be finite, got {value!r}")
+        out[key] = float(value)
+    return out
+
+
+class LorentzPendulumEnv(gym.Env[np.ndarray, Any]):
+    r"""Attitude (pitch) control of a pendulum-shaped charged satellite with the Lorentz torque.
+
+    ## Description
+
+    The satellite of Yamakawa, Hachiyama & Bando (Acta Astronautica 70, 2012) is
+    a dumbbell: two point masses of ``mass / 2`` each on a rigid rod of length
+    ``2a``, its centre on a circular equatorial orbit of radius ``r0``. The end
+    masses carry charges ``+q`` and ``-q``. Gravity gradient and the Lorentz
+    force of the geomagnetic dipole act on the pitch angle ``theta`` (rad, from
+    the local vertical), eq. (20) of the paper::
+
+        theta'' = -R (sin 2theta + alpha sin theta),   R = 3 mu / (2 r0^3) = 1.82e-6 s^-2
+
+    The agent chooses the charge ratio ``alpha = (q/m) 2 v_rel B0 / (3 mu a)``
+    (eq. 19; ``|alpha| = 1`` is ``|q/m| = 3.15e-5 C/kg``). For constant alpha the
+    energy ``J`` (eq. 26) is conserved, and alpha decides which attitudes are
+    equilibria and which are stable (Table 1). The task is to steer the pitch to
+    a target attitude ``theta*`` and hold it there, with zero rate. ``(theta*, 0)``
+    is an equilibrium only for ``alpha* = -2 cos theta*``, and a saddle for
+    ``theta*`` away from 0 and pi, so holding it needs feedback.
+
+    Each step holds alpha for ``dt`` seconds (default 30 s; the orbit takes
+    about 5 700 s) and integrates eq. (20) with ``substeps`` fixed RK4 steps.
+
+    ## Action Space
+
+    * ``action_type="continuous"`` (default): ``Box(-1, 1, (1,), float32)``;
+      ``alpha = alpha_max * a``. Values outside [-1, 1] are clipped; NaN or inf
+      raise ``ValueError``.
+    * ``action_type="discrete"``: ``Discrete(len(alpha_levels))``;
+      ``alpha = alpha_levels[a]`` (default the 7 levels -3, -2, ..., 3).
+
+    The plant applies ``alpha_gain * alpha`` (1 by default; a robustness knob).
+
+    ## Observation Space
+
+    ``Box(float32, (8,))``, bounds [-1, 1] except the rate (``+-max_rate``):
+
+    | idx | name | meaning |
+    |---|---|---|
+    | 0, 1 | cos_theta, sin_theta | pitch angle |
+    | 2 | rate | theta_dot / omega0, clipped to +-max_rate (omega0 = sqrt(R)) |
+    | 3, 4 | cos_target, sin_target | target attitude theta* |
+    | 5, 6 | sin_error, cos_error | sin and cos of theta - theta* |
+    | 7 | energy_error | tanh((J*(s) - J*(theta*, 0)) / R), J* the energy at alpha* |
+
+    Entries 5-7 are functions of 0-4 (features that let one small policy serve
+    every target). With ``obs_noise > 0``, Gaussian noise of that standard
+    deviation is added to theta (rad) and to theta_dot / omega0 before the
+    observation is formed.
+
+    ## Rewards
+
+    Per step, with ``d = sqrt(wrap(theta - theta*)^2 + (theta_dot/omega0)^2)`` after the step::
+
+        r = w_distance (1 - min(d, pi)/pi)       dense closeness, in [0, 1]
+          + w_hold [d <= success_tolerance]      holding bonus
+          + w_energy (Phi(s') - Phi(s))          potential-based energy shaping
+          - w_charge |alpha| / alpha_max         charge use
+          - w_tumble [terminated]                tumbling penalty
+
+    with ``Phi = -tanh(|J* - J*(theta*, 0)| / R)``. Defaults (``RewardWeights``):
+    1, 1, 1, 0.05, 50. Bounded per step.
+
+    ## Starting State
+
+    ``theta ~ U[0, 2pi)``, ``theta_dot ~ U[-2 omega0, 2 omega0]``, ``theta* ~ U[0, 2pi)``
+    (unless fixed by the ``target`` argument), all from ``self.np_random``.
+    ``reset(options=...)`` sets ``theta`` (rad), ``theta_dot`` (rad/s) and/or
+    ``target`` (rad) exactly; other keys or non-finite values raise ``ValueError``.
+
+    ## Episode End
+
+    * Termination: the satellite tumbles, ``|theta_dot| / omega0 > max_rate``
+      (default 6), with the penalty ``w_tumble``.
+    * Truncation: ``max_episode_steps`` (default 400 steps = 12 000 s, about 2.1
+      orbits) through the registration's ``TimeLimit``.
+
+    ``info`` (at reset and every step; Python floats/bools): ``theta`` (rad, in
+    [0, 2pi)), ``theta_dot`` (rad/s), ``target`` (rad), ``alpha`` (applied;
+    0 at reset), ``q_over_m`` (C/kg for that alpha), ``energy`` (J of eq. 26 at
+    the applied alpha, with the plant's R, s^-2), ``distance`` (d), ``time`` (s
+    since reset), ``is_success`` (``d <= success_tolerance``).
+
+    ## Arguments
+
+    ``gym.make("LorentzPendulum-v0", **kwargs)`` with
+
+    * ``action_type``: "continuous" or "discrete".
+    * ``alpha_max`` (> 0, default 3): alpha at action +1 (continuous).
+    * ``alpha_levels`` (>= 2 distinct reals, default -3..3): discrete alphas.
+    * ``dt`` (s, > 0, default 30): control period; ``substeps`` (int in [1, 1000],
+      default 3): RK4 steps per control period.
+    * ``target`` (rad or None): fixed target, or None to draw one per episode.
+    * ``params``: ``SatelliteParams`` or a dict of its fields (mu, r0, v_rel, a, B0, mass).
+    * ``reward_weights``: ``RewardWeights`` or a dict (distance, hold, energy, charge, tumble).
+    * ``success_tolerance`` (> 0, default 0.05): on d.
+    * ``max_rate`` (> 0, default 6): tumbling limit on |theta_dot| / omega0.
+    * ``R_scale`` (> 0, default 1): the plant's R is ``params.R * R_scale``; policies,
+      which read ``params``, do not know it (model error).
+    * ``alpha_gain`` (default 1): actuator gain, applied alpha = gain * commanded.
+    * ``obs_noise`` (>= 0, default 0): observation noise (see above).
+    * ``render_mode``: None, "rgb_array" or "human".
+
+    ## Version History
+
+    * v0: initial version.
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 15}
+
+    def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
+        self.config = EnvConfig.from_kwargs(**kwargs)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
+        self.render_mode = render_mode
+        self.action_space = self.config.action_space()
+        self.observation_space = self.config.observation_space()
+        cfg = self.config
+        self._R = cfg.R
+        self._true_R = cfg.true_R
+        self._omega0 = cfg.omega0
+        self.theta = 0.0
+        self.theta_dot = 0.0
+        self.target = 0.0 if cfg.target is None else cfg.target
+        self.alpha = 0.0
+        self.time = 0.0
+        self._renderer: Any = None
+
+    # -- convenience views of the configuration -----------------------------------
+    @property
+    def params(self):  # noqa: ANN201 - SatelliteParams
+        """The nominal physical parameters (what policies may know)."""
+        return self.config.params
+
+    @property
+    def dt(self) -> float:
+        """Control period, s."""
+        return self.config.dt
+
+    # -- gymnasium API -------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        opts = check_reset_options(options)
+        rng = self.np_random
+        cfg = self.config
+        theta = rng.uniform(0.0, 2.0 * math.pi)
+        theta_dot = rng.uniform(-2.0 * self._omega0, 2.0 * self._omega0)
+        target = rng.uniform(0.0, 2.0 * math.pi) if cfg.target is None else cfg.target
+        self.theta = opts.get("theta", float(theta))
+        self.theta_dot = opts.get("theta_dot", float(theta_dot))
+        self.target = opts.get("target", float(target))
+        self.alpha = 0.0
+        self.time = 0.0
+        self._energy_error = target_energy_error(self.theta, self.theta_dot, self.target, self._R, SCALAR)
+        if self.render_mode == "human":
+            self.render()
+        return self._observation(), self._info()
+
+    def step(self, action: Any):
+        cfg = self.config
+        alpha = cfg.alpha_gain * cfg.commanded_alpha(action)
+        theta, theta_dot = rk4_step(self.theta, self.theta_dot, alpha, self._true_R, cfg.dt, cfg.substeps, SCALAR)
+        self.theta = theta % (2.0 * math.pi)
+        self.theta_dot = theta_dot
+        self.alpha = alpha
+        self.time += cfg.dt
+        e_before = self._energy_error
+        self._energy_error = target_energy_error(self.theta, theta_dot, self.target, self._R, SCALAR)
+        d = distance(self.theta, theta_dot, self.target, self._omega0, SCALAR)
+        terminated = abs(theta_dot) > cfg.max_rate * self._omega0
+        r = reward(d, e_before, self._energy_error, alpha, cfg.alpha_max, cfg.success_tolerance,
+                   cfg.reward_weights, SCALAR)
+        if terminated:
+            r -= cfg.reward_weights.tumble
+        if self.render_mode == "human":
+            self.render()
+        return self._observation(), float(r), bool(terminated), False, self._info(d)
+
+    # -- internals -------------------------------------------------------------------
+    def _observation(self) -> np.ndarray:
+        cfg = self.config
+        theta, rate_dot = self.theta, self.theta_dot
+        if cfg.obs_noise > 0.0:
+            noise = self.np_random.normal(0.0, cfg.obs_noise, size=2)
+            theta = theta + float(noise[0])
+            rate_dot = rate_dot + float(noise[1]) * self._omega0
+        return np.array(
+            observation_components(theta, rate_dot, self.target, self._R, self._omega0, cfg.max_rate, SCALAR),
+            dtype=np.float32,
+        )
+
+    def _info(self, d: float | None = None) -> dict[str, Any]:
+        cfg = self.config
+        if d is None:
+            d = distance(self.theta, self.theta_dot, self.target, self._omega0, SCALAR)
+        return {
+            "theta": float(wrap_to_2pi(self.theta)),
+            "theta_dot": float(self.theta_dot),
+            "target": float(self.target),
+            "alpha": float(self.alpha),
+            "q_over_m": float(cfg.params.alpha_to_q_over_m(self.alpha)),
+            "energy": float(energy(self.theta, self.theta_dot, self.alpha, self._true_R, SCALAR)),
+            "distance": float(d),
+            "time": float(self.time),
+            "is_success": bool(d <= cfg.success_tolerance),
+        }
+
+    # -- rendering ---------------------------------------------------------------------
+    def render(self):
+        if self.render_mode is None:
+            gym.logger.warn(
+                "You are calling render() without specifying render_mode; pass render_mode='rgb_array' "
+                "or 'human' to gym.make('LorentzPendulum-v0', ...)."
+            )
+            return None
+        if self._renderer is None:
+            from lorentz_gym.render import PhaseRenderer
+
+            self._renderer = PhaseRenderer(self.config, human=self.render_mode == "human")
+        frame = self._renderer.draw(self.theta, self.theta_dot, self.target, self.alpha, self.time)
+        return frame if self.render_mode == "rgb_array" else None
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state["_renderer"] = None  # drawing resources are recreated lazily
+        return state

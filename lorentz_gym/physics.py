@@ -1,0 +1,242 @@
+"""The physics core: parameters, pitch dynamics, RK4, energy and distance.
+
+Everything in the project (the single env, the vector env, the policies, the
+analysis and the plots) reads the dynamics from this module and nowhere else.
+
+The model is the pendulum-shaped charged satellite of Yamakawa, Hachiyama &
+Bando, *Acta Astronautica* 70 (2012) 77-84, section 5.1: a dumbbell of two
+point masses ``m`` on a rigid rod of length ``2a`` whose centre follows a
+circular equatorial orbit of radius ``r0``; the end masses carry charges
+``+q`` and ``-q``. The pitch angle ``theta`` (rad, measured from the local
+vertical) obeys eq. (20)::
+
+    theta'' = -R (sin 2 theta + alpha sin theta),   R = 3 mu / (2 r0^3)
+
+with the charge ratio (eq. 19)::
+
+    alpha = (q/m) * 2 v_rel B0 / (3 mu a)
+
+and the energy integral (eq. 26), conserved at constant ``alpha``::
+
+    J = 1/2 theta'^2 + R/2 (1 - cos 2 theta) + alpha R (1 - cos theta)
+
+All functions are pure and work the same on Python floats and on numpy arrays
+of any shape (broadcasting): pass ``xp=SCALAR`` (the ``math`` module's
+functions) for the fast scalar path used by the single env, or leave the
+default ``xp=np`` for arrays. Both paths run the same lines of code.
+
+Units: theta in rad, theta_dot in rad/s, t and dt in s, R in s^-2, J in s^-2
+(energy per unit moment of inertia), q/m in C/kg, q in C.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from types import SimpleNamespace
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "SCALAR",
+    "TWO_PI",
+    "SatelliteParams",
+    "angular_acceleration",
+    "distance",
+    "energy",
+    "potential",
+    "rhs",
+    "rk4_step",
+    "wrap_angle",
+    "wrap_to_2pi",
+]
+
+TWO_PI = 2.0 * math.pi
+
+#: Scalar "array namespace": the subset of numpy's names the core uses, backed
+#: by :mod:`math` and builtins. On Python floats it is several times faster
+#: than numpy, which pays a fixed cost per call.
+SCALAR = SimpleNamespace(
+    sin=math.sin,
+    cos=math.cos,
+    sqrt=math.sqrt,
+    tanh=math.tanh,
+    abs=abs,
+    minimum=min,
+    maximum=max,
+)
+
+
+@dataclass(frozen=True)
+class SatelliteParams:
+    """Physical parameters of the charged dumbbell satellite (SI units).
+
+    Defaults are the values of the paper, section 5.3.
+
+    Attributes:
+        mu: Earth's gravitational parameter, m^3/s^2.
+        r0: radius of the circular equatorial orbit, m.
+        v_rel: speed of the satellite relative to the co-rotating magnetic
+            field, m/s.
+        a: half-length of the dumbbell rod, m (the end masses sit at +-a).
+        B0: dipole strength of the geomagnetic field, Wb*m (the field at the
+            orbit is B0 / r0^3; negative for the Earth's dipole in the paper's
+            convention).
+        mass: total mass of the satellite, kg; each end mass is mass / 2.
+    """
+
+    mu: float = 3.986004418e14
+    r0: float = 6.9e6
+    v_rel: float = 7.112e3
+    a: float = 3.0
+    B0: float = -8.0e15
+    mass: float = 50.0
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+                raise ValueError(f"SatelliteParams.{f.name} must be a real number, got {value!r}")
+            if not math.isfinite(float(value)):
+                raise ValueError(f"SatelliteParams.{f.name} must be finite, got {value!r}")
+            object.__setattr__(self, f.name, float(value))
+        for name in ("mu", "r0", "v_rel", "a", "mass"):
+            if getattr(self, name) <= 0.0:
+                raise ValueError(f"SatelliteParams.{name} must be > 0, got {getattr(self, name)!r}")
+        if self.B0 == 0.0:
+            raise ValueError("SatelliteParams.B0 must be non-zero (alpha <-> q/m needs a field), got 0.0")
+        if self.a > 1e-3 * self.r0:
+            raise ValueError(
+                f"SatelliteParams.a must be << r0 (the model expands in a/r0; allowed a <= 1e-3 r0 = "
+                f"{1e-3 * self.r0:g} m), got a = {self.a!r} m"
+            )
+
+    # -- derived quantities -------------------------------------------------
+    @property
+    def R(self) -> float:
+        """Gravity-gradient coefficient R = 3 mu / (2 r0^3), s^-2 (paper: 1.82e-6)."""
+        return 1.5 * self.mu / self.r0**3
+
+    @property
+    def mean_motion(self) -> float:
+        """Orbit rate n = sqrt(mu / r0^3), rad/s."""
+        return math.sqrt(self.mu / self.r0**3)
+
+    @property
+    def orbital_period(self) -> float:
+        """Orbital period 2 pi / n, s."""
+        return TWO_PI / self.mean_motion
+
+    @property
+    def omega0(self) -> float:
+        """Natural pitch rate scale omega0 = sqrt(R), rad/s."""
+        return math.sqrt(self.R)
+
+    @property
+    def end_mass(self) -> float:
+        """Mass of one end point, kg (the paper's m)."""
+        return 0.5 * self.mass
+
+    @property
+    def _alpha_per_q_over_m(self) -> float:
+        # eq. (19): alpha = (q/m) * 2 v_rel B0 / (3 mu a)
+        return 2.0 * self.v_rel * self.B0 / (3.0 * self.mu * self.a)
+
+    # -- conversions (scalars or arrays) -------------------------------------
+    def alpha_to_q_over_m(self, alpha: Any) -> Any:
+        """Specific charge q/m (C/kg) of the end masses that gives ``alpha`` (eq. 19).
+
+        Signed: with the paper's B0 < 0, a positive alpha needs q < 0 on end A.
+        """
+        return alpha / self._alpha_per_q_over_m
+
+    def q_over_m_to_alpha(self, q_over_m: Any) -> Any:
+        """Charge ratio alpha for a specific charge q/m (C/kg) of the end masses (eq. 19)."""
+        return q_over_m * self._alpha_per_q_over_m
+
+    def alpha_to_charge(self, alpha: Any) -> Any:
+        """Charge q (C) on one end mass (the other carries -q) that gives ``alpha``."""
+        return self.alpha_to_q_over_m(alpha) * self.end_mass
+
+    def charge_to_alpha(self, charge: Any) -> Any:
+        """Charge ratio alpha for a charge q (C) on one end mass."""
+        return self.q_over_m_to_alpha(charge / self.end_mass)
+
+
+# -- pure dynamics ------------------------------------------------------------
+def wrap_angle(x: Any) -> Any:
+    """Wrap an angle (rad) to [-pi, pi)."""
+    return (x + math.pi) % TWO_PI - math.pi
+
+
+def wrap_to_2pi(x: Any) -> Any:
+    """Wrap an angle (rad) to [0, 2 pi)."""
+    y = x % TWO_PI
+    # x % 2pi can round up to exactly 2pi for tiny negative x
+    if isinstance(y, float):
+        return 0.0 if y >= TWO_PI else y
+    return np.where(y >= TWO_PI, 0.0, y)
+
+
+def angular_acceleration(theta: Any, alpha: Any, R: float, xp: Any = np) -> Any:
+    """theta'' of eq. (20), rad/s^2: -R (sin 2theta + alpha sin theta)."""
+    s = xp.sin(theta)
+    return -R * s * (2.0 * xp.cos(theta) + alpha)
+
+
+def rhs(theta: Any, theta_dot: Any, alpha: Any, R: float, xp: Any = np) -> tuple[Any, Any]:
+    """Right-hand side of eq. (20) as a first-order system: (theta', theta'')."""
+    return theta_dot, angular_acceleration(theta, alpha, R, xp)
+
+
+def rk4_step(
+    theta: Any,
+    theta_dot: Any,
+    alpha: Any,
+    R: float,
+    dt: float,
+    substeps: int = 1,
+    xp: Any = np,
+) -> tuple[Any, Any]:
+    """Advance eq. (20) by ``dt`` seconds with ``substeps`` classic RK4 steps.
+
+    ``alpha`` is held constant over ``dt``. Angles are not wrapped.
+    Returns the new (theta [rad], theta_dot [rad/s]).
+    """
+    h = dt / substeps
+    half = 0.5 * h
+    sixth = h / 6.0
+    acc = angular_acceleration
+    for _ in range(substeps):
+        a1 = acc(theta, alpha, R, xp)
+        w2 = theta_dot + half * a1
+        a2 = acc(theta + half * theta_dot, alpha, R, xp)
+        w3 = theta_dot + half * a2
+        a3 = acc(theta + half * w2, alpha, R, xp)
+        w4 = theta_dot + h * a3
+        a4 = acc(theta + h * w3, alpha, R, xp)
+        theta = theta + sixth * (theta_dot + 2.0 * (w2 + w3) + w4)
+        theta_dot = theta_dot + sixth * (a1 + 2.0 * (a2 + a3) + a4)
+    return theta, theta_dot
+
+
+def potential(theta: Any, alpha: Any, R: float, xp: Any = np) -> Any:
+    """Potential part of eq. (26), s^-2: R/2 (1 - cos 2theta) + alpha R (1 - cos theta)."""
+    s = xp.sin(theta)
+    return R * (s * s + alpha * (1.0 - xp.cos(theta)))
+
+
+def energy(theta: Any, theta_dot: Any, alpha: Any, R: float, xp: Any = np) -> Any:
+    """Energy J of eq. (26), s^-2 (per unit pitch moment of inertia)."""
+    return 0.5 * theta_dot * theta_dot + potential(theta, alpha, R, xp)
+
+
+def distance(theta: Any, theta_dot: Any, target: Any, omega0: float, xp: Any = np) -> Any:
+    """Distance to the target state (target, 0): sqrt(wrap(theta - target)^2 + (theta_dot/omega0)^2).
+
+    Dimensionless: the angle error in rad, the rate in units of omega0.
+    """
+    e = wrap_angle(theta - target)
+    w = theta_dot / omega0
+    return xp.sqrt(e * e + w * w)
