@@ -194,7 +194,9 @@ class EnvConfig:
         try:
             i = int(action)
         except (TypeError, ValueError):
-            raise ValueError(f"action must be an integer in [0, {len(self.alpha_levels) - 1}], got {action!r}") from None
+            raise ValueError(
+                f"action must be an integer in [0, {len(self.alpha_levels) - 1}], got {action!r}"
+            ) from None
         if i != action or not 0 <= i < len(self.alpha_levels):
             raise ValueError(f"action must be an integer in [0, {len(self.alpha_levels) - 1}], got {action!r}")
         return self.alpha_levels[i]

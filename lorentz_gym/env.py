@@ -208,8 +208,9 @@ class LorentzPendulumEnv(gym.Env[np.ndarray, Any]):
         self._energy_error = target_energy_error(self.theta, theta_dot, self.target, self._R, SCALAR)
         d = distance(self.theta, theta_dot, self.target, self._omega0, SCALAR)
         terminated = abs(theta_dot) > cfg.max_rate * self._omega0
-        r = reward(d, e_before, self._energy_error, alpha, cfg.alpha_max, cfg.success_tolerance,
-                   cfg.reward_weights, SCALAR)
+        r = reward(
+            d, e_before, self._energy_error, alpha, cfg.alpha_max, cfg.success_tolerance, cfg.reward_weights, SCALAR
+        )
         if terminated:
             r -= cfg.reward_weights.tumble
         if self.render_mode == "human":

@@ -147,5 +147,3 @@ def reward(
         + weights.energy * shaping
         - weights.charge * xp.abs(alpha) / alpha_max
     )
-
-

@@ -21,8 +21,7 @@ def run(args: argparse.Namespace) -> int:
     import lorentz_gym  # noqa: F401  (registers the env)
     from lorentz_gym.physics import energy
 
-    env = gym.make("LorentzPendulum-v0", action_type="discrete", render_mode="rgb_array",
-                   max_episode_steps=args.steps)
+    env = gym.make("LorentzPendulum-v0", action_type="discrete", render_mode="rgb_array", max_episode_steps=args.steps)
     levels = list(env.unwrapped.config.alpha_levels)
     target = 5 * math.pi / 3
     _, info = env.reset(seed=0, options={"theta": math.pi, "theta_dot": 0.0015, "target": target})
@@ -40,8 +39,10 @@ def run(args: argparse.Namespace) -> int:
             print(f"  switch to alpha=-1 at t = {info['time']:.0f} s, theta = {info['theta'] / math.pi:.4f} pi")
         _, _, term, trunc, info = env.step(alpha_idx)
         if k % 50 == 0 or term or trunc:
-            print(f"  t={info['time']:7.0f} s  theta={info['theta'] / math.pi:.4f} pi  "
-                  f"rate={info['theta_dot']:+.2e} rad/s  alpha={info['alpha']:+.0f}  d={info['distance']:.3f}")
+            print(
+                f"  t={info['time']:7.0f} s  theta={info['theta'] / math.pi:.4f} pi  "
+                f"rate={info['theta_dot']:+.2e} rad/s  alpha={info['alpha']:+.0f}  d={info['distance']:.3f}"
+            )
         if term or trunc:
             break
     frame = env.render()
