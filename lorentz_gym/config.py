@@ -48,7 +48,7 @@ class EnvConfig:
     alpha_max: float = 3.0
     alpha_levels: tuple[float, ...] = DEFAULT_ALPHA_LEVELS
     dt: float = 30.0
-    substeps: int = 3
+    substeps: int = 4
     target: float | None = None
     params: SatelliteParams = field(default_factory=SatelliteParams)
     reward_weights: RewardWeights = field(default_factory=RewardWeights)
@@ -65,7 +65,7 @@ class EnvConfig:
         alpha_max: float = 3.0,
         alpha_levels: Sequence[float] | None = None,
         dt: float = 30.0,
-        substeps: int = 3,
+        substeps: int = 4,
         target: float | None = None,
         params: SatelliteParams | Mapping[str, float] | None = None,
         reward_weights: RewardWeights | Mapping[str, float] | None = None,

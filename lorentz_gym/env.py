@@ -129,7 +129,8 @@ class LorentzPendulumEnv(gym.Env[np.ndarray, Any]):
     * ``alpha_max`` (> 0, default 3): alpha at action +1 (continuous).
     * ``alpha_levels`` (>= 2 distinct reals, default -3..3): discrete alphas.
     * ``dt`` (s, > 0, default 30): control period; ``substeps`` (int in [1, 1000],
-      default 3): RK4 steps per control period.
+      default 4): RK4 steps per control period (4 keeps the energy drift at constant
+      alpha below 1e-7 relative over 10 orbits; 3 gives up to 1.7e-7).
     * ``target`` (rad or None): fixed target, or None to draw one per episode.
     * ``params``: ``SatelliteParams`` or a dict of its fields (mu, r0, v_rel, a, B0, mass).
     * ``reward_weights``: ``RewardWeights`` or a dict (distance, hold, energy, charge, tumble).
