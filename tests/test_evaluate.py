@@ -1,0 +1,232 @@
+"""The scenario runner: success definition, exact and deterministic rollouts, backends, JSON schema."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import lorentz_gym  # noqa: F401
+from agents.evaluate import capture_step, episode_from_trajectory, evaluate, run_episodes, summarize
+from agents.scenarios import Scenario, load_scenarios, save_scenarios
+from lorentz_gym.config import EnvConfig
+from lorentz_gym.physics import distance, rk4_step
+
+TOL = 0.05
+
+
+class ConstantPolicy:
+    """Always the same action: continuous a in [-1, 1] or a discrete index (SB3 predict convention)."""
+
+    def __init__(self, action: float | int, discrete: bool = False) -> None:
+        self.action, self.discrete = action, discrete
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        obs = np.asarray(observation)
+        if self.discrete:
+            return (np.int64(self.action) if obs.ndim == 1 else np.full(obs.shape[0], self.action)), state
+        if obs.ndim == 1:
+            return np.array([self.action], dtype=np.float32), state
+        return np.full((obs.shape[0], 1), self.action, dtype=np.float32), state
+
+
+class BangPolicy:
+    """A closed-loop feedback law on the observation (alpha_max * sign of a state function), batch-safe."""
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        obs = np.asarray(observation, dtype=np.float64)
+        o = obs.reshape(-1, obs.shape[-1])
+        a = np.where(o[:, 2] * o[:, 5] + 0.3 * o[:, 7] > 0, 1.0, -0.4).astype(np.float32)[:, None]
+        return (a[0] if obs.ndim == 1 else a), state
+
+
+class CountingStatePolicy:
+    """Uses SB3's recurrent state: counts steps since episode_start, switches alpha after 10 steps."""
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        obs = np.asarray(observation)
+        n = 1 if obs.ndim == 1 else obs.shape[0]
+        start = np.asarray(episode_start, dtype=bool).reshape(n)
+        count = np.zeros(n, dtype=np.int64) if state is None else np.asarray(state).reshape(n).copy()
+        count[start] = 0
+        a = np.where(count < 10, 1.0, -1.0 / 3.0).astype(np.float32)[:, None]
+        count += 1
+        return (a[0] if obs.ndim == 1 else a), count
+
+
+# -- the success definition on crafted trajectories ----------------------------------------------
+def _score(d, terminated=False, alphas=None):
+    d = np.asarray(d, dtype=float)
+    t = 30.0 * np.arange(d.size)
+    a = np.zeros(d.size - 1) if alphas is None else np.asarray(alphas, dtype=float)
+    return episode_from_trajectory("x", t, d, a, 2 * a, np.ones(d.size - 1), terminated, TOL)
+
+
+@pytest.mark.parametrize(
+    ("d", "capture"),
+    [
+        ([0.01, 0.02, 0.0], 0),  # inside throughout, including the reset state
+        ([1.0, 0.5, 0.04, 0.03, 0.05], 2),  # enters at step 2 and stays; d == tol counts as inside
+        ([1.0, 0.01, 0.01, 0.2], None),  # captured then lost: not a capture
+        ([1.0, 0.01, 0.2, 0.04, 0.01], 3),  # lost and captured again: the last entry counts
+        ([1.0, 0.5, 0.3, 0.06], None),  # never inside
+        ([1.0, 0.5, 0.3, 0.01], 3),  # inside only on the last step: captured there
+        ([1.0, 0.01, float("nan"), 0.01], 3),  # NaN is outside
+    ],
+)
+def test_capture_step_and_success(d, capture):
+    assert capture_step(d, TOL) == capture
+    ep = _score(d)
+    assert ep.success is (capture is not None)
+    assert ep.capture_time_s == (None if capture is None else 30.0 * capture)
+    assert ep.final_distance == pytest.approx(d[-1], nan_ok=True)
+
+
+def test_terminated_is_not_success_and_metrics():
+    ep = _score([1.0, 0.01, 0.01], terminated=True)
+    assert not ep.success and ep.terminated and ep.capture_time_s == 30.0
+    ep = _score([1.0, 0.5, 0.3, 0.2, 0.1, 0.01], alphas=[3, 3, -1, -1, 3])
+    assert ep.switches == 2 and ep.steps == 5
+    assert ep.mean_abs_alpha == pytest.approx(11 / 5) and ep.mean_abs_q_over_m == pytest.approx(22 / 5)
+    assert ep.return_ == 5.0
+    with pytest.raises(ValueError, match="length"):
+        episode_from_trajectory("x", [0, 1], [1, 1], [0, 0], [0, 0], [0, 0], False, TOL)
+    with pytest.raises(ValueError, match="at least one"):
+        capture_step([], TOL)
+
+
+def test_summary_statistics():
+    eps = [_score([1, 0.5, 0.01, 0.01]), _score([1, 0.01, 0.01, 0.01]), _score([1, 1, 1, 1])]
+    eps[0].optimal_time_s, eps[1].optimal_time_s, eps[2].optimal_time_s = 30.0, 30.0, None
+    s = summarize(eps, orbital_period_s=60.0, wall_time_s=1.5)
+    assert s["success_rate"] == pytest.approx(2 / 3) and s["successes"] == 2 and s["episodes"] == 3
+    assert s["median_capture_time_s"] == 45.0 and s["p90_capture_time_s"] == pytest.approx(57.0)
+    assert s["median_capture_time_orbits"] == 0.75
+    assert s["median_capture_over_optimal"] == pytest.approx(1.5)  # ratios 2 and 1
+    assert s["feasible_episodes"] == 2 and s["success_rate_feasible"] == 1.0
+    assert s["wall_time_s"] == 1.5
+
+
+# -- rollouts: exact, deterministic, identical across backends --------------------------------------
+SCEN = [
+    Scenario("at-target", math.pi / 2, 0.0, math.pi / 2),  # equilibrium of alpha* = 0: held from step 0
+    Scenario("leaves-target", math.pi / 2 + 0.03, 0.0, math.pi / 2),  # inside at first, then drifts off: lost
+    Scenario("paper", math.pi, 0.0015, 5 * math.pi / 3),
+    Scenario("fast", 1.0, 0.006, 2.0),  # 4.4 omega0 with alpha = 0: keeps rotating
+]
+
+
+def _scenario_file(tmp_path):
+    return save_scenarios(tmp_path / "small.json", SCEN)
+
+
+def test_rollout_matches_an_independent_integration(tmp_path):
+    scs = load_scenarios(_scenario_file(tmp_path))
+    eps = run_episodes(ConstantPolicy(0.0), scs, max_episode_steps=120)
+    cfg = EnvConfig.from_kwargs()
+    for s, ep in zip(scs, eps, strict=True):
+        th, thd = s.theta, s.theta_dot
+        d = [distance(th, thd, s.target, cfg.omega0)]
+        for _ in range(120):
+            th, thd = rk4_step(th, thd, 0.0, cfg.R, cfg.dt, cfg.substeps)
+            d.append(distance(th, thd, s.target, cfg.omega0))
+        assert ep.steps == 120 and ep.final_distance == pytest.approx(d[-1], rel=1e-9, abs=1e-12)
+        c = next((k for k in range(len(d)) if all(x <= TOL for x in d[k:])), None)
+        assert ep.success is (c is not None) and ep.capture_time_s == (None if c is None else c * cfg.dt)
+        assert ep.mean_abs_alpha == 0.0 and ep.switches == 0
+    assert [e.success for e in eps] == [True, False, False, False]
+    assert eps[0].capture_time_s == 0.0
+    assert eps[1].trajectory is None
+
+
+def test_single_batch_and_vector_backends_agree():
+    scs = SCEN + [Scenario(f"s{i}", 0.7 * i, (-1) ** i * 0.0004 * i, 0.9 * i + 0.2) for i in range(6)]
+    for policy, kw in (
+        (BangPolicy(), {}),
+        (CountingStatePolicy(), {"obs_noise": 0.02}),
+        (ConstantPolicy(5, discrete=True), {"action_type": "discrete"}),
+    ):
+        ref = run_episodes(policy, scs, kw, backend="single", max_episode_steps=150)
+        for backend, bs in (("batch", 128), ("batch", 3)):
+            got = run_episodes(policy, scs, kw, backend=backend, batch_size=bs, max_episode_steps=150)
+            assert [e.to_json() for e in got] == [e.to_json() for e in ref], (backend, bs, kw)
+    # a terminated episode (tumbling) ends early
+    eps = run_episodes(ConstantPolicy(1.0), [Scenario("tumble", math.pi, 0.0079, 1.0)], max_episode_steps=150)
+    assert eps[0].terminated and not eps[0].success and eps[0].steps < 150
+
+
+def test_state_is_threaded_and_reset_per_episode():
+    scs = [Scenario("a", 1.0, 0.0, 2.0), Scenario("b", 2.0, 0.0, 3.0)]
+    for backend in ("single", "batch"):
+        eps = run_episodes(CountingStatePolicy(), scs, backend=backend, max_episode_steps=30, keep_trajectories=True)
+        for ep in eps:
+            a = ep.trajectory["alpha"][1:]
+            assert np.all(a[:10] == pytest.approx(3.0)) and np.all(a[10:] == pytest.approx(-1.0))
+            assert ep.switches == 1
+
+
+def test_evaluate_is_deterministic_and_json_schema(tmp_path):
+    scs = load_scenarios(_scenario_file(tmp_path))
+    kw = {"action_type": "continuous", "obs_noise": 0.01}
+    doc1, _ = evaluate(BangPolicy(), scs, kw, policy_name="bang", optimal=[10.0, None, 3000.0, None])
+    doc2, _ = evaluate(BangPolicy(), scs, kw, policy_name="bang", optimal=[10.0, None, 3000.0, None])
+    assert doc1["episodes"] == doc2["episodes"]
+    doc = json.loads(json.dumps(doc1, allow_nan=False))
+    assert {"policy", "action_type", "env_kwargs", "summary", "episodes"} <= set(doc)
+    assert doc["policy"] == "bang" and doc["action_type"] == "continuous" and doc["env_kwargs"] == kw
+    s = doc["summary"]
+    for key in (
+        "success_rate",
+        "median_capture_time_s",
+        "p90_capture_time_s",
+        "median_capture_time_orbits",
+        "p90_capture_time_orbits",
+        "median_capture_over_optimal",
+        "mean_abs_alpha",
+        "episodes",
+        "wall_time_s",
+    ):
+        assert key in s
+    assert s["episodes"] == 4
+    assert [e["name"] for e in doc["episodes"]] == [sc.name for sc in scs]
+    types = {
+        "name": str,
+        "success": bool,
+        "capture_time_s": (float, type(None)),
+        "optimal_time_s": (float, type(None)),
+        "final_distance": float,
+        "mean_abs_alpha": float,
+        "mean_abs_q_over_m": float,
+        "switches": int,
+        "return": float,
+    }
+    for e in doc["episodes"]:
+        for key, t in types.items():
+            assert isinstance(e[key], t), (key, e[key])
+        assert (e["capture_time_s"] is None) or e["capture_time_s"] >= 0
+    assert [e["optimal_time_s"] for e in doc["episodes"]] == [10.0, None, 3000.0, None]
+    # mean |q/m| is |alpha| converted with eq. (19)
+    cfg = EnvConfig.from_kwargs()
+    per = abs(cfg.params.alpha_to_q_over_m(1.0))
+    for e in doc["episodes"]:
+        assert e["mean_abs_q_over_m"] == pytest.approx(e["mean_abs_alpha"] * per, rel=1e-12)
+    with pytest.raises(ValueError, match="one time per scenario"):
+        evaluate(BangPolicy(), scs, kw, optimal=[1.0])
+
+
+def test_runner_input_validation():
+    with pytest.raises(ValueError, match="backend"):
+        run_episodes(ConstantPolicy(0.0), SCEN, backend="gpu")
+    with pytest.raises(ValueError, match="batch_size"):
+        run_episodes(ConstantPolicy(0.0), SCEN, batch_size=0)
+    with pytest.raises(ValueError, match="max_rate"):
+        run_episodes(ConstantPolicy(0.0), SCEN, {"max_rate": -1})
+
+
+def test_env_is_the_registered_one():
+    spec = gym.spec("LorentzPendulum-v0")
+    eps = run_episodes(ConstantPolicy(0.0), SCEN[:1])
+    assert eps[0].steps == spec.max_episode_steps
