@@ -1078,7 +1078,7 @@ def render_report_md(r: dict[str, Any]) -> str:
                 ),
                 ("how it leaves", m["exit"].get("side", "-"), mp["exit"].get("side", "-")),
                 (
-                    "energy drift after switch, max |dJ|/R",
+                    "energy drift after switch, max abs(dJ)/R",
                     f"{m['energy_drift_after']:.1e}",
                     f"{mp['energy_drift_after']:.1e}",
                 ),
