@@ -42,6 +42,7 @@ __all__ = [
     "compute_optimal_times",
     "episode_from_trajectory",
     "evaluate",
+    "make_policy",
     "results_document",
     "run_episodes",
     "summarize",
@@ -404,6 +405,16 @@ def run_episodes(
     return out
 
 
+def make_policy(name: str, env: Any) -> Any:
+    """``agents.make_policy(name, env)`` (imported lazily: the policies pull in SB3 only for "ppo")."""
+    import agents
+
+    factory = getattr(agents, "make_policy", None)
+    if factory is None:
+        from agents.policies import make_policy as factory
+    return factory(name, env)
+
+
 # -- the yardstick --------------------------------------------------------------------------------
 def compute_optimal_times(
     scenarios: Sequence[Scenario],
@@ -418,8 +429,6 @@ def compute_optimal_times(
     target, so each target's dynamic-programming solution is computed (or loaded) once.
     """
     if optimal_policy is None:
-        from agents.policies import make_policy
-
         env = _make_env(dict(env_kwargs or {}), None)
         optimal_policy = make_policy("optimal", env)
     order = sorted(range(len(scenarios)), key=lambda i: (scenarios[i].target % (2 * math.pi), i))
@@ -532,8 +541,6 @@ def evaluate(
     t0 = _time.perf_counter()
     obj = policy
     if isinstance(policy, str):
-        from agents.policies import make_policy
-
         policy_name = policy_name or policy
         obj = make_policy(policy, _make_env(kwargs, max_episode_steps))
     if policy_name is None:
