@@ -1,0 +1,124 @@
+"""The control benchmark's plumbing: runs, tables, output files, the CLI wrapper."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from agents.scenarios import PAPER_SCENARIO, Scenario, save_scenarios
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _load_control():
+    spec = importlib.util.spec_from_file_location("bench_control", ROOT / "benchmarks" / "control.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+class Feedback:
+    """A simple closed-loop law (test double for a policy): alpha = alpha_max * sign(rate * sin_error)."""
+
+    def __init__(self, env) -> None:
+        self.discrete = env.unwrapped.config.action_type == "discrete"
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        o = np.asarray(observation, dtype=np.float64).reshape(-1, 8)
+        u = np.where(o[:, 2] * o[:, 5] > 0, 1.0, -1.0 / 3.0)
+        a = np.where(u > 0, 6, 2).astype(np.int64) if self.discrete else u.astype(np.float32)[:, None]
+        return (a[0] if np.ndim(observation) == 1 else a), state
+
+
+class FakeOptimal(Feedback):
+    """Feedback plus a min_time value function (100 s per rad of angle error; None at the equilibria)."""
+
+    def min_time(self, theta, theta_dot, target):
+        if theta_dot == 0.0 and math.sin(theta) == 0.0:
+            return None
+        return 100.0 * abs(math.remainder(theta - target, 2 * math.pi)) + 30.0
+
+
+def _factory(name, env):
+    if name == "ppo":
+        raise FileNotFoundError("agents/trained/ppo-continuous.zip not found")
+    return FakeOptimal(env) if name == "optimal" else Feedback(env)
+
+
+SCEN = [
+    PAPER_SCENARIO,
+    Scenario("start-at-0", 0.0, 0.0, 1.0, "hard"),
+    Scenario("d1", 1.0, 0.001, 2.0, "draw"),
+    Scenario("d2", 4.0, -0.001, 5.0, "draw"),
+]
+
+
+def test_benchmark_outputs(tmp_path, monkeypatch):
+    ctl = _load_control()
+    monkeypatch.setattr(ctl, "make_policy", _factory)
+    f = save_scenarios(tmp_path / "s.json", SCEN)
+    out = tmp_path / "res"
+    argv = ["--scenarios", str(f), "--out-dir", str(out), "--variants", "R_1.1", "dt_60", "--no-progress"]
+    argv += ["--policies", "energy-switching", "optimal", "ppo"]
+    assert ctl.main(argv) == 0
+    names = {p.name for p in out.iterdir()}
+    assert {"control.md", "control.json", "control-robustness.json"} <= names
+    assert {"control-paths.png", "control-alpha.png", "control-ratios.png", "control-policy-maps.png"} <= names
+    assert {
+        f"control-{p}-{a}.json" for p in ("energy-switching", "optimal") for a in ("continuous", "discrete")
+    } <= names
+    summary = json.loads((out / "control.json").read_text())
+    assert set(summary["runs"]) == {
+        f"{p}/{a}" for p in ("energy-switching", "optimal") for a in ("continuous", "discrete")
+    }
+    assert set(summary["runs"]["optimal/discrete"]) == {"nominal", "R_1.1", "dt_60"}
+    assert "ppo/continuous" in summary["unavailable"]
+    doc = json.loads((out / "control-optimal-continuous.json").read_text())
+    assert [e["name"] for e in doc["episodes"]] == [s.name for s in SCEN]
+    assert doc["episodes"][1]["optimal_time_s"] is None and doc["episodes"][0]["optimal_time_s"] > 0
+    # the dt=60 runs have 200 steps of 60 s (the same 12 000 s)
+    rob = json.loads((out / "control-robustness.json").read_text())["runs"]
+    assert len(rob["optimal/continuous/dt_60"]) == len(SCEN)
+    md = (out / "control.md").read_text()
+    assert "| policy | action | nominal | R x1.1 | dt 60 s |" in md
+    assert "not available" in md and "## Versions" in md and str(f.name) in md
+    for key, s in summary["runs"].items():
+        assert f"| {key.split('/')[0]} | {key.split('/')[1]} | {s['nominal']['successes']}/4" in md
+
+
+def test_nominal_and_variant_results_differ_and_match_evaluate(tmp_path, monkeypatch):
+    from agents.evaluate import evaluate
+
+    ctl = _load_control()
+    monkeypatch.setattr(ctl, "make_policy", _factory)
+    res = ctl.run_benchmark(SCEN, ["energy-switching"], ["continuous"], ["nominal", "gain_0.9"], progress=False)
+    nominal = res["episodes"][("energy-switching", "continuous", "nominal")]
+    gain = res["episodes"][("energy-switching", "continuous", "gain_0.9")]
+    assert [e.final_distance for e in nominal] != [e.final_distance for e in gain]
+    import gymnasium as gym
+
+    env = gym.make("LorentzPendulum-v0", alpha_gain=0.9)
+    doc, _ = evaluate(Feedback(env), SCEN, {"action_type": "continuous", "alpha_gain": 0.9}, optimal=False)
+    assert [e["final_distance"] for e in doc["episodes"]] == [e.final_distance for e in gain]
+    paper = next(e for e in nominal if e.name == "paper")
+    assert paper.trajectory is not None and paper.trajectory["alpha"].size == paper.steps + 1
+
+
+def test_bad_variant():
+    ctl = _load_control()
+    with pytest.raises(ValueError, match="unknown variants"):
+        ctl.run_benchmark(SCEN, ["energy-switching"], ["continuous"], ["nominal", "wind"])
+
+
+def test_cli_wrapper_lists_the_benchmark_options(capsys):
+    from agents.cli import main
+
+    with pytest.raises(SystemExit):
+        main(["benchmark", "--help"])
+    text = capsys.readouterr().out
+    assert "--quick" in text and "--variants" in text
