@@ -59,6 +59,7 @@ __all__ = [
     "charge_table",
     "compare_table1",
     "equilibria",
+    "arc_time",
     "plot_manoeuvre",
     "plot_phase_portrait",
     "potential_derivative",
@@ -415,6 +416,30 @@ def section54(params: SatelliteParams | None = None) -> dict[str, Any]:
     }
 
 
+def arc_time(
+    theta_from: float, theta_to: float, J: float, alpha: float, params: SatelliteParams | None = None
+) -> float:
+    """Time (s) to go from ``theta_from`` to ``theta_to`` (rad) on the level set J (s^-2) at constant alpha.
+
+    Quadrature of the energy integral, t = int d theta / sqrt(2 (J - V(theta))) with V the core's
+    :func:`lorentz_gym.physics.potential`: an integration-free check of simulated times. The
+    rate must not vanish on the open interval (no turning point inside).
+    """
+    from scipy.integrate import quad
+
+    R = _params(params).R
+    a = _check_alpha(alpha)
+
+    def inv_rate(th: float) -> float:
+        ke = J - float(potential(th, a, R, SCALAR))
+        if ke <= 0.0:
+            raise ValueError(f"the level set J = {J!r} has a turning point at theta = {th!r} rad inside the arc")
+        return 1.0 / math.sqrt(2.0 * ke)
+
+    t, _err = quad(inv_rate, theta_from, theta_to, epsabs=0.0, epsrel=1e-12, limit=200)
+    return float(abs(t))
+
+
 def simulate_manoeuvre(
     theta_switch: float | None = None,
     params: SatelliteParams | None = None,
@@ -769,6 +794,8 @@ def reproduce(
     s54 = section54(p)
     sim = simulate_manoeuvre(params=p)
     sim_paper = simulate_manoeuvre(theta_switch=s54["theta1_paper"], params=p)
+    t_quad = arc_time(MANOEUVRE_START[0], s54["theta1"], s54["J3"], MANOEUVRE_ALPHA_BEFORE, p)
+    t_quad_paper = arc_time(MANOEUVRE_START[0], s54["theta1_paper"], s54["J3"], MANOEUVRE_ALPHA_BEFORE, p)
     sweep = []
     for rtol, atol in ((1e-8, 1e-11), (1e-10, 1e-13), (1e-12, 1e-15)):
         r = simulate_manoeuvre(params=p, rtol=rtol, atol=atol, n_samples=10)
@@ -835,6 +862,8 @@ def reproduce(
         "theta1_paper": s54["theta1_paper"],
         "section54": s54,
         "switch_time_s": sim["switch_time_s"],
+        "switch_time_quadrature_s": t_quad,
+        "switch_time_paper_theta1_quadrature_s": t_quad_paper,
         "closest_approach": sim["closest_approach"],
         "closest_approach_time_s": sim["closest_approach_time_s"],
         "manoeuvre": _scalars(sim),
@@ -867,11 +896,15 @@ def _findings(r: dict[str, Any]) -> list[str]:
         f"theta1 = {s['theta1_paper']:.4f} rad = {s['theta1_paper_over_pi']:.4f} pi (principal arccos "
         f"{s['theta1_paper_principal']:.4f} rad, off the path), which is the printed 'theta1 ~ 5pi/4': the paper's "
         "number follows its sign error, so this is not an extraction artefact.",
-        f"Simulation supports the derived value: switching at it (event-located) brings the state to "
-        f"d = {m['closest_approach']:.2e} of (5pi/3, 0) at t = {m['closest_approach_time_s']:.0f} s; switching at "
-        f"the printed theta1 gives a closest approach of only d = {mp['closest_approach']:.3f} "
-        f"(at t = {mp['closest_approach_time_s']:.0f} s): at that angle the alpha = -1 energy is "
-        f"{mp['energy_after_switch_minus_J_minus1_over_R']:+.3f} R off the target's separatrix.",
+        f"Simulation supports the derived value: switching at it (DOP853, event-located at theta = theta1, reached "
+        f"at t = {m['switch_time_s']:.4f} s; quadrature of the energy integral gives "
+        f"{r['switch_time_quadrature_s']:.4f} s) brings the state to d = {m['closest_approach']:.2e} "
+        f"of (5pi/3, 0) at t = "
+        f"{m['closest_approach_time_s']:.0f} s. Switching at the printed theta1 (t = {mp['switch_time_s']:.1f} s, "
+        f"{s['theta1'] - s['theta1_paper']:.3f} rad before the real crossing) gives a closest approach of only "
+        f"d = {mp['closest_approach']:.3f} (at t = {mp['closest_approach_time_s']:.0f} s): there the alpha = -1 "
+        f"energy is J3 - (J3 + J-1) = -J-1, {mp['energy_after_switch_minus_J_minus1_over_R']:+.3f} R off the "
+        "target's level, a libration inside the pi well that never reaches 5pi/3.",
         f"The target is not held: (5pi/3, 0) is a saddle of alpha = -1 (eigenvalues +-{s['saddle_rate']:.3e} s^-1), "
         "the only alpha for which it is an equilibrium at all (alpha* = -2 cos(5pi/3) = -1). The state approaches it "
         "along the stable manifold (d -> 0 only as t -> infinity) and leaves along the unstable one: "
@@ -898,7 +931,8 @@ def _findings(r: dict[str, Any]) -> list[str]:
         f"alpha <-> q/m (eq. 19, |B0| = {abs(r['params']['B0']):.1e} Wb m): alpha = 1 needs |q/m| = "
         f"{r['q_over_m_alpha1']:.3e} C/kg (paper: 3.15e-5), alpha = 3 needs {r['q_over_m_alpha3']:.3e} C/kg, i.e. "
         f"{r['charge_per_end_mass_alpha1_C'] * 1e3:.3f} mC and {r['charge_per_end_mass_alpha3_C'] * 1e3:.3f} mC on "
-        f"each {r['params']['mass'] / 2:g} kg end mass. With the paper's B0 < 0, a positive alpha needs a negative "
+        f"each {r['params']['mass'] / 2:g} kg end mass (m in eq. 18 is one end mass, I_y = 2 m a^2). "
+        "With the paper's B0 < 0, a positive alpha needs a negative "
         "charge on end A (the paper quotes the magnitude).",
     ]
 
@@ -1043,7 +1077,12 @@ def render_report_md(r: dict[str, Any]) -> str:
                     f"{m['theta_switch']:.6f} rad ({m['theta_switch'] / pi:.5f} pi)",
                     f"{mp['theta_switch']:.6f} rad ({mp['theta_switch'] / pi:.5f} pi)",
                 ),
-                ("switch time", f"{m['switch_time_s']:.2f} s", f"{mp['switch_time_s']:.2f} s"),
+                ("switch time (event)", f"{m['switch_time_s']:.4f} s", f"{mp['switch_time_s']:.4f} s"),
+                (
+                    "switch time (quadrature of the energy integral)",
+                    f"{r['switch_time_quadrature_s']:.4f} s",
+                    f"{r['switch_time_paper_theta1_quadrature_s']:.4f} s",
+                ),
                 ("rate at switch", f"{m['switch_theta_dot']:.6e} rad/s", f"{mp['switch_theta_dot']:.6e} rad/s"),
                 (
                     "(J(alpha=-1) - J-1) / R after switch",

@@ -277,7 +277,7 @@ def test_manoeuvre_with_exact_switching_reaches_the_target(sims: tuple[dict, dic
     s, m, _ = sims
     assert m["switch_theta"] == pytest.approx(s["theta1"], abs=1e-10)
     assert m["switch_theta_dot"] == pytest.approx(s["rate_at_theta1"], rel=1e-8)
-    assert 400.0 < m["switch_time_s"] < 700.0
+    assert m["switch_time_s"] == pytest.approx(analysis.arc_time(math.pi, s["theta1"], s["J3"], 3.0), rel=1e-8)
     assert abs(m["energy_after_switch"] - s["J_minus1"]) < 1e-9 * R
     assert m["closest_approach"] < 1e-2
     assert m["closest_approach_time_s"] > m["switch_time_s"]
@@ -291,6 +291,7 @@ def test_manoeuvre_with_exact_switching_reaches_the_target(sims: tuple[dict, dic
 def test_manoeuvre_at_the_printed_theta1_misses(sims: tuple[dict, dict, dict]) -> None:
     s, m, mp = sims
     assert mp["switch_theta"] == pytest.approx(s["theta1_paper"], abs=1e-10)
+    assert mp["switch_time_s"] == pytest.approx(analysis.arc_time(math.pi, s["theta1_paper"], s["J3"], 3.0), rel=1e-8)
     # switching there lands on J = J3 - (J3 + J-1) = -J-1 for alpha = -1, far from the target's level
     assert mp["energy_after_switch"] == pytest.approx(-s["J_minus1"], rel=1e-6)
     assert mp["closest_approach"] > 0.3 > 100 * m["closest_approach"]
