@@ -38,6 +38,7 @@ from agents.scenarios import Scenario
 __all__ = [
     "BACKENDS",
     "EpisodeResult",
+    "batch_matches_rows",
     "capture_step",
     "compute_optimal_times",
     "episode_from_trajectory",
@@ -257,6 +258,45 @@ def _run_single(
     return recs
 
 
+def batch_matches_rows(policy: Any, obs: np.ndarray) -> bool:
+    """Whether ``policy.predict`` on the batch ``obs`` gives bit for bit its single-observation actions.
+
+    True for the analytic policies (elementwise numpy); typically False for neural networks, whose
+    batched matrix products round differently from one-row ones (1 ulp in float32).
+    """
+    n = len(obs)
+    start = np.ones(n, dtype=bool)
+    batch, _ = policy.predict(obs, state=None, episode_start=start, deterministic=True)
+    batch = np.asarray(batch)
+    for j in range(n):
+        row, _ = policy.predict(obs[j], state=None, episode_start=start[j : j + 1], deterministic=True)
+        if not np.array_equal(np.asarray(row).reshape(-1), batch[j].reshape(-1)):
+            return False
+    return True
+
+
+class _Caller:
+    """Calls ``predict`` for a lockstep batch: batched, or row by row (then each row keeps its own state)."""
+
+    def __init__(self, policy: Any, n: int, batched: bool) -> None:
+        self.policy, self.batched = policy, batched
+        self.state: Any = None
+        self.row_states: list[Any] = [None] * n
+
+    def __call__(self, obs: np.ndarray, start: np.ndarray, active: Sequence[int]) -> dict[int, Any]:
+        if self.batched:
+            actions, self.state = self.policy.predict(obs, state=self.state, episode_start=start, deterministic=True)
+            actions = np.asarray(actions)
+            return {j: actions[j] for j in active}
+        out = {}
+        for j in active:
+            a, self.row_states[j] = self.policy.predict(
+                obs[j], state=self.row_states[j], episode_start=start[j : j + 1], deterministic=True
+            )
+            out[j] = a
+        return out
+
+
 def _run_batch(
     policy: Any,
     scenarios: Sequence[Scenario],
@@ -265,6 +305,8 @@ def _run_batch(
     bar: Any,
     horizon: int,
     offset: int,
+    batch_predict: bool | None,
+    stats: dict[str, Any],
 ) -> list[_Recorder]:
     b = len(scenarios)
     obs_list, recs = [], []
@@ -273,14 +315,16 @@ def _run_batch(
         obs_list.append(o)
         recs.append(_Recorder(sc.name, info))
     obs = np.stack(obs_list)
-    state = None
+    if batch_predict is None:
+        batch_predict = batch_matches_rows(policy, obs)
+    stats["batch_predict"] = bool(batch_predict) and stats.get("batch_predict", True)
+    call = _Caller(policy, b, bool(batch_predict))
     start = np.ones(b, dtype=bool)
     while True:
         active = [j for j in range(b) if not recs[j].done]
         if not active:
             break
-        actions, state = policy.predict(obs, state=state, episode_start=start, deterministic=True)
-        actions = np.asarray(actions)
+        actions = call(obs, start, active)
         start = np.zeros(b, dtype=bool)
         for j in active:
             o, r, term, trunc, info = envs[j].step(_single_action(actions[j]))
@@ -294,7 +338,15 @@ def _run_batch(
 
 
 def _run_vector(
-    policy: Any, scenarios: Sequence[Scenario], venv: Any, seed: int, bar: Any, horizon: int, offset: int
+    policy: Any,
+    scenarios: Sequence[Scenario],
+    venv: Any,
+    seed: int,
+    bar: Any,
+    horizon: int,
+    offset: int,
+    batch_predict: bool | None,
+    stats: dict[str, Any],
 ) -> list[_Recorder]:
     b = len(scenarios)
     options = {
@@ -305,12 +357,18 @@ def _run_vector(
     obs, infos = venv.reset(seed=[seed + offset + j for j in range(b)], options=options)
     recs = [_Recorder(sc.name, {k: _vec_info(infos, k, j) for k in _INFO_KEYS}) for j, sc in enumerate(scenarios)]
     obs = np.array(obs)
-    state = None
+    if batch_predict is None:
+        batch_predict = batch_matches_rows(policy, obs)
+    stats["batch_predict"] = bool(batch_predict) and stats.get("batch_predict", True)
+    call = _Caller(policy, b, bool(batch_predict))
     start = np.ones(b, dtype=bool)
     while not all(rec.done for rec in recs):
-        actions, state = policy.predict(obs, state=state, episode_start=start, deterministic=True)
+        active = [j for j in range(b) if not recs[j].done]
+        acts = call(obs, start, active)
         start = np.zeros(b, dtype=bool)
-        new_obs, rewards, terms, truncs, infos = venv.step(np.asarray(actions))
+        filler = acts[active[0]]  # finished envs get any valid action (their step is ignored)
+        actions = np.stack([np.asarray(acts.get(j, filler)) for j in range(b)])
+        new_obs, rewards, terms, truncs, infos = venv.step(actions)
         n_active = 0
         for j in range(b):
             if recs[j].done:  # NEXT_STEP autoreset: this step reset env j; ignore it
@@ -344,6 +402,8 @@ def run_episodes(
     seed: int = 0,
     progress: bool = False,
     keep_trajectories: bool | Callable[[Scenario], bool] = False,
+    batch_predict: bool | None = None,
+    stats: dict[str, Any] | None = None,
 ) -> list[EpisodeResult]:
     """Roll ``policy`` out on every scenario; the results are in the scenarios' order.
 
@@ -358,7 +418,13 @@ def run_episodes(
         seed: episode ``i`` resets with ``seed + i`` (matters only with ``obs_noise``).
         progress: show a progress bar (stderr).
         keep_trajectories: True, or a predicate on the scenario, to keep per-step arrays.
+        batch_predict: "batch"/"vector" backends: call ``predict`` once per step on the whole batch
+            (True), once per env (False), or (None, default) batched only when that gives bit for bit
+            the single-observation actions (:func:`batch_matches_rows` on the first observations), so
+            that every backend reproduces the single-env rollouts exactly.
+        stats: if given, filled with ``{"batch_predict": bool}`` (what was used).
     """
+    stats = {} if stats is None else stats
     if backend not in BACKENDS:
         raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
     if isinstance(batch_size, bool) or not isinstance(batch_size, int) or batch_size < 1:
@@ -379,7 +445,7 @@ def run_episodes(
             recs = []
             for k in range(0, len(scenarios), n):
                 chunk = scenarios[k : k + n]
-                recs += _run_batch(policy, chunk, envs[: len(chunk)], int(seed), bar, horizon, k)
+                recs += _run_batch(policy, chunk, envs[: len(chunk)], int(seed), bar, horizon, k, batch_predict, stats)
             for e in envs[1:]:
                 e.close()
         else:
@@ -391,7 +457,7 @@ def run_episodes(
                 chunk = scenarios[k : k + n]
                 venv = gym.make_vec(ENV_ID, num_envs=len(chunk), max_episode_steps=horizon, **kwargs)
                 try:
-                    recs += _run_vector(policy, chunk, venv, int(seed), bar, horizon, k)
+                    recs += _run_vector(policy, chunk, venv, int(seed), bar, horizon, k, batch_predict, stats)
                 finally:
                     venv.close()
     finally:
@@ -539,6 +605,7 @@ def evaluate(
     kwargs = dict(env_kwargs or {})
     cfg = EnvConfig.from_kwargs(**kwargs)
     t0 = _time.perf_counter()
+    stats: dict[str, Any] = {}
     obj = policy
     if isinstance(policy, str):
         policy_name = policy_name or policy
@@ -554,6 +621,7 @@ def evaluate(
         seed=seed,
         progress=progress,
         keep_trajectories=keep_trajectories,
+        stats=stats,
     )
     t_roll = _time.perf_counter() - t0
     if optimal is True:
@@ -571,6 +639,7 @@ def evaluate(
     extra = {
         "rollout_wall_time_s": t_roll,
         "backend": backend,
+        "batch_predict": stats.get("batch_predict"),
         "seed": seed,
         "max_episode_steps": max_episode_steps,
     }

@@ -230,3 +230,25 @@ def test_env_is_the_registered_one():
     spec = gym.spec("LorentzPendulum-v0")
     eps = run_episodes(ConstantPolicy(0.0), SCEN[:1])
     assert eps[0].steps == spec.max_episode_steps
+
+
+class BatchRoundingPolicy(BangPolicy):
+    """Like a neural network: batched calls round differently (here: +1e-7) from single-observation calls."""
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        a, state = super().predict(observation, state, episode_start, deterministic)
+        return (a if np.ndim(observation) == 1 else a + np.float32(1e-7)), state
+
+
+def test_batch_backend_falls_back_to_rows_when_batching_changes_actions():
+    scs = SCEN + [Scenario(f"s{i}", 0.7 * i, 0.0003 * i, 0.9 * i + 0.2) for i in range(5)]
+    ref = run_episodes(BatchRoundingPolicy(), scs, backend="single", max_episode_steps=100)
+    stats: dict = {}
+    auto = run_episodes(BatchRoundingPolicy(), scs, backend="batch", max_episode_steps=100, stats=stats)
+    assert stats == {"batch_predict": False}
+    assert [e.to_json() for e in auto] == [e.to_json() for e in ref]
+    forced = run_episodes(BatchRoundingPolicy(), scs, backend="batch", max_episode_steps=100, batch_predict=True)
+    assert [e.final_distance for e in forced] != [e.final_distance for e in ref]
+    stats = {}
+    run_episodes(BangPolicy(), scs, backend="batch", max_episode_steps=10, stats=stats)
+    assert stats == {"batch_predict": True}
