@@ -252,3 +252,66 @@ def test_batch_backend_falls_back_to_rows_when_batching_changes_actions():
     stats = {}
     run_episodes(BangPolicy(), scs, backend="batch", max_episode_steps=10, stats=stats)
     assert stats == {"batch_predict": True}
+
+
+def test_evaluate_cli(tmp_path, monkeypatch, capsys):
+    import agents.evaluate as ev
+    from agents.cli import main
+
+    made = []
+
+    def factory(name, env):
+        cfg = env.unwrapped.config
+        made.append((name, cfg.action_type, cfg.obs_noise))
+        return ConstantPolicy(5, discrete=True) if cfg.action_type == "discrete" else BangPolicy()
+
+    monkeypatch.setattr(ev, "make_policy", factory)
+    f = _scenario_file(tmp_path)
+    out = tmp_path / "r.json"
+    argv = ["evaluate", "--policy", "bang", "--scenarios", str(f), "--out", str(out), "--no-progress"]
+    assert main([*argv, "--env-kwargs", '{"obs_noise": 0.01}', "--no-optimal"]) == 0
+    doc = json.loads(out.read_text())
+    assert made == [("bang", "continuous", 0.01)]
+    assert doc["policy"] == "bang" and doc["env_kwargs"] == {"obs_noise": 0.01, "action_type": "continuous"}
+    assert doc["scenarios"] == {"file": str(f)} and len(doc["episodes"]) == len(SCEN)
+    assert "success" in capsys.readouterr().out
+    ref, _ = evaluate(BangPolicy(), SCEN, {"obs_noise": 0.01}, optimal=False)
+    assert doc["episodes"] == json.loads(json.dumps(ref["episodes"]))
+    # --n / --seed: draws from the env's default distribution
+    assert (
+        main(
+            [
+                "evaluate",
+                "--policy",
+                "bang",
+                "--n",
+                "3",
+                "--seed",
+                "5",
+                "--out",
+                str(out),
+                "--no-progress",
+                "--no-optimal",
+                "--action-type",
+                "discrete",
+                "--max-episode-steps",
+                "20",
+            ]
+        )
+        == 0
+    )
+    doc = json.loads(out.read_text())
+    assert doc["action_type"] == "discrete" and [e["name"] for e in doc["episodes"]] == [
+        "draw-000",
+        "draw-001",
+        "draw-002",
+    ]
+    assert all(e["steps"] == 20 for e in doc["episodes"])
+    with pytest.raises(ValueError, match="contradicts"):
+        main([*argv, "--action-type", "discrete", "--env-kwargs", '{"action_type": "continuous"}'])
+    with pytest.raises(ValueError, match="JSON object"):
+        main([*argv, "--env-kwargs", "[1]"])
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"scenarios": [{"name": "oops", "theta": 1, "theta_dot": NaN, "target": 0}]}')
+    with pytest.raises(ValueError, match=r"scenario #0 \('oops'\).*'theta_dot'"):
+        main(["evaluate", "--policy", "bang", "--scenarios", str(bad), "--out", str(out)])
