@@ -1,0 +1,371 @@
+"""The optimal-control limit: minimum time to the target by dynamic programming.
+
+Problem. For a target ``theta*`` find, for every state ``(theta, v = theta_dot / omega0)``,
+the least number of control periods ``T(theta, v)`` after which the state is in
+the target set ``{d <= success_tolerance}`` (``d`` the env's distance), using
+the env's own actions (its alpha levels, or a bang-bang set for continuous
+alpha, see below), its ``dt`` and ``substeps``, and without tumbling
+(``|v| > max_rate`` ends the episode: such transitions are infeasible).
+
+Method. Value iteration on a ``(theta, v)`` grid with semi-Lagrangian
+transitions::
+
+    T(s) = 0                                   s in the target set
+    T(s) = 1 + min_a  I[T](f(s, a))            otherwise
+
+where ``f(s, a)`` is one control period of the core's batched
+:func:`lorentz_gym.physics.rk4_step` from grid node ``s`` with ``alpha = a``
+(the same RK4, ``dt`` and ``substeps`` as the env; no second copy of the
+dynamics) and ``I[T]`` bilinear interpolation (periodic in theta). The
+interpolation weights are computed once into a sparse matrix, so an iteration
+is one sparse matrix-vector product. The iteration starts from ``T = 0`` and
+rises monotonically to the fixed point; it stops when no value changes by more
+than ``1e-3`` periods, or after ``horizon`` iterations, after which values
+``>= horizon - 1`` mean "not reachable within the horizon" (reported as ``None``).
+The v grid is staggered (no node at ``v = 0``), so no node sits on the
+uncontrollable equilibria ``(0, 0)`` and ``(pi, 0)``; those two exact states are
+equilibria for every alpha and are reported infeasible (``None``) by :meth:`DPSolution.min_time`.
+
+Continuous alpha. Alpha enters eq. (20) linearly, so a minimum-time control
+is bang-bang (``+-alpha_max``) except on singular arcs; the policy uses the
+set ``{-alpha_max, alpha*, +alpha_max}`` (alpha* for the singular arc that
+rides a separatrix). :func:`bang_bang_check` compares its value function with
+that of a fine set of levels (see the README for the measured numbers).
+
+Policy. At an observed state, one-step lookahead on the value function:
+``argmin_a I[T](f(s, a))`` with the nominal model; once the state is captured
+(``d <= success_tolerance``) the energy-switching
+:class:`~agents.policies.switching.HoldController` holds it.
+
+Cache. Solutions are saved as ``.npz`` under ``$LORENTZ_GYM_CACHE`` (default
+``~/.cache/lorentz_gym``), keyed by a SHA-256 hash of everything they depend
+on (target, parameters, dt, substeps, alphas, tolerance, max_rate, grid,
+horizon, format version).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.policies.base import Policy
+from agents.policies.switching import HoldController
+from lorentz_gym.config import EnvConfig
+from lorentz_gym.physics import distance, rk4_step, wrap_angle
+from lorentz_gym.task import equilibrium_alpha
+
+__all__ = [
+    "DPSolution",
+    "OptimalPolicy",
+    "bang_bang_check",
+    "cache_dir",
+    "dp_alphas",
+    "solve",
+]
+
+TWO_PI = 2.0 * math.pi
+_FORMAT = 1
+
+
+def cache_dir() -> Path:
+    """Where solutions are cached: ``$LORENTZ_GYM_CACHE`` or ``~/.cache/lorentz_gym`` (``dp/`` inside)."""
+    root = os.environ.get("LORENTZ_GYM_CACHE") or os.path.join(os.path.expanduser("~"), ".cache", "lorentz_gym")
+    return Path(root) / "dp"
+
+
+def dp_alphas(config: EnvConfig, target: float) -> np.ndarray:
+    """The action set of the DP: the env's levels (discrete) or ``{-alpha_max, alpha*, +alpha_max}`` (continuous)."""
+    if config.action_type == "discrete":
+        return np.asarray(config.alpha_levels, dtype=np.float64)
+    a_star = float(np.clip(equilibrium_alpha(target), -config.alpha_max, config.alpha_max))
+    return np.unique(np.array([-config.alpha_max, a_star, config.alpha_max]))
+
+
+@dataclass(frozen=True)
+class Grid:
+    """A (theta, v) grid: ``n_theta`` periodic nodes on [0, 2pi), ``n_v`` staggered nodes on [-max_rate, max_rate]."""
+
+    n_theta: int
+    n_v: int
+    v_max: float
+
+    @property
+    def d_theta(self) -> float:
+        return TWO_PI / self.n_theta
+
+    @property
+    def d_v(self) -> float:
+        return 2.0 * self.v_max / self.n_v
+
+    def nodes(self) -> tuple[np.ndarray, np.ndarray]:
+        """(theta [rad], v [omega0]) node coordinates, each of shape (n_theta, n_v)."""
+        th = np.arange(self.n_theta) * self.d_theta
+        v = -self.v_max + (np.arange(self.n_v) + 0.5) * self.d_v
+        return np.meshgrid(th, v, indexing="ij")
+
+    def stencil(self, theta: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Flat node indices and bilinear weights (each ``shape + (4,)``) of points (theta [rad], v [omega0]).
+
+        Periodic in theta; v is clamped to the outermost node rows.
+        """
+        fi = (np.asarray(theta) % TWO_PI) / self.d_theta
+        i0 = np.floor(fi).astype(np.int64)
+        a = fi - i0
+        i0 %= self.n_theta
+        i1 = (i0 + 1) % self.n_theta
+        fj = np.clip((np.asarray(v) + self.v_max) / self.d_v - 0.5, 0.0, self.n_v - 1 - 1e-9)
+        j0 = np.floor(fj).astype(np.int64)
+        b = fj - j0
+        j1 = j0 + 1
+        n = self.n_v
+        idx = np.stack([i0 * n + j0, i1 * n + j0, i0 * n + j1, i1 * n + j1], axis=-1)
+        w = np.stack([(1 - a) * (1 - b), a * (1 - b), (1 - a) * b, a * b], axis=-1)
+        return idx, w
+
+
+@dataclass
+class DPSolution:
+    """A solved minimum-time problem for one target.
+
+    Attributes:
+        target: theta* (rad).
+        alphas: the action set (alpha values).
+        grid: the grid.
+        steps: minimum number of control periods to the target set at each node, shape (n_theta, n_v);
+            ``>= horizon - 1`` means not reachable within the horizon.
+        dt: control period (s).
+        horizon: the iteration cap (periods).
+        iterations: value iterations run; solve_seconds: wall time of the solve (s).
+    """
+
+    target: float
+    alphas: np.ndarray
+    grid: Grid
+    steps: np.ndarray
+    dt: float
+    horizon: int
+    iterations: int
+    solve_seconds: float
+
+    def interpolate(self, theta: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Bilinear interpolation of ``steps`` at states (theta [rad], v [omega0])."""
+        idx, w = self.grid.stencil(theta, v)
+        return (self.steps.reshape(-1)[idx] * w).sum(axis=-1)
+
+    def min_time(self, theta: float, theta_dot: float, omega0: float) -> float | None:
+        """Minimum time (s) from (theta [rad], theta_dot [rad/s]) to the target set; ``None`` if infeasible.
+
+        Infeasible: the uncontrollable equilibria (theta in {0, pi}, theta_dot = 0),
+        rates beyond the grid (tumbling), or not reachable within the horizon.
+        """
+        v = theta_dot / omega0
+        if v == 0.0 and abs(math.sin(theta)) < 1e-12:
+            return None
+        if abs(v) > self.grid.v_max:
+            return None
+        k = float(self.interpolate(np.array(theta), np.array(v)))
+        if k >= self.horizon - 1:
+            return None
+        return k * self.dt
+
+
+def _cache_key(config: EnvConfig, target: float, alphas: np.ndarray, grid: Grid, horizon: int) -> str:
+    payload = {
+        "format": _FORMAT,
+        "target": round(float(target) % TWO_PI, 12),
+        "alphas": [round(float(a), 12) for a in alphas],
+        "params": asdict(config.params),
+        "dt": config.dt,
+        "substeps": config.substeps,
+        "tol": config.success_tolerance,
+        "max_rate": config.max_rate,
+        "grid": [grid.n_theta, grid.n_v, grid.v_max],
+        "horizon": horizon,
+    }
+    return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()[:24]
+
+
+def solve(
+    config: EnvConfig,
+    target: float,
+    n_theta: int = 720,
+    n_v: int = 480,
+    horizon: int = 600,
+    alphas: np.ndarray | None = None,
+    use_cache: bool = True,
+) -> DPSolution:
+    """Minimum-time value function for ``target`` (rad) on a ``n_theta x n_v`` grid (cached on disk).
+
+    Args:
+        config: the env configuration (nominal parameters, dt, substeps, actions, tolerance, max_rate).
+        target: theta* (rad).
+        n_theta, n_v: grid size (theta cell ``2pi/n_theta`` rad, v cell ``2 max_rate / n_v`` omega0).
+        horizon: iteration cap, control periods.
+        alphas: action set (default :func:`dp_alphas`).
+        use_cache: read/write the on-disk cache.
+    """
+    for name, value, lo in (("n_theta", n_theta, 8), ("n_v", n_v, 4), ("horizon", horizon, 2)):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < lo:
+            raise ValueError(f"{name} must be an integer >= {lo}, got {value!r}")
+    target = float(target) % TWO_PI
+    alphas = dp_alphas(config, target) if alphas is None else np.asarray(alphas, dtype=np.float64).reshape(-1)
+    grid = Grid(int(n_theta), int(n_v), float(config.max_rate))
+    key = _cache_key(config, target, alphas, grid, horizon)
+    path = cache_dir() / f"{key}.npz"
+    if use_cache and path.exists():
+        try:
+            with np.load(path) as f:
+                return DPSolution(
+                    target,
+                    alphas,
+                    grid,
+                    f["steps"],
+                    config.dt,
+                    horizon,
+                    int(f["iterations"]),
+                    float(f["solve_seconds"]),
+                )
+        except (OSError, KeyError, ValueError):
+            pass  # unreadable cache entry: solve again
+    t0 = time.perf_counter()
+    steps, iterations = _value_iteration(config, target, alphas, grid, horizon)
+    seconds = time.perf_counter() - t0
+    sol = DPSolution(target, alphas, grid, steps, config.dt, horizon, iterations, seconds)
+    if use_cache:
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            tmp = path.with_suffix(f".{os.getpid()}.tmp.npz")
+            np.savez_compressed(tmp, steps=steps, iterations=iterations, solve_seconds=seconds)
+            os.replace(tmp, path)
+        except OSError:
+            pass  # a read-only cache is not an error
+    return sol
+
+
+def _value_iteration(
+    config: EnvConfig, target: float, alphas: np.ndarray, grid: Grid, horizon: int
+) -> tuple[np.ndarray, int]:
+    import scipy.sparse as sp
+
+    omega0 = config.omega0
+    th, v = grid.nodes()
+    n = th.size
+    n_a = alphas.size
+    th1, td1 = rk4_step(th[..., None], v[..., None] * omega0, alphas, config.R, config.dt, config.substeps)
+    v1 = td1 / omega0
+    tumble = (np.abs(v1) > config.max_rate).reshape(-1)
+    idx, w = grid.stencil(th1, v1)
+    rows = np.repeat(np.arange(n * n_a), 4)
+    matrix = sp.csr_matrix(
+        (w.reshape(-1).astype(np.float64), (rows, idx.reshape(-1))), shape=(n * n_a, n), dtype=np.float64
+    )
+    in_target = (distance(th, v * omega0, target, omega0) <= config.success_tolerance).reshape(-1)
+    big = float(horizon)
+    steps = np.zeros(n)
+    it = 0
+    for it in range(1, horizon + 1):
+        q = matrix @ steps
+        q[tumble] = big
+        new = np.minimum(q.reshape(n, n_a).min(axis=1) + 1.0, big)
+        new[in_target] = 0.0
+        change = np.abs(new - steps).max()
+        steps = new
+        if change < 1e-3:
+            break
+    return steps.reshape(grid.n_theta, grid.n_v), it
+
+
+def bang_bang_check(
+    config: EnvConfig, target: float, n_fine: int = 13, n_theta: int = 360, n_v: int = 240, horizon: int = 600
+) -> dict[str, Any]:
+    """Compare the bang-bang action set with ``n_fine`` levels on [-alpha_max, alpha_max] (continuous alpha).
+
+    Returns the mean and max over grid nodes reachable with both sets of
+    ``T_bangbang - T_fine`` (periods) and the fraction of nodes where it exceeds 1 period.
+    """
+    fine = np.unique(
+        np.concatenate([np.linspace(-config.alpha_max, config.alpha_max, n_fine), dp_alphas(config, target)])
+    )
+    out: dict[str, Any] = {"target": float(target), "n_fine": int(fine.size)}
+    sols = {}
+    for name, al in (
+        ("bang_bang", dp_alphas(config, target)),
+        ("pm_only", np.array([-config.alpha_max, config.alpha_max])),
+        ("fine", fine),
+    ):
+        sols[name] = solve(config, target, n_theta, n_v, horizon, alphas=al, use_cache=False)
+    ref = sols["fine"].steps
+    for name in ("bang_bang", "pm_only"):
+        t = sols[name].steps
+        ok = (t < horizon - 1) & (ref < horizon - 1)
+        diff = (t - ref)[ok]
+        out[name] = {
+            "mean_excess_periods": float(diff.mean()),
+            "max_excess_periods": float(diff.max()),
+            "frac_excess_over_1": float((diff > 1.0).mean()),
+            "frac_unreachable_extra": float(((t >= horizon - 1) & (ref < horizon - 1)).mean()),
+        }
+    return out
+
+
+class OptimalPolicy(Policy):
+    """Minimum-time DP policy (one-step lookahead on the cached value function), then the feedback hold.
+
+    Stateless: the per-target solutions are cached in memory (and on disk)
+    keyed by the target, so a batch mixing targets solves each target once.
+    Targets are rounded to 1e-9 rad for the key.
+    """
+
+    name = "optimal"
+
+    def __init__(self, config: EnvConfig, n_theta: int = 720, n_v: int = 480, horizon: int = 600) -> None:
+        super().__init__(config)
+        self.n_theta, self.n_v, self.horizon = n_theta, n_v, horizon
+        self.hold = HoldController(config)
+        self._solutions: dict[float, DPSolution] = {}
+
+    def solution(self, target: float) -> DPSolution:
+        """The (cached) DP solution for ``target`` (rad)."""
+        key = round(float(target) % TWO_PI, 9)
+        sol = self._solutions.get(key)
+        if sol is None:
+            sol = solve(self.config, key, self.n_theta, self.n_v, self.horizon)
+            self._solutions[key] = sol
+        return sol
+
+    def min_time(self, theta: float, theta_dot: float, target: float) -> float | None:
+        """Minimum time (s) from (theta [rad], theta_dot [rad/s]) to ``d <= success_tolerance`` of ``target``.
+
+        ``None`` where infeasible (the equilibria theta in {0, pi} with theta_dot = 0,
+        tumbling rates, or not reachable within the horizon).
+        """
+        return self.solution(target).min_time(float(theta), float(theta_dot), self.omega0)
+
+    def _alpha(self, theta, theta_dot, target, obs, memory):
+        return self.alpha(theta, theta_dot, target), memory
+
+    def alpha(self, theta: np.ndarray, theta_dot: np.ndarray, target: np.ndarray) -> np.ndarray:
+        """The alpha to command for states (theta [rad], theta_dot [rad/s]) and targets (rad); batched."""
+        theta = np.atleast_1d(np.asarray(theta, dtype=np.float64))
+        theta_dot = np.atleast_1d(np.asarray(theta_dot, dtype=np.float64))
+        target = np.atleast_1d(np.asarray(target, dtype=np.float64))
+        out = np.empty(theta.shape)
+        keys = np.round(target % TWO_PI, 9)
+        for key in np.unique(keys):
+            m = keys == key
+            sol = self.solution(float(key))
+            th1, td1 = self.predict_next(theta[m, None], theta_dot[m, None], sol.alphas[None, :])
+            q = sol.interpolate(th1, td1 / self.omega0)
+            q = np.where(np.abs(td1 / self.omega0) > self.config.max_rate, np.inf, q)
+            out[m] = sol.alphas[np.argmin(q, axis=1)]
+        d = np.hypot(wrap_angle(theta - target), theta_dot / self.omega0)
+        captured = d <= self.config.success_tolerance
+        return np.where(captured, self.hold(theta, theta_dot, target), out)

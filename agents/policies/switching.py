@@ -1,0 +1,369 @@
+"""Switching policies: the paper's open-loop manoeuvre and a closed-loop energy-switching heuristic.
+
+Notation (all policies): ``theta`` pitch (rad), ``theta_dot`` its rate (rad/s),
+``v = theta_dot / omega0`` the normalized rate, ``theta*`` the target,
+``s = sin theta*``, ``c = cos theta*``, ``alpha* = -2 c`` the only charge ratio
+for which ``(theta*, 0)`` is an equilibrium, ``x = wrap(theta - theta*)``. The
+dynamics (eq. 20) are ``theta'' = -R sin theta (2 cos theta + alpha)`` and the
+energy at a fixed ``alpha`` (eq. 26) is
+``J_alpha = theta_dot^2 / 2 + R sin^2 theta + alpha R (1 - cos theta)``; for
+another applied alpha it changes at ``dJ_alpha/dt = R theta_dot sin theta (alpha_ref - alpha)``.
+See ``agents/policies/README.md`` for the derivations.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from agents.policies.base import Policy
+from lorentz_gym.config import EnvConfig
+from lorentz_gym.physics import energy, rk4_step, wrap_angle
+from lorentz_gym.task import equilibrium_alpha, target_energy_error
+
+__all__ = ["EnergySwitchingPolicy", "HoldController", "PaperSwitchingPolicy"]
+
+TWO_PI = 2.0 * math.pi
+
+
+def _sign(x: np.ndarray) -> np.ndarray:
+    """sign with sign(0) = +1."""
+    return np.where(x >= 0.0, 1.0, -1.0)
+
+
+class _Quantizer:
+    """Maps continuous alpha commands to available alphas.
+
+    Continuous action: clip to [-alpha_max, alpha_max]. Discrete: a relay
+    between the two levels bracketing a reference alpha (``alpha_ref``, e.g.
+    alpha*) while the command lies between them (sliding mode about the
+    reference: the level above if the command is above the reference, the
+    level below otherwise), and the nearest level outside that bracket.
+    """
+
+    def __init__(self, levels: np.ndarray | None, alpha_min: float, alpha_max: float) -> None:
+        self.levels = None if levels is None else np.sort(levels)
+        self.alpha_min, self.alpha_max = alpha_min, alpha_max
+
+    def __call__(self, command: np.ndarray, alpha_ref: np.ndarray) -> np.ndarray:
+        command = np.clip(command, self.alpha_min, self.alpha_max)
+        if self.levels is None:
+            return command
+        lv = self.levels
+        nearest = lv[np.abs(command[:, None] - lv).argmin(axis=1)]
+        ref = np.clip(alpha_ref, lv[0], lv[-1])
+        i_hi = np.clip(np.searchsorted(lv, ref, side="left"), 0, len(lv) - 1)
+        hi = lv[i_hi]
+        lo = np.where(hi > ref, lv[np.maximum(i_hi - 1, 0)], hi)
+        bracketed = (command >= lo) & (command <= hi) & (hi > lo)
+        relay = np.where(command > ref, hi, lo)
+        return np.where(bracketed, relay, nearest)
+
+
+class HoldController:
+    """Holds the (generally unstable) equilibrium ``(theta*, 0)`` with feedback on alpha about alpha*.
+
+    Linearizing eq. (20) about ``(theta*, 0, alpha*)`` in normalized time
+    ``tau = omega0 t``, with ``u = alpha - alpha*``::
+
+        x'' = 2 s^2 x - s u                     (s = sin theta*)
+
+    so ``(theta*, 0)`` is a saddle (eigenvalues ``+-sqrt(2)|s|``) for every
+    constant alpha, and the control enters with gain ``-s``. The PD law
+    ``u = k_p x + k_d v`` with ``k_p = (2 s^2 + w^2) / s`` and ``k_d = 2 zeta w / s``
+    places the closed-loop poles at ``x'' = -w^2 x - 2 zeta w x'`` (natural
+    rate ``w omega0``, damping ``zeta``). Note the signs: both gains carry the
+    sign of ``s``. The command is saturated to the available alpha range; with
+    discrete levels, the quantizer switches between the two levels bracketing
+    alpha* (sliding on ``k_p x + k_d v = 0``) and takes the nearest level when
+    the command leaves that bracket.
+    """
+
+    def __init__(self, config: EnvConfig, w: float = 0.8, zeta: float = 0.9, s_floor: float = 0.05) -> None:
+        self.config = config
+        self.w, self.zeta, self.s_floor = w, zeta, s_floor
+        self.omega0 = config.omega0
+        if config.action_type == "continuous":
+            levels, lo, hi = None, -config.alpha_max, config.alpha_max
+        else:
+            levels = np.asarray(config.alpha_levels, dtype=np.float64)
+            lo, hi = float(levels.min()), float(levels.max())
+        self.levels, self.alpha_min, self.alpha_max = levels, lo, hi
+        self.quantize = _Quantizer(levels, lo, hi)
+
+    def command(self, theta: np.ndarray, theta_dot: np.ndarray, target: np.ndarray) -> np.ndarray:
+        """The continuous PD command alpha (not yet saturated)."""
+        s = np.sin(target)
+        s_eff = np.where(np.abs(s) < self.s_floor, self.s_floor * _sign(s), s)
+        x = wrap_angle(theta - target)
+        v = theta_dot / self.omega0
+        w, zeta = self.w, self.zeta
+        kp = (2.0 * s_eff * s_eff + w * w) / s_eff
+        kd = 2.0 * zeta * w / s_eff
+        return equilibrium_alpha(target) + kp * x + kd * v
+
+    def __call__(self, theta: np.ndarray, theta_dot: np.ndarray, target: np.ndarray) -> np.ndarray:
+        """The alpha to apply: the saturated PD command (continuous) or the sliding-mode level (discrete)."""
+        if self.levels is None:
+            return np.clip(self.command(theta, theta_dot, target), self.alpha_min, self.alpha_max)
+        return self.sliding_level(theta, theta_dot, target)
+
+    def sliding_level(self, theta: np.ndarray, theta_dot: np.ndarray, target: np.ndarray) -> np.ndarray:
+        """Discrete levels: the level whose one-step prediction brings ``sigma = lambda x + v`` nearest 0.
+
+        ``lambda = k_p / k_d`` of the PD design (on ``sigma = 0`` the error decays
+        as ``exp(-lambda tau)``). The prediction uses the nominal model (the
+        core's rk4_step); far from ``sigma = 0`` this picks the extreme levels, near it
+        the levels bracketing alpha*, so it slides without the false equilibria
+        that rounding a PD command to the nearest level creates.
+        """
+        cfg = self.config
+        s = np.sin(target)
+        s_eff = np.where(np.abs(s) < self.s_floor, self.s_floor * _sign(s), s)
+        lam = (2.0 * s_eff * s_eff + self.w * self.w) / (2.0 * self.zeta * self.w)
+        lv = self.levels
+        th1, td1 = rk4_step(theta[:, None], theta_dot[:, None], lv[None, :], cfg.R, cfg.dt, cfg.substeps)
+        sigma = lam[:, None] * wrap_angle(th1 - target[:, None]) + td1 / self.omega0
+        return lv[np.abs(sigma).argmin(axis=1)]
+
+
+class EnergySwitchingPolicy(Policy):
+    """Closed-loop energy switching to the target's separatrix, then feedback hold (stateless).
+
+    Saddle targets (``|sin theta*| >= s_pole``). About alpha* the potential has
+    two saddles, ``theta*`` and its mirror ``-theta*``, at the same level
+    ``J*_sep = R (1 - c)^2``; the level set is the separatrix: in each of the two
+    wells one branch flows into ``theta*`` and the other into ``-theta*``. With
+    ``e = (J* - J*_sep) / R`` (obs index 7 is ``tanh(e)``),
+    ``de/dtau = v sin theta (alpha* - alpha)``, and the law::
+
+        alpha = alpha* + K (e - e_ref) v sin theta           (saturated)
+
+    drives ``e`` to ``e_ref`` at the rate ``K (v sin theta)^2`` (bang-bang far
+    from it). ``e_ref = 0`` when the state moves toward ``theta*`` within its
+    well (the right branch: at ``e = 0`` it then lies on the stable manifold of
+    ``theta*``); otherwise ``e_ref = +margin`` when rotating (``e > 0``: pass over
+    the mirror saddle, after which the motion heads to ``theta*``) or ``-margin``
+    when oscillating (``e < 0``: turn around before the mirror saddle).
+
+    Targets near 0 or pi (``|sin theta*| < s_pole``): the Lorentz torque
+    ``-R alpha sin theta`` vanishes there. The reference becomes
+    ``alpha_c = alpha_max`` (theta* near 0) or ``alpha_min`` (near pi), which
+    makes the nearest of 0 / pi a centre (the only minimum of ``V_alpha_c``
+    for ``|alpha_c| > 2``), and the same law with ``J_alpha_c`` drives the energy to
+    ``J_alpha_c(theta*, 0)``: an oscillation whose turning points are ``theta*``
+    and its mirror. Since ``alpha_c`` is at the bound of the range, energy is
+    removed only while moving toward the centre (switch to the other end of
+    the range) and added only while moving away.
+
+    Capture: within distance ``r_hold`` of ``(theta*, 0)`` the
+    :class:`HoldController` takes over.
+    """
+
+    name = "energy-switching"
+
+    def __init__(
+        self,
+        config: EnvConfig,
+        e_band: float = 0.05,
+        vs_band: float = 0.02,
+        pole_e_band: float = 0.01,
+        pole_vs_band: float = 0.005,
+        margin: float = 0.1,
+        brake_saddle: float = 1.0,
+        brake_pole: float = 0.8,
+        centre_fraction: float = 0.6,
+        s_pole: float = 0.25,
+        r_hold: float = 0.3,
+        hold: HoldController | None = None,
+    ) -> None:
+        super().__init__(config)
+        self.e_band, self.vs_band = e_band, vs_band
+        self.pole_e_band, self.pole_vs_band = pole_e_band, pole_vs_band
+        self.margin, self.s_pole, self.r_hold = margin, s_pole, r_hold
+        self.brake_saddle, self.brake_pole, self.centre_fraction = brake_saddle, brake_pole, centre_fraction
+        self.hold = hold if hold is not None else HoldController(config)
+        self.quantize = self.hold.quantize
+
+    def _alpha(self, theta, theta_dot, target, obs, memory):
+        return self.alpha(theta, theta_dot, target), memory
+
+    def energy_law(
+        self,
+        theta: np.ndarray,
+        v: np.ndarray,
+        alpha_ref: np.ndarray,
+        excess: np.ndarray,
+        brake: float,
+        e_band: float,
+        vs_band: float,
+    ) -> np.ndarray:
+        """Continuous alpha that drives the energy ``J_alpha_ref`` by ``-excess`` (normalized by R).
+
+        ``alpha = alpha_ref + K excess v sin theta``, with the braking (energy
+        removal, ``excess > 0``) capped so that it never reverses the motion:
+        where ``alpha_ref`` itself accelerates the motion, braking may at most
+        cancel the acceleration (alpha -> -2 cos theta, the alpha that makes theta an
+        equilibrium); where ``alpha_ref`` already decelerates it, no braking.
+        Without the cap, braking at low speed creates a sliding mode ``v ~ 0``
+        in which no energy is removed at all.
+        """
+        sin_th = np.sin(theta)
+        du = 10.0 * np.clip(excess / e_band, -1.0, 1.0) * np.clip(v * sin_th / vs_band, -1.0, 1.0)
+        acc_ref = -sin_th * (2.0 * np.cos(theta) + alpha_ref)  # normalized theta'' at alpha_ref
+        falling = acc_ref * v > 0.0
+        cap = np.where(falling, brake * np.abs(-2.0 * np.cos(theta) - alpha_ref), np.inf)
+        braking = excess > 0.0
+        du = np.where(braking, np.sign(du) * np.minimum(np.abs(du), cap), du)
+        return alpha_ref + du
+
+    def alpha(self, theta: np.ndarray, theta_dot: np.ndarray, target: np.ndarray) -> np.ndarray:
+        """The alpha to command for states (theta [rad], theta_dot [rad/s]) and targets (rad); batched."""
+        theta = np.asarray(theta, dtype=np.float64)
+        theta_dot = np.asarray(theta_dot, dtype=np.float64)
+        target = np.asarray(target, dtype=np.float64)
+        R = self.R
+        v = theta_dot / self.omega0
+        s, c = np.sin(target), np.cos(target)
+        a_star = equilibrium_alpha(target)
+        sin_th = np.sin(theta)
+
+        # -- saddle targets: energy about alpha* --------------------------------
+        e = target_energy_error(theta, theta_dot, target, R)
+        direction = np.where(v != 0.0, _sign(v), _sign(-sin_th * (2.0 * np.cos(theta) + a_star)))
+        to_target = (direction * (target - theta)) % TWO_PI
+        to_mirror = (direction * (-target - theta)) % TWO_PI
+        good = to_target <= to_mirror
+        e_ref = np.where(good, 0.0, self.margin * _sign(e))
+        alpha_saddle = self.quantize(
+            self.energy_law(theta, v, a_star, e - e_ref, self.brake_saddle, self.e_band, self.vs_band), a_star
+        )
+
+        # -- targets near 0 / pi: energy about the centre-making alpha_c --------------
+        alpha_c = np.where(c > 0.0, self.alpha_max, self.alpha_min)
+        centre = np.where(c > 0.0, 0.0, math.pi)
+        delta = np.abs(wrap_angle(target - centre))
+        # very close to the centre: settle on the centre itself (d -> delta < tolerance)
+        settle = delta < self.centre_fraction * self.config.success_tolerance
+        level = np.where(settle, centre, target)
+        e_c = (energy(theta, theta_dot, alpha_c, R) - energy(level, 0.0 * level, alpha_c, R)) / R
+        alpha_pole = self.quantize(
+            self.energy_law(theta, v, alpha_c, e_c, self.brake_pole, self.pole_e_band, self.pole_vs_band), alpha_c
+        )
+
+        pole = np.abs(s) < self.s_pole
+        alpha = np.where(pole, alpha_pole, alpha_saddle)
+        d = np.hypot(wrap_angle(theta - target), v)
+        # near 0 / pi the control gain -R sin(theta) changes sign across the centre: hold only on theta*'s side
+        r_hold = np.where(pole, np.where(settle, 0.0, np.minimum(self.r_hold, 0.5 * delta)), self.r_hold)
+        return np.where(d <= r_hold, self.hold(theta, theta_dot, target), alpha)
+
+
+class PaperSwitchingPolicy(Policy):
+    """The open-loop manoeuvre of the paper's section 5.4, generalized to any start, target and action set.
+
+    The paper starts rotating at alpha = 3, waits until the state reaches the
+    crossing ("point 1") of its alpha = 3 energy curve with the alpha = -1 curve
+    through the target (5pi/3, 0), then switches to alpha = -1 once. For two
+    charge ratios the curves ``J_1 = theta_dot^2/2 + R sin^2 theta + alpha_1 R (1 - cos theta)``
+    and ``J_2 = ... + alpha_2 R (1 - cos theta)`` meet where (eq. 29, generalized)::
+
+        (alpha_1 - alpha_2) R (1 - cos theta_1) = J_1 - J_2
+        cos theta_1 = 1 - (J_1 - J_2) / (R (alpha_1 - alpha_2))
+
+    For the paper's alpha_1 = 3, alpha_2 = -1 this is
+    ``cos theta_1 = 1 - (J_3 - J_-1) / (4R)``; the printed eq. (30) has
+    ``J_3 + J_-1``, a sign error (with the paper's J_3 = 1.20e-5 s^-2 and
+    J_-1 = 4.55e-7 s^-2 the correct crossing is theta_1 = 1.30 pi, not 5pi/4).
+
+    Rule, at the first step of an episode (from the observed state):
+
+    * alpha_2 = alpha* = -2 cos theta* (continuous), or the level nearest alpha*
+      (discrete; alpha* is generally not a level, then (theta*, 0) is not an
+      equilibrium of alpha_2: the manoeuvre can at best pass through the
+      target, which is the honest open-loop outcome). J_2 = energy of (theta*, 0) at alpha_2.
+    * candidates alpha_1: the levels (discrete) or 7 evenly spaced values on
+      [-alpha_max, alpha_max] (continuous), except alpha_2. For each, both roots
+      theta_1 of the formula above, with the rate sign that flows into theta*
+      along alpha_2's curve (toward theta* without passing its mirror -theta*).
+    * the nominal model (the core's rk4_step) gives the control step at which
+      the alpha_1 trajectory passes each crossing; the candidate passing
+      soonest (within the episode's 400 steps) is chosen, and the switch is
+      scheduled for the control step nearest the crossing.
+
+    Then open loop: alpha_1 until the scheduled step, alpha_2 from then on, no
+    feedback. If no candidate crosses, alpha_2 throughout. With a 30 s control
+    period the switch lands up to half a period off the crossing, which puts
+    the state on a neighbouring energy level, and the target is a saddle: the
+    manoeuvre is fragile by design (kept faithful for the benchmark).
+
+    Memory (``state``, 4 columns per env: alpha_1, switch step, steps taken,
+    alpha_2): pass it back with ``episode_start``; ``state=None`` plans afresh
+    from the current observation, so a caller that drops the state gets a
+    re-planning (closed-loop-timed) variant instead.
+    """
+
+    name = "paper-switching"
+    memory_size = 4
+    max_steps = 400
+
+    def __init__(self, config: EnvConfig) -> None:
+        super().__init__(config)
+        if self.levels is None:
+            self.candidates = np.linspace(-config.alpha_max, config.alpha_max, 7)
+        else:
+            self.candidates = np.sort(self.levels)
+
+    def target_alpha(self, target: np.ndarray) -> np.ndarray:
+        """alpha_2: alpha* (continuous) or the level nearest alpha* (discrete)."""
+        return self.nearest_level(equilibrium_alpha(target))
+
+    @staticmethod
+    def crossing_cos(J1: np.ndarray, J2: np.ndarray, alpha1: np.ndarray, alpha2: np.ndarray, R: float) -> np.ndarray:
+        """cos theta_1 where the alpha_1 curve of energy J_1 meets the alpha_2 curve of energy J_2 (J in s^-2)."""
+        return 1.0 - (J1 - J2) / (R * (alpha1 - alpha2))
+
+    def plan(self, theta: np.ndarray, theta_dot: np.ndarray, target: np.ndarray) -> np.ndarray:
+        """Memory rows (alpha_1, switch step, 0, alpha_2) for starts (rad, rad/s) and targets (rad)."""
+        R = self.R
+        n = theta.shape[0]
+        a2 = self.target_alpha(target)
+        J2 = energy(target, 0.0 * target, a2, R)
+        cand = np.broadcast_to(self.candidates, (n, self.candidates.size))
+        J1 = energy(theta[:, None], theta_dot[:, None], cand, R)
+        same = np.abs(cand - a2[:, None]) < 1e-12
+        with np.errstate(divide="ignore", invalid="ignore"):
+            cos1 = self.crossing_cos(J1, J2[:, None], cand, a2[:, None], R)
+        valid = (~same) & (np.abs(cos1) <= 1.0)
+        base = np.arccos(np.clip(cos1, -1.0, 1.0))
+        roots = np.stack([base, TWO_PI - base], axis=-1)  # (n, C, 2)
+        tg = target[:, None, None]
+        direction = np.where((tg - roots) % TWO_PI <= (-tg - roots) % TWO_PI, 1.0, -1.0)
+        # passage times along the alpha_1 trajectories (nominal model, control steps)
+        th, td = np.repeat(theta[:, None], cand.shape[1], 1), np.repeat(theta_dot[:, None], cand.shape[1], 1)
+        best_step = np.full((n, cand.shape[1], 2), np.inf)
+        prev_err = wrap_angle(th[..., None] - roots) * direction
+        for k in range(self.max_steps):
+            th, td = self.predict_next(th, td, cand)
+            err = wrap_angle(th[..., None] - roots) * direction
+            moving = np.sign(td)[..., None] == direction
+            crossed = (prev_err < 0.0) & (err >= 0.0) & (np.abs(err - prev_err) < math.pi) & moving
+            step = np.where(-prev_err <= err, k, k + 1)  # the control step nearest the crossing
+            best_step = np.where(crossed & np.isinf(best_step), step, best_step)
+            prev_err = err
+        best_step = np.where(valid[..., None], best_step, np.inf)
+        flat = best_step.reshape(n, -1)
+        j = flat.argmin(axis=1)
+        k_switch = flat[np.arange(n), j]
+        a1 = cand[np.arange(n), j // 2]
+        feasible = np.isfinite(k_switch)
+        return np.stack([np.where(feasible, a1, a2), np.where(feasible, k_switch, 0.0), np.zeros(n), a2], axis=1)
+
+    def _alpha(self, theta, theta_dot, target, obs, memory):
+        fresh = np.isnan(memory[:, 0])
+        if fresh.any():
+            memory[fresh] = self.plan(theta[fresh], theta_dot[fresh], target[fresh])
+        alpha = np.where(memory[:, 2] < memory[:, 1], memory[:, 0], memory[:, 3])
+        memory[:, 2] += 1.0
+        return alpha, memory
