@@ -196,8 +196,8 @@ def _cache_key(config: EnvConfig, target: float, alphas: np.ndarray, grid: Grid,
 def solve(
     config: EnvConfig,
     target: float,
-    n_theta: int = 720,
-    n_v: int = 480,
+    n_theta: int = 600,
+    n_v: int = 400,
     horizon: int = 600,
     alphas: np.ndarray | None = None,
     use_cache: bool = True,
@@ -265,13 +265,14 @@ def _value_iteration(
     idx, w = grid.stencil(th1, v1)
     rows = np.repeat(np.arange(n * n_a), 4)
     matrix = sp.csr_matrix(
-        (w.reshape(-1).astype(np.float64), (rows, idx.reshape(-1))), shape=(n * n_a, n), dtype=np.float64
+        (w.reshape(-1).astype(np.float32), (rows, idx.reshape(-1))), shape=(n * n_a, n), dtype=np.float32
     )
     in_target = (distance(th, v * omega0, target, omega0) <= config.success_tolerance).reshape(-1)
     big = float(horizon)
-    steps = np.zeros(n)
+    steps = np.zeros(n, dtype=np.float32)
     it = 0
-    for it in range(1, horizon + 1):
+    while it < horizon:
+        it += 1
         q = matrix @ steps
         q[tumble] = big
         new = np.minimum(q.reshape(n, n_a).min(axis=1) + 1.0, big)
@@ -326,7 +327,7 @@ class OptimalPolicy(Policy):
 
     name = "optimal"
 
-    def __init__(self, config: EnvConfig, n_theta: int = 720, n_v: int = 480, horizon: int = 600) -> None:
+    def __init__(self, config: EnvConfig, n_theta: int = 600, n_v: int = 400, horizon: int = 600) -> None:
         super().__init__(config)
         self.n_theta, self.n_v, self.horizon = n_theta, n_v, horizon
         self.hold = HoldController(config)

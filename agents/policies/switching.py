@@ -352,6 +352,9 @@ class PaperSwitchingPolicy(Policy):
             step = np.where(-prev_err <= err, k, k + 1)  # the control step nearest the crossing
             best_step = np.where(crossed & np.isinf(best_step), step, best_step)
             prev_err = err
+            found = np.where(valid[..., None], best_step, np.inf).min(axis=(1, 2))
+            if np.all(found <= k - 1):
+                break  # every row has its earliest crossing (later ones land on later steps)
         best_step = np.where(valid[..., None], best_step, np.inf)
         flat = best_step.reshape(n, -1)
         j = flat.argmin(axis=1)
