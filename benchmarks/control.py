@@ -113,6 +113,61 @@ def versions() -> dict[str, str]:
     return out
 
 
+# -- the optimal policy's DP solutions (the expensive part) ---------------------------------------------
+def _solve_target(job: tuple[dict[str, Any], float]) -> tuple[float, float, int]:
+    """Worker: solve (or load) the DP for one (env kwargs, target); returns (target, solve seconds, iterations)."""
+    from lorentz_gym.config import EnvConfig
+
+    kwargs, target = job
+    sol = make_policy("optimal", EnvConfig.from_kwargs(**kwargs)).solution(target)
+    return target, float(sol.solve_seconds), int(sol.iterations)
+
+
+def precompute_solutions(
+    scenarios: Sequence[Scenario],
+    action_types: Sequence[str],
+    dts: Sequence[float],
+    jobs: int = 1,
+    progress: bool = True,
+) -> dict[str, Any]:
+    """Solve the optimal policy's DP for every distinct target x action type x dt, ``jobs`` processes at once.
+
+    The solutions land in the optimal policy's on-disk cache, from which the benchmark's optimal runs and
+    optimal times then load them. Returns the number of solves and the sum of their recorded solve times
+    (s; for solutions already cached, the time recorded when they were solved) and the wall time.
+    """
+    targets = sorted({round(s.target % (2 * math.pi), 9) for s in scenarios})
+    work = [(_env_kwargs(at, {}, dt), t) for at in action_types for dt in dts for t in targets]
+    t0 = time.perf_counter()
+    results: list[tuple[float, float, int]] = []
+    it: Any
+    if jobs > 1 and len(work) > 1:
+        import multiprocessing as mp
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("fork")) as pool:
+            it = pool.map(_solve_target, work, chunksize=1)
+            if progress:
+                from tqdm.auto import tqdm
+
+                it = tqdm(it, total=len(work), desc=f"DP solves ({jobs} jobs)", unit="solve", file=sys.stderr)
+            results = list(it)
+    else:
+        it = work
+        if progress:
+            from tqdm.auto import tqdm
+
+            it = tqdm(work, desc="DP solves", unit="solve", file=sys.stderr)
+        results = [_solve_target(job) for job in it]
+    return {
+        "solves": len(work),
+        "distinct_targets": len(targets),
+        "solve_seconds_sum": float(sum(r[1] for r in results)),
+        "wall_s": time.perf_counter() - t0,
+        "jobs": jobs,
+    }
+
+
 # -- running ---------------------------------------------------------------------------------------
 def run_benchmark(
     scenarios: Sequence[Scenario],
@@ -514,6 +569,7 @@ def write_outputs(
         "variants": {v[0]: {"label": v[1], "env_kwargs": v[2], "dt": v[3]} for v in VARIANTS},
         "runs": result["runs"],
         "unavailable": result["unavailable"],
+        "dp": result.get("dp"),
         "timings_s": result["timings"],
         "total_wall_time_s": total_wall,
     }
@@ -578,7 +634,18 @@ def render_markdown(
         for title, p in figures.items():
             lines.append(f"![{title}]({p.name})")
             lines.append("")
-    lines += ["## Timings", "", "| run | wall [s] |", "|---|---|"]
+    lines += ["## Timings", ""]
+    dp = result.get("dp")
+    if dp:
+        lines += [
+            f"The optimal policy's dynamic programming: {dp['solves']} solutions ({dp['distinct_targets']} distinct "
+            f"targets x action types x control periods), {dp['solve_seconds_sum'] / 60:.1f} min of solving in total "
+            "(the solve times recorded when each was solved; they are cached on disk afterwards, and this run's "
+            f"precompute with {dp['jobs']} processes took {dp['wall_s']:.0f} s). This is the benchmark's bottleneck; "
+            "`--jobs N` spreads it over N processes.",
+            "",
+        ]
+    lines += ["| run | wall [s] |", "|---|---|"]
     lines += [f"| {k} | {v:.1f} |" for k, v in result["timings"].items()]
     lines += ["", "## Versions", ""]
     lines += [f"- {k}: {v}" for k, v in ver.items()]
@@ -618,6 +685,17 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-figures", action="store_true", help="skip the PNGs")
     p.add_argument("--backend", default="batch", choices=("single", "batch", "vector"))
     p.add_argument("--no-progress", action="store_true")
+    p.add_argument(
+        "--jobs",
+        type=int,
+        default=None,
+        help="processes for the optimal policy's DP solves (default: the number of CPUs)",
+    )
+    p.add_argument(
+        "--precompute-only",
+        action="store_true",
+        help="only solve (and cache) the DP for every target of the suite, then exit",
+    )
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -638,9 +716,26 @@ def run(args: argparse.Namespace, argv: Sequence[str]) -> int:
     out_dir = (
         Path(args.out_dir) if args.out_dir else (ROOT / ("out/benchmark-quick" if args.quick else "benchmarks/results"))
     )
+    var = {v[0]: v for v in VARIANTS}
+    dts = sorted({var[v][3] for v in variants})
+    dp: dict[str, Any] | None = None
+    if "optimal" in policies or args.precompute_only:
+        import os
+
+        jobs = args.jobs or os.cpu_count() or 1
+        dp = precompute_solutions(scenarios, args.action_types, dts, jobs, progress=not args.no_progress)
+        _log(
+            f"DP: {dp['solves']} solutions ({dp['distinct_targets']} targets x {len(args.action_types)} action types "
+            f"x {len(dts)} dt), {dp['solve_seconds_sum']:.0f} s of solving (as recorded), {dp['wall_s']:.0f} s wall now"
+        )
+        if args.precompute_only:
+            return 0
     result = run_benchmark(
         scenarios, policies, args.action_types, variants, backend=args.backend, progress=not args.no_progress
     )
+    if dp is not None:
+        result["timings"]["dp_precompute_wall"] = dp["wall_s"]
+        result["dp"] = dp
     figures: dict[str, Path] = {}
     if not args.no_figures and result["runs"]:
         out_dir.mkdir(parents=True, exist_ok=True)

@@ -5,11 +5,14 @@ from __future__ import annotations
 import importlib.util
 import json
 import math
+import sys
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
+from agents.policies.base import config_of
 from agents.scenarios import PAPER_SCENARIO, Scenario, save_scenarios
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -18,6 +21,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def _load_control():
     spec = importlib.util.spec_from_file_location("bench_control", ROOT / "benchmarks" / "control.py")
     mod = importlib.util.module_from_spec(spec)
+    sys.modules["bench_control"] = mod  # picklable workers
     spec.loader.exec_module(mod)
     return mod
 
@@ -26,7 +30,7 @@ class Feedback:
     """A simple closed-loop law (test double for a policy): alpha = alpha_max * sign(rate * sin_error)."""
 
     def __init__(self, env) -> None:
-        self.discrete = env.unwrapped.config.action_type == "discrete"
+        self.discrete = config_of(env).action_type == "discrete"
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         o = np.asarray(observation, dtype=np.float64).reshape(-1, 8)
@@ -37,6 +41,9 @@ class Feedback:
 
 class FakeOptimal(Feedback):
     """Feedback plus a min_time value function (100 s per rad of angle error; None at the equilibria)."""
+
+    def solution(self, target):
+        return SimpleNamespace(solve_seconds=1.5, iterations=3)
 
     def min_time(self, theta, theta_dot, target):
         if theta_dot == 0.0 and math.sin(theta) == 0.0:
@@ -64,7 +71,7 @@ def test_benchmark_outputs(tmp_path, monkeypatch):
     f = save_scenarios(tmp_path / "s.json", SCEN)
     out = tmp_path / "res"
     argv = ["--scenarios", str(f), "--out-dir", str(out), "--variants", "R_1.1", "dt_60", "--no-progress"]
-    argv += ["--policies", "energy-switching", "optimal", "ppo"]
+    argv += ["--policies", "energy-switching", "optimal", "ppo", "--jobs", "2"]
     assert ctl.main(argv) == 0
     names = {p.name for p in out.iterdir()}
     assert {"control.md", "control.json", "control-robustness.json"} <= names
@@ -84,6 +91,8 @@ def test_benchmark_outputs(tmp_path, monkeypatch):
     # the dt=60 runs have 200 steps of 60 s (the same 12 000 s)
     rob = json.loads((out / "control-robustness.json").read_text())["runs"]
     assert len(rob["optimal/continuous/dt_60"]) == len(SCEN)
+    # DP precompute: 4 distinct targets x 2 action types x 2 control periods
+    assert summary["dp"]["solves"] == 16 and summary["dp"]["solve_seconds_sum"] == 16 * 1.5
     md = (out / "control.md").read_text()
     assert "| policy | action | nominal | R x1.1 | dt 60 s |" in md
     assert "not available" in md and "## Versions" in md and str(f.name) in md

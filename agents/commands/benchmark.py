@@ -7,7 +7,7 @@ back), so this verb loads that script by path; it needs a source checkout.
 from __future__ import annotations
 
 import argparse
-import runpy
+import importlib.util
 import sys
 from pathlib import Path
 from typing import Any
@@ -23,7 +23,14 @@ def _module() -> dict[str, Any]:
             f"lorentz-gym benchmark needs the source checkout's benchmarks/control.py (looked at {SCRIPT}); "
             "run it from a clone of the repository (pip install -e .)"
         )
-    return runpy.run_path(str(SCRIPT), run_name="lorentz_gym_benchmark")
+    name = "lorentz_gym_benchmark_control"
+    mod = sys.modules.get(name)
+    if mod is None:
+        spec = importlib.util.spec_from_file_location(name, SCRIPT)
+        mod = importlib.util.module_from_spec(spec)
+        sys.modules[name] = mod  # registered, so that its process-pool workers can be pickled by reference
+        spec.loader.exec_module(mod)
+    return vars(mod)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
