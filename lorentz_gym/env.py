@@ -92,14 +92,19 @@ class LorentzPendulumEnv(gym.Env[np.ndarray, Any]):
 
     Per step, with ``d = sqrt(wrap(theta - theta*)^2 + (theta_dot/omega0)^2)`` after the step::
 
-        r = w_distance (1 - min(d, pi)/pi)       dense closeness, in [0, 1]
-          + w_hold [d <= success_tolerance]      holding bonus
+        r = w_distance C(d)                      dense closeness, in [0, 1]
+          + w_hold [d <= success_tolerance]      holding bonus (the success condition)
           + w_energy (Phi(s') - Phi(s))          potential-based energy shaping
           - w_charge |alpha| / alpha_max         charge use
           - w_tumble [terminated]                tumbling penalty
 
-    with ``Phi = -tanh(|J* - J*(theta*, 0)| / R)``. Defaults (``RewardWeights``):
-    1, 1, 1, 0.05, 50. Bounded per step.
+    with the closeness ``C(d) = 1 - ln(1 + min(d, pi)/d0) / ln(1 + pi/d0)`` (``d0 =
+    distance_scale``; steep near the target so that settling next to it, outside the
+    tolerance, costs reward; ``d0 >> pi`` gives the linear ``1 - min(d, pi)/pi``) and
+    ``Phi = -tanh(|J* - J*(theta*, 0)| / R)``. Defaults (``RewardWeights``): distance 1,
+    hold 5, energy 1, charge 0.05, tumble 50, distance_scale 0.05. Bounded per step, in
+    ``[-w_energy - w_charge - w_tumble, w_distance + w_hold + w_energy]``. See
+    ``agents/README.md`` for the ablations behind these values.
 
     ## Starting State
 

@@ -48,18 +48,23 @@ class RewardWeights:
     """Weights of the per-step reward (see :func:`reward`).
 
     Attributes:
-        distance: weight of the dense closeness term ``1 - min(d, pi)/pi`` in [0, 1].
+        distance: weight of the dense closeness term ``C(d)`` in [0, 1] (1 at the target, 0 at d >= pi).
         hold: bonus per step while ``d <= success_tolerance``.
         energy: weight of the potential-based energy shaping term.
         charge: cost per step of ``|alpha| / alpha_max`` (charge use).
         tumble: penalty (subtracted) on the step that terminates by tumbling.
+        distance_scale: scale ``d0`` (> 0, same units as ``d``) of the closeness term's logarithmic
+            profile ``C(d) = 1 - ln(1 + min(d, pi)/d0) / ln(1 + pi/d0)``: small ``d0`` makes it steep near
+            the target (a strong pull from d ~ 0.1 into the tolerance), large ``d0`` (>> pi) makes it the
+            linear ``1 - min(d, pi)/pi``.
     """
 
     distance: float = 1.0
-    hold: float = 1.0
+    hold: float = 5.0
     energy: float = 1.0
     charge: float = 0.05
     tumble: float = 50.0
+    distance_scale: float = 0.05
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -69,6 +74,8 @@ class RewardWeights:
             if not math.isfinite(float(value)) or float(value) < 0.0:
                 raise ValueError(f"reward weight {f.name!r} must be finite and >= 0, got {value!r}")
             object.__setattr__(self, f.name, float(value))
+        if self.distance_scale <= 0.0:
+            raise ValueError(f"reward weight 'distance_scale' must be finite and > 0, got {self.distance_scale!r}")
 
 
 def equilibrium_alpha(target: Any, xp: Any = np) -> Any:
@@ -129,16 +136,30 @@ def reward(
 ) -> Any:
     """Per-step reward (without the tumbling penalty, which the env adds).
 
-    ``r = w_d (1 - min(d, pi)/pi) + w_h [d <= tol] + w_e (Phi' - Phi) - w_c |alpha|/alpha_max``
+    ``r = w_d C(d) + w_h [d <= tol] + w_e (Phi' - Phi) - w_c |alpha|/alpha_max``
 
-    with ``d`` the distance to the target after the step and the shaping
-    potential ``Phi = -tanh(|J* - J*_target| / R)`` (``energy_error_*`` are the
-    signed ``(J* - J*_target)/R`` before and after the step). The shaping term
-    is potential-based, so it guides toward the target's energy level without
-    changing which policies are optimal (up to discounting); it lies in
-    (-w_e, w_e). The whole reward lies in ``[-w_e - w_c, w_d + w_h + w_e]``.
+    with ``d`` the distance to the target after the step,
+
+    * the closeness ``C(d) = 1 - ln(1 + min(d, pi)/d0) / ln(1 + pi/d0)`` in [0, 1], ``d0 =
+      weights.distance_scale``: decreasing in ``d``, 1 at the target, 0 for ``d >= pi``; its
+      logarithmic profile keeps a useful slope both far away and close in (at the default
+      ``d0 = 0.05`` the slope at ``d = 0.05`` is 7 times that of ``1 - d/pi``), so a policy
+      that settles next to the target, not in the tolerance, is penalized;
+    * the holding bonus ``[d <= tol]``: the task's success condition, paid every step it holds;
+    * the potential-based energy shaping with ``Phi = -tanh(|J* - J*_target| / R)``
+      (``energy_error_*`` are the signed ``(J* - J*_target)/R`` before and after the step): it
+      guides toward the target's energy level (the separatrix through the target saddle)
+      without changing which policies are optimal (up to discounting); it lies in (-w_e, w_e);
+    * the charge cost ``|alpha| / alpha_max``.
+
+    Every term but the shaping depends only on the distance to the target and the charge
+    used, so the reward states "reach the target attitude and hold it, with little charge".
+    The whole reward lies in ``[-w_e - w_c, w_d + w_h + w_e]`` (``alpha`` within the
+    action bound).
     """
-    closeness = 1.0 - xp.minimum(distance_after, math.pi) / math.pi
+    log1p = getattr(xp, "log1p", math.log1p)
+    d0 = weights.distance_scale
+    closeness = 1.0 - log1p(xp.minimum(distance_after, math.pi) / d0) / math.log1p(math.pi / d0)
     held = 1.0 * (distance_after <= success_tolerance)
     shaping = xp.tanh(xp.abs(energy_error_before)) - xp.tanh(xp.abs(energy_error_after))
     return (

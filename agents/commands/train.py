@@ -1,0 +1,21 @@
+"""``lorentz-gym train``: train a PPO agent (same options as ``python -m agents.train``)."""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+
+HELP = "train an SB3 PPO agent (continuous or discrete alpha) with agents/hyperparams/ppo.yml"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    from agents.train import add_arguments as _add
+
+    _add(p)
+
+
+def run(args: argparse.Namespace) -> int:
+    from agents.train import run as _run
+
+    return _run(args, command="lorentz-gym " + shlex.join(sys.argv[1:]))
