@@ -1,0 +1,118 @@
+"""The minimum-time DP policy: value function, infeasible states, cache, bang-bang, and versus energy switching."""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from agents.policies import make_policy
+from agents.policies.optimal import bang_bang_check, cache_dir, solve
+from lorentz_gym.config import EnvConfig
+
+GRID = {"n_theta": 360, "n_v": 240}  # small for test time; the default grid is 600 x 400
+PAPER_TARGET = 5.0 * math.pi / 3.0
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _tmp_cache(tmp_path_factory):
+    mp = pytest.MonkeyPatch()
+    mp.setenv("LORENTZ_GYM_CACHE", str(tmp_path_factory.mktemp("lorentz_cache")))
+    yield
+    mp.undo()
+
+
+def first_entry(policy, env, theta, theta_dot, target, steps=400):
+    """(first step with d <= tol or None, held from some step to the end)."""
+    obs, _ = env.reset(options={"theta": theta, "theta_dot": theta_dot, "target": target})
+    tol = env.unwrapped.config.success_tolerance
+    first, last_out = None, 0
+    for k in range(1, steps + 1):
+        action, _ = policy.predict(obs)
+        obs, _, terminated, _, info = env.step(action)
+        if terminated:
+            return first, False
+        if info["distance"] <= tol:
+            first = k if first is None else first
+        else:
+            last_out = k
+    return first, last_out < steps
+
+
+def test_min_time_values():
+    cfg = EnvConfig.from_kwargs(action_type="discrete")
+    policy = make_policy("optimal", cfg, **GRID)
+    # the uncontrollable equilibria: every alpha leaves them in place
+    assert policy.min_time(0.0, 0.0, PAPER_TARGET) is None
+    assert policy.min_time(math.pi, 0.0, PAPER_TARGET) is None
+    assert policy.min_time(1.0, 7.0 * cfg.omega0, PAPER_TARGET) is None  # beyond the tumbling limit
+    t = policy.min_time(math.pi, 0.0015, PAPER_TARGET)
+    assert t is not None and 20 * cfg.dt < t < 100 * cfg.dt
+    assert policy.min_time(PAPER_TARGET, 0.0, PAPER_TARGET) == 0.0
+    # near (not at) the equilibria the time is finite
+    assert policy.min_time(0.02, 0.0, PAPER_TARGET) is not None
+
+
+def test_cache_roundtrip():
+    cfg = EnvConfig.from_kwargs()
+    a = solve(cfg, 2.0, n_theta=120, n_v=80)
+    files = list(cache_dir().glob("*.npz"))
+    assert files, "solution not cached"
+    b = solve(cfg, 2.0, n_theta=120, n_v=80)
+    np.testing.assert_array_equal(a.steps, b.steps)
+    c = solve(cfg, 2.0, n_theta=120, n_v=80, use_cache=False)
+    np.testing.assert_allclose(a.steps, c.steps, atol=1e-4)
+    other = solve(EnvConfig.from_kwargs(dt=20.0), 2.0, n_theta=120, n_v=80)
+    assert not np.array_equal(other.steps, a.steps)  # the key depends on dt
+    with pytest.raises(ValueError, match="n_theta"):
+        solve(cfg, 2.0, n_theta=2)
+
+
+def test_bang_bang_is_as_good_as_fine_levels():
+    out = bang_bang_check(EnvConfig.from_kwargs(), PAPER_TARGET, n_fine=9, n_theta=180, n_v=120)
+    assert out["bang_bang"]["mean_excess_periods"] < 0.5
+    assert out["bang_bang"]["frac_unreachable_extra"] == 0.0
+
+
+@pytest.mark.parametrize("action_type", ["continuous", "discrete"])
+def test_optimal_beats_energy_switching(action_type):
+    env = gym.make("LorentzPendulum-v0", action_type=action_type)
+    cfg = env.unwrapped.config
+    opt = make_policy("optimal", env, **GRID)
+    heuristic = make_policy("energy-switching", env)
+    # two targets (one DP solve each, shared with the other tests through the cache)
+    scenarios = [
+        (math.pi, 0.0015, PAPER_TARGET),
+        (4.0, -0.8 * cfg.omega0, PAPER_TARGET),
+        (0.3, 1.5 * cfg.omega0, 2.0),
+    ]
+    both = 0
+    for theta, theta_dot, target in scenarios:
+        t_opt, held_opt = first_entry(opt, env, theta, theta_dot, target)
+        t_es, held_es = first_entry(heuristic, env, theta, theta_dot, target)
+        assert t_opt is not None and held_opt, (theta, theta_dot, target)
+        # the value function predicts the capture time (grid tolerance: 2 periods)
+        assert abs(t_opt - opt.min_time(theta, theta_dot, target) / cfg.dt) <= 2.0
+        if t_es is not None and held_es:
+            both += 1
+            assert t_opt <= t_es + 2, (theta, theta_dot, target, t_opt, t_es)
+    assert both >= 2
+
+
+def test_batch_equals_rows_optimal():
+    env = gym.make("LorentzPendulum-v0", action_type="discrete")
+    cfg = env.unwrapped.config
+    policy = make_policy("optimal", env, **GRID)
+    from lorentz_gym.task import observation_components
+
+    rng = np.random.default_rng(3)
+    th = rng.uniform(0, 2 * np.pi, 20)
+    v = rng.uniform(-2, 2, 20) * cfg.omega0
+    tg = np.where(np.arange(20) % 2 == 0, PAPER_TARGET, 2.0)
+    th[0], v[0] = PAPER_TARGET + 0.01, 0.0  # captured: the hold controller acts
+    obs = np.stack(observation_components(th, v, tg, cfg.R, cfg.omega0, cfg.max_rate), axis=1).astype(np.float32)
+    batch, state = policy.predict(obs)
+    assert state is None
+    np.testing.assert_array_equal(batch, [policy.predict(o)[0] for o in obs])
