@@ -46,8 +46,13 @@ __all__ = [
     "distance",
     "energy",
     "potential",
+    "TAYLOR_MAX_OFFSET",
+    "acceleration_from_sincos",
     "rhs",
     "rk4_step",
+    "rk4_step_sincos",
+    "sincos_direct",
+    "sincos_shift",
     "wrap_angle",
     "wrap_to_2pi",
 ]
@@ -62,6 +67,7 @@ SCALAR = SimpleNamespace(
     cos=math.cos,
     sqrt=math.sqrt,
     tanh=math.tanh,
+    log1p=math.log1p,
     abs=abs,
     minimum=min,
     maximum=max,
@@ -179,15 +185,100 @@ def wrap_to_2pi(x: Any) -> Any:
     return np.where(y >= TWO_PI, 0.0, y)
 
 
+def acceleration_from_sincos(s: Any, c: Any, alpha: Any, R: float) -> Any:
+    """theta'' of eq. (20), rad/s^2, from s = sin(theta) and c = cos(theta): -R s (2c + alpha)."""
+    return -R * s * (2.0 * c + alpha)
+
+
 def angular_acceleration(theta: Any, alpha: Any, R: float, xp: Any = np) -> Any:
     """theta'' of eq. (20), rad/s^2: -R (sin 2theta + alpha sin theta)."""
-    s = xp.sin(theta)
-    return -R * s * (2.0 * xp.cos(theta) + alpha)
+    return acceleration_from_sincos(xp.sin(theta), xp.cos(theta), alpha, R)
 
 
 def rhs(theta: Any, theta_dot: Any, alpha: Any, R: float, xp: Any = np) -> tuple[Any, Any]:
     """Right-hand side of eq. (20) as a first-order system: (theta', theta'')."""
     return theta_dot, angular_acceleration(theta, alpha, R, xp)
+
+
+#: Largest |offset| (rad) for which :func:`sincos_shift` is used; below it the
+#: truncation error of its polynomials is < 1e-17 (the next terms are
+#: 0.25^13 / 13! = 2.4e-18 and 0.25^14 / 14! = 2.8e-20).
+TAYLOR_MAX_OFFSET = 0.25
+
+# Taylor coefficients of sin(d)/d and cos(d) in d^2.
+_S3, _S5, _S7, _S9, _S11 = -1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0, 1.0 / 362880.0, -1.0 / 39916800.0
+_C2, _C4, _C6, _C8, _C10, _C12 = -0.5, 1.0 / 24.0, -1.0 / 720.0, 1.0 / 40320.0, -1.0 / 3628800.0, 1.0 / 479001600.0
+
+
+def sincos_direct(theta: Any, offset: Any, s: Any, c: Any, xp: Any = np) -> tuple[Any, Any]:
+    """(sin, cos) of ``theta + offset`` (rad) evaluated directly; ``s``, ``c`` are unused.
+
+    The reference stage evaluation of :func:`rk4_step_sincos`.
+    """
+    x = theta + offset
+    return xp.sin(x), xp.cos(x)
+
+
+def sincos_shift(theta: Any, offset: Any, s: Any, c: Any, xp: Any = np) -> tuple[Any, Any]:
+    """(sin, cos) of ``theta + offset`` (rad) from ``s = sin(theta)``, ``c = cos(theta)``.
+
+    Uses the angle-addition formulas with Taylor polynomials of sin and cos of
+    the offset (through offset^11 and offset^12). Valid, to the rounding of
+    float64, for ``|offset| <= TAYLOR_MAX_OFFSET``; callers check that and use
+    :func:`sincos_direct` otherwise. ``theta`` and ``xp`` are unused (the same
+    signature as :func:`sincos_direct`, so either can be passed to
+    :func:`rk4_step_sincos`). Costs a few multiply-adds instead of two
+    transcendental calls.
+    """
+    d2 = offset * offset
+    sd = offset * (1.0 + d2 * (_S3 + d2 * (_S5 + d2 * (_S7 + d2 * (_S9 + d2 * _S11)))))
+    cd = 1.0 + d2 * (_C2 + d2 * (_C4 + d2 * (_C6 + d2 * (_C8 + d2 * (_C10 + d2 * _C12)))))
+    return s * cd + c * sd, c * cd - s * sd
+
+
+def rk4_step_sincos(
+    theta: Any,
+    theta_dot: Any,
+    s: Any,
+    c: Any,
+    alpha: Any,
+    R: float,
+    dt: float,
+    substeps: int,
+    xp: Any,
+    sincos_at: Any,
+    final_sincos: bool,
+) -> tuple[Any, Any, Any, Any]:
+    """THE RK4 formula: advance eq. (20) by ``dt`` seconds with ``substeps`` classic RK4 steps.
+
+    ``s``, ``c`` are sin and cos of the initial ``theta``. The stage angles'
+    sin and cos come from ``sincos_at(theta, offset, s, c, xp)`` (the
+    pluggable stage trigonometry: :func:`sincos_direct`, the reference, or
+    :func:`sincos_shift`). ``alpha`` is held constant over ``dt``; angles are
+    not wrapped. Returns the new (theta [rad], theta_dot [rad/s], sin theta,
+    cos theta); the last two only if ``final_sincos`` (else the values at the
+    start of the last substep, to skip a useless evaluation).
+    """
+    h = dt / substeps
+    half = 0.5 * h
+    sixth = h / 6.0
+    for k in range(substeps):
+        a1 = acceleration_from_sincos(s, c, alpha, R)
+        w2 = theta_dot + half * a1
+        s2, c2 = sincos_at(theta, half * theta_dot, s, c, xp)
+        a2 = acceleration_from_sincos(s2, c2, alpha, R)
+        w3 = theta_dot + half * a2
+        s3, c3 = sincos_at(theta, half * w2, s, c, xp)
+        a3 = acceleration_from_sincos(s3, c3, alpha, R)
+        w4 = theta_dot + h * a3
+        s4, c4 = sincos_at(theta, h * w3, s, c, xp)
+        a4 = acceleration_from_sincos(s4, c4, alpha, R)
+        step = sixth * (theta_dot + 2.0 * (w2 + w3) + w4)
+        if final_sincos or k + 1 < substeps:
+            s, c = sincos_at(theta, step, s, c, xp)
+        theta = theta + step
+        theta_dot = theta_dot + sixth * (a1 + 2.0 * (a2 + a3) + a4)
+    return theta, theta_dot, s, c
 
 
 def rk4_step(
@@ -202,22 +293,12 @@ def rk4_step(
     """Advance eq. (20) by ``dt`` seconds with ``substeps`` classic RK4 steps.
 
     ``alpha`` is held constant over ``dt``. Angles are not wrapped.
-    Returns the new (theta [rad], theta_dot [rad/s]).
+    Returns the new (theta [rad], theta_dot [rad/s]). The reference path of
+    :func:`rk4_step_sincos` (stage sin/cos evaluated directly).
     """
-    h = dt / substeps
-    half = 0.5 * h
-    sixth = h / 6.0
-    acc = angular_acceleration
-    for _ in range(substeps):
-        a1 = acc(theta, alpha, R, xp)
-        w2 = theta_dot + half * a1
-        a2 = acc(theta + half * theta_dot, alpha, R, xp)
-        w3 = theta_dot + half * a2
-        a3 = acc(theta + half * w2, alpha, R, xp)
-        w4 = theta_dot + h * a3
-        a4 = acc(theta + h * w3, alpha, R, xp)
-        theta = theta + sixth * (theta_dot + 2.0 * (w2 + w3) + w4)
-        theta_dot = theta_dot + sixth * (a1 + 2.0 * (a2 + a3) + a4)
+    theta, theta_dot, _, _ = rk4_step_sincos(
+        theta, theta_dot, xp.sin(theta), xp.cos(theta), alpha, R, dt, substeps, xp, sincos_direct, False
+    )
     return theta, theta_dot
 
 

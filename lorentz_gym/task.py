@@ -157,9 +157,8 @@ def reward(
     The whole reward lies in ``[-w_e - w_c, w_d + w_h + w_e]`` (``alpha`` within the
     action bound).
     """
-    log1p = getattr(xp, "log1p", math.log1p)
     d0 = weights.distance_scale
-    closeness = 1.0 - log1p(xp.minimum(distance_after, math.pi) / d0) / math.log1p(math.pi / d0)
+    closeness = 1.0 - xp.log1p(xp.minimum(distance_after, math.pi) / d0) / math.log1p(math.pi / d0)
     held = 1.0 * (distance_after <= success_tolerance)
     shaping = xp.tanh(xp.abs(energy_error_before)) - xp.tanh(xp.abs(energy_error_after))
     return (
