@@ -1,0 +1,364 @@
+"""Optional numba backend: the core's own functions, compiled.
+
+Nothing here is a second copy of the physics or the task. The kernels below
+call :func:`lorentz_gym.physics.rk4_step_sincos` (the one RK4 formula),
+:func:`~lorentz_gym.physics.energy`, :func:`~lorentz_gym.physics.distance`,
+:func:`lorentz_gym.task.observation_components`,
+:func:`~lorentz_gym.task.target_energy_error` and
+:func:`~lorentz_gym.task.reward`, which numba compiles as they are
+(``register_jitable``), with a module of scalar math functions as their
+``xp`` argument. The only loop the kernels add is the loop over the envs.
+
+What makes the vector kernel fast is the stage trigonometry: per env-step it
+evaluates sin and cos of theta once and gets the RK4 stage angles' sin and cos
+from :func:`~lorentz_gym.physics.sincos_shift` (angle addition with Taylor
+polynomials of the small offsets ``h * theta_dot``). It falls back to the
+direct evaluation, per env, whenever an offset could exceed
+:data:`~lorentz_gym.physics.TAYLOR_MAX_OFFSET` (e.g. long ``dt / substeps``).
+
+Install with ``pip install lorentz-gym[fast]``. Without numba, :data:`AVAILABLE`
+is False and the envs use the numpy/pure-Python paths (same results to ~1e-15).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections import namedtuple
+from typing import Any
+
+import numpy as np
+
+from lorentz_gym import physics, task
+from lorentz_gym.physics import SCALAR
+
+__all__ = [
+    "AVAILABLE",
+    "FAST_TRIG_MAX",
+    "WEIGHTS_FIELDS",
+    "backend_name",
+    "fast_cos",
+    "fast_sin",
+    "fast_tanh",
+    "rk4_batch_kernel",
+    "vector_step_kernel",
+    "weights_tuple",
+]
+
+try:  # pragma: no cover - exercised when numba is installed
+    import numba
+except ImportError:  # pragma: no cover - exercised when numba is missing
+    numba = None
+
+#: True when numba is importable (the ``fast`` extra).
+AVAILABLE = numba is not None
+
+#: The fields of :class:`~lorentz_gym.task.RewardWeights`, in order.
+WEIGHTS_FIELDS = tuple(f.name for f in dataclasses.fields(task.RewardWeights))
+#: A numba-friendly stand-in for RewardWeights (same attribute names).
+Weights = namedtuple("Weights", WEIGHTS_FIELDS)
+
+# -- vectorizable elementary functions -------------------------------------------
+# Branch-free, call-free float64 sin, cos and tanh, so that LLVM can vectorize the
+# per-env loop (numba has no vector math library here; libm's sin costs ~8-14 ns).
+# Accuracy: within 2 ulp of libm for |x| <= FAST_TRIG_MAX (tests check it). They are
+# plain Python functions too (slow, but testable without numba).
+
+#: Largest |x| (rad) for which :func:`fast_sin` / :func:`fast_cos` are used.
+FAST_TRIG_MAX = 1.0e5
+
+_TWO_OVER_PI = 0.6366197723675814
+# pi/2 in three parts of 33 bits (fdlibm's pio2_1, pio2_2, pio2_2t): k * part is exact for |k| < 2^20
+_PIO2_1 = 1.57079632673412561417e00
+_PIO2_2 = 6.07710050630396597660e-11
+_PIO2_3 = 2.02226624879595063154e-21
+# Taylor coefficients of sin(r) / r - 1 and cos(r) - 1 in r^2, |r| <= pi/4 (error < 1e-16 * r)
+_S = (
+    -0.16666666666666666,
+    0.008333333333333333,
+    -0.0001984126984126984,
+    2.7557319223985893e-06,
+    -2.505210838544172e-08,
+    1.6059043836821613e-10,
+    -7.647163731819816e-13,
+    2.8114572543455206e-15,
+)
+_C = (
+    -0.5,
+    0.041666666666666664,
+    -0.001388888888888889,
+    2.48015873015873e-05,
+    -2.755731922398589e-07,
+    2.08767569878681e-09,
+    -1.1470745597729725e-11,
+    4.779477332387385e-14,
+    -1.5619206968586225e-16,
+)
+_S3, _S5, _S7, _S9, _S11, _S13, _S15, _S17 = _S
+_C2, _C4, _C6, _C8, _C10, _C12, _C14, _C16, _C18 = _C
+_LN2_HI = 6.93147180369123816490e-01  # 32 bits: k * _LN2_HI is exact for k < 2^20
+_LN2_LO = 1.90821492927058770002e-10
+_INV_LN2 = 1.4426950408889634
+# 1/n! for the Taylor series of exp(r) - 1, |r| <= ln2 / 2 (error < 5e-18)
+_E2, _E3, _E4, _E5, _E6, _E7 = 0.5, 1.0 / 6.0, 1.0 / 24.0, 1.0 / 120.0, 1.0 / 720.0, 1.0 / 5040.0
+_E8, _E9, _E10, _E11, _E12, _E13 = (
+    1.0 / 40320.0,
+    1.0 / 362880.0,
+    1.0 / 3628800.0,
+    1.0 / 39916800.0,
+    1.0 / 479001600.0,
+    1.0 / 6227020800.0,
+)
+
+
+def _reduce(x: float) -> tuple[float, float, int]:
+    """(sin r, cos r, quadrant) with x = q pi/2 + r, |r| <= pi/4 (+ rounding)."""
+    k = math.floor(x * _TWO_OVER_PI + 0.5)
+    kf = float(k)
+    r = ((x - kf * _PIO2_1) - kf * _PIO2_2) - kf * _PIO2_3
+    r2 = r * r
+    sr = r + r * r2 * (_S3 + r2 * (_S5 + r2 * (_S7 + r2 * (_S9 + r2 * (_S11 + r2 * (_S13 + r2 * (_S15 + r2 * _S17)))))))
+    cr = 1.0 + r2 * (
+        _C2 + r2 * (_C4 + r2 * (_C6 + r2 * (_C8 + r2 * (_C10 + r2 * (_C12 + r2 * (_C14 + r2 * (_C16 + r2 * _C18)))))))
+    )
+    return sr, cr, k & 3
+
+
+def fast_sin(x: float) -> float:
+    """sin(x) for |x| <= FAST_TRIG_MAX (rad), branch-free polynomial (see module notes)."""
+    sr, cr, q = _reduce(x)
+    v = cr if q & 1 else sr
+    return -v if q & 2 else v
+
+
+def fast_cos(x: float) -> float:
+    """cos(x) for |x| <= FAST_TRIG_MAX (rad), branch-free polynomial (see module notes)."""
+    sr, cr, q = _reduce(x)
+    v = sr if q & 1 else cr
+    return -v if (q + 1) & 2 else v
+
+
+def fast_tanh(x: float) -> float:
+    """tanh(x) for any finite x, from exp(2|x|) by range reduction and an exact 2^k (abs error < 3e-16)."""
+    a = abs(x)
+    y = min(2.0 * a, 40.0)  # tanh(20) == 1.0 in float64
+    k = math.floor(y * _INV_LN2 + 0.5)
+    kf = float(k)
+    r = (y - kf * _LN2_HI) - kf * _LN2_LO
+    q = _E11 + r * (_E12 + r * _E13)
+    q = _E7 + r * (_E8 + r * (_E9 + r * (_E10 + r * q)))
+    q = _E3 + r * (_E4 + r * (_E5 + r * (_E6 + r * q)))
+    em1 = r * (1.0 + r * (_E2 + r * q))  # exp(r) - 1
+    # 2^k, 0 <= k <= 58, exactly, from the bits of k
+    p = 2.0 if k & 1 else 1.0
+    p *= 4.0 if k & 2 else 1.0
+    p *= 16.0 if k & 4 else 1.0
+    p *= 256.0 if k & 8 else 1.0
+    p *= 65536.0 if k & 16 else 1.0
+    p *= 4294967296.0 if k & 32 else 1.0
+    big_m1 = p * em1 + (p - 1.0)  # exp(y) - 1
+    t = big_m1 / (big_m1 + 2.0)
+    return -t if x < 0.0 else t
+
+
+#: The names of the ``xp`` namespace the compiled per-env code gets: SCALAR's
+#: names (plus log1p); a namedtuple of compiled scalar functions (numba passes
+#: it around at no cost).
+XP_FIELDS = tuple(dict.fromkeys((*vars(SCALAR), "log1p")))
+XPNamespace = namedtuple("XPNamespace", XP_FIELDS)
+
+_TWO_PI = physics.TWO_PI
+_TAYLOR_MAX = physics.TAYLOR_MAX_OFFSET
+
+_KERNELS: dict[Any, Any] = {}
+_REGISTERED = False
+
+
+def weights_tuple(weights: task.RewardWeights) -> Weights:
+    """The reward weights as the namedtuple the kernels take."""
+    return Weights(*(float(getattr(weights, f)) for f in WEIGHTS_FIELDS))
+
+
+def _register() -> None:  # pragma: no cover - needs numba
+    global _REGISTERED
+    if _REGISTERED:
+        return
+    import llvmlite.binding as llvm
+    from numba.extending import register_jitable
+
+    # Let LLVM unroll the (short, constant-count) RK4 substep loop, so that the loop over
+    # the envs is innermost and gets vectorized (AVX2/AVX-512): 5-8x faster on this kernel.
+    llvm.set_option("lorentz_gym", "-unroll-threshold=5000")
+    for fn in (
+        _reduce,
+        physics.acceleration_from_sincos,
+        physics.sincos_direct,
+        physics.sincos_shift,
+        physics.rk4_step_sincos,
+        physics.potential,
+        physics.energy,
+        physics.wrap_angle,
+        physics.distance,
+        task.equilibrium_alpha,
+        task.target_energy_error,
+        task.observation_components,
+        task.reward,
+    ):
+        register_jitable(inline="always")(fn)
+    _REGISTERED = True
+
+
+def _xp(fast_trig: bool) -> XPNamespace:  # pragma: no cover - needs numba
+    """The compiled xp namespace: libm's functions, or the polynomial sin/cos/tanh above."""
+    key = ("xp", fast_trig)
+    if key not in _KERNELS:
+        _register()
+        jit = numba.njit(inline="always", error_model="numpy")
+        funcs = {}
+        for name in XP_FIELDS:
+            fn = getattr(SCALAR, name, None) or getattr(math, name)
+            if fn in (min, max):
+                funcs[name] = jit((lambda f: lambda a, b: f(a, b))(fn))
+            else:
+                funcs[name] = jit((lambda f: lambda x: f(x))(fn))
+        if fast_trig:
+            funcs.update(sin=jit(fast_sin), cos=jit(fast_cos), tanh=jit(fast_tanh))
+        _KERNELS[key] = XPNamespace(**funcs)
+    return _KERNELS[key]
+
+
+def _build_vector_step(substeps: int, taylor: bool, fast_trig: bool) -> Any:  # pragma: no cover - needs numba
+    """Compile the vector env's step for a fixed ``substeps`` and stage trigonometry."""
+    xp_ns = _xp(fast_trig)
+    two_pi = _TWO_PI
+    sincos_at = physics.sincos_shift if taylor else physics.sincos_direct
+    rk4 = physics.rk4_step_sincos
+    observation_components = task.observation_components
+    target_energy_error = task.target_energy_error
+    reward = task.reward
+    energy = physics.energy
+    distance = physics.distance
+
+    @numba.njit(nogil=True, error_model="numpy")
+    def vector_step(
+        theta,
+        theta_dot,
+        target,
+        alpha,
+        e_err,
+        stepping,
+        noise,
+        use_noise,
+        true_R,
+        R,
+        omega0,
+        dt,
+        max_rate,
+        alpha_max,
+        tol,
+        weights,
+        obs,
+        rew,
+        terminated,
+        info_theta,
+        info_energy,
+        info_distance,
+        success,
+    ):
+        xp = xp_ns
+        n = theta.shape[0]
+        rate_limit = max_rate * omega0
+        tumble = weights.tumble
+        # branch-free body (selects), so that LLVM vectorizes the loop over the envs
+        for i in range(n):
+            th0 = theta[i]
+            w0 = theta_dot[i]
+            tg = target[i]
+            a = alpha[i]
+            st = stepping[i]
+            th1, w1, _, _ = rk4(th0, w0, xp.sin(th0), xp.cos(th0), a, true_R, dt, substeps, xp, sincos_at, False)
+            th1 = th1 % two_pi
+            th = th1 if st else th0
+            w = w1 if st else w0
+            e_new = target_energy_error(th, w, tg, R, xp)
+            d = distance(th, w, tg, omega0, xp)
+            term = st and abs(w) > rate_limit
+            r = reward(d, e_err[i], e_new, a, alpha_max, tol, weights, xp)
+            r = r - tumble if term else r
+            rew[i] = r if st else 0.0
+            theta[i] = th
+            theta_dot[i] = w
+            e_err[i] = e_new
+            terminated[i] = term
+            info_distance[i] = d
+            success[i] = d <= tol
+            info_energy[i] = energy(th, w, a, true_R, xp)
+            y = th % two_pi
+            info_theta[i] = 0.0 if y >= two_pi else y
+            tho = th + noise[i, 0] if use_noise else th
+            wo = w + noise[i, 1] * omega0 if use_noise else w
+            o = observation_components(tho, wo, tg, R, omega0, max_rate, xp)
+            obs[0, i] = o[0]
+            obs[1, i] = o[1]
+            obs[2, i] = o[2]
+            obs[3, i] = o[3]
+            obs[4, i] = o[4]
+            obs[5, i] = o[5]
+            obs[6, i] = o[6]
+            obs[7, i] = o[7]
+
+    return vector_step
+
+
+def _build_rk4_batch(substeps: int, taylor: bool, fast_trig: bool) -> Any:  # pragma: no cover - needs numba
+    xp_ns = _xp(fast_trig)
+    sincos_at = physics.sincos_shift if taylor else physics.sincos_direct
+    rk4 = physics.rk4_step_sincos
+
+    @numba.njit(nogil=True, error_model="numpy")
+    def rk4_batch(theta, theta_dot, alpha, R, dt):
+        xp = xp_ns
+        n = theta.shape[0]
+        th_out = np.empty(n)
+        w_out = np.empty(n)
+        for i in range(n):
+            th = theta[i]
+            th1, w1, _, _ = rk4(
+                th, theta_dot[i], xp.sin(th), xp.cos(th), alpha[i], R, dt, substeps, xp, sincos_at, False
+            )
+            th_out[i] = th1
+            w_out[i] = w1
+        return th_out, w_out
+
+    return rk4_batch
+
+
+def vector_step_kernel(substeps: int, taylor: bool, fast_trig: bool = True) -> Any:
+    """The compiled vector-env step for ``substeps`` RK4 steps (compiled on first use, then cached)."""
+    if not AVAILABLE:
+        raise RuntimeError("numba is not installed; install the 'fast' extra: pip install lorentz-gym[fast]")
+    key = ("step", int(substeps), bool(taylor), bool(fast_trig))
+    if key not in _KERNELS:
+        _KERNELS[key] = _build_vector_step(int(substeps), bool(taylor), bool(fast_trig))
+    return _KERNELS[key]
+
+
+def rk4_batch_kernel(substeps: int, taylor: bool, fast_trig: bool = True) -> Any:
+    """Compiled RK4 over arrays, ``f(theta, theta_dot, alpha, R, dt) -> (theta, theta_dot)`` (for tests)."""
+    if not AVAILABLE:
+        raise RuntimeError("numba is not installed; install the 'fast' extra: pip install lorentz-gym[fast]")
+    key = ("rk4", int(substeps), bool(taylor), bool(fast_trig))
+    if key not in _KERNELS:
+        _KERNELS[key] = _build_rk4_batch(int(substeps), bool(taylor), bool(fast_trig))
+    return _KERNELS[key]
+
+
+def backend_name(requested: Any) -> str:
+    """Resolve a ``backend`` argument ("auto", "numba" or "numpy") to the one used."""
+    if requested not in ("auto", "numba", "numpy"):
+        raise ValueError(f"backend must be one of 'auto', 'numba', 'numpy', got {requested!r}")
+    if requested == "auto":
+        return "numba" if AVAILABLE else "numpy"
+    if requested == "numba" and not AVAILABLE:
+        raise ValueError("backend='numba' needs numba (pip install lorentz-gym[fast]); use 'numpy' or 'auto'")
+    return requested
