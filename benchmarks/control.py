@@ -137,7 +137,13 @@ def precompute_solutions(
     (s; for solutions already cached, the time recorded when they were solved) and the wall time.
     """
     targets = sorted({round(s.target % (2 * math.pi), 9) for s in scenarios})
-    work = [(_env_kwargs(at, {}, dt), t) for at in action_types for dt in dts for t in targets]
+    # nominal control period first (the headline needs it), then the coarser ones
+    work = [
+        (_env_kwargs(at, {}, dt), t)
+        for dt in sorted(dts, key=lambda d: d != 30.0)
+        for at in action_types
+        for t in targets
+    ]
     t0 = time.perf_counter()
     results: list[tuple[float, float, int]] = []
     it: Any
