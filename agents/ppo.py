@@ -70,6 +70,7 @@ class PPOPolicy:
         self.action_type = "discrete" if isinstance(model.action_space, spaces.Discrete) else "continuous"
         self.observation_space = model.observation_space
         self.action_space = model.action_space
+        self._layers = _actor_layers(model)
 
     def normalize(self, observation: Any) -> np.ndarray:
         """Apply the training-time VecNormalize observation transform (float32)."""
@@ -87,8 +88,11 @@ class PPOPolicy:
     ) -> tuple[np.ndarray, None]:
         """SB3-style prediction: (action, None) for one observation (8,) or a batch (N, 8).
 
-        Continuous actions are in [-1, 1] (shape (1,) or (N, 1)); discrete ones are level
-        indices (shape () or (N,)).
+        Continuous actions are the policy's mean clipped to [-1, 1] (shape (1,) or (N, 1));
+        discrete ones are the most likely level's index (shape () or (N,)). Deterministic
+        predictions run the actor network in float64 numpy (no torch call), with the
+        same action for an observation alone or in any batch; ``deterministic=False``
+        samples through SB3.
         """
         obs = np.asarray(observation)
         if obs.shape[-1:] != self.observation_space.shape:
@@ -96,12 +100,58 @@ class PPOPolicy:
                 f"observation must have shape {self.observation_space.shape} or (N, "
                 f"{self.observation_space.shape[0]}), got {obs.shape}"
             )
-        action, _ = self.model.predict(self.normalize(obs), deterministic=deterministic)
-        return action, None
+        if not deterministic:
+            action, _ = self.model.predict(self.normalize(obs), deterministic=False)
+            return action, None
+        x = self.normalize(obs).astype(np.float64).reshape(-1, obs.shape[-1])
+        out = self._forward(x)
+        if self.action_type == "discrete":
+            action = np.argmax(out, axis=1)
+            return (action[0] if obs.ndim == 1 else action), None
+        low, high = self.action_space.low, self.action_space.high
+        action = np.clip(out, low, high).astype(self.action_space.dtype)
+        return (action[0] if obs.ndim == 1 else action), None
+
+    def _forward(self, x: np.ndarray) -> np.ndarray:
+        # The actor MLP in float64 numpy, row by row in effect: each output is an elementwise
+        # product summed over the input axis, so a row's result does not depend on the batch
+        # it is in (a batch gives bit for bit the actions of predicting each row alone).
+        for kind, weight, bias in self._layers:
+            if kind == "linear":
+                x = (x[:, None, :] * weight[None, :, :]).sum(axis=-1) + bias
+            elif kind == "tanh":
+                x = np.tanh(x)
+            else:  # relu
+                x = np.maximum(x, 0.0)
+        return x
 
     def __call__(self, observation: Any) -> np.ndarray:
         """Deterministic action(s) for ``observation`` (one or a batch)."""
         return self.predict(observation, deterministic=True)[0]
+
+
+def _actor_layers(model: Any) -> list[tuple[str, np.ndarray | None, np.ndarray | None]]:
+    """The deterministic actor of an SB3 ``MlpPolicy`` as (kind, weight, bias) float64 layers."""
+    from torch import nn
+
+    policy = model.policy
+    layers: list[tuple[str, np.ndarray | None, np.ndarray | None]] = []
+    extractor = type(policy.pi_features_extractor).__name__
+    if extractor != "FlattenExtractor":
+        raise ValueError(f"unsupported features extractor {extractor} (expected an MlpPolicy's FlattenExtractor)")
+    modules = list(policy.mlp_extractor.policy_net) + [policy.action_net]
+    for m in modules:
+        if isinstance(m, nn.Linear):
+            w = m.weight.detach().cpu().numpy().astype(np.float64)
+            b = m.bias.detach().cpu().numpy().astype(np.float64)
+            layers.append(("linear", w, b))
+        elif isinstance(m, nn.Tanh):
+            layers.append(("tanh", None, None))
+        elif isinstance(m, nn.ReLU):
+            layers.append(("relu", None, None))
+        else:
+            raise ValueError(f"unsupported layer {type(m).__name__} in the PPO actor")
+    return layers
 
 
 def _read_obs_rms(path: Path) -> tuple[np.ndarray, np.ndarray, float, float]:
