@@ -259,13 +259,15 @@ def _value_iteration(
     th, v = grid.nodes()
     n = th.size
     n_a = alphas.size
-    th1, td1 = rk4_step(th[..., None], v[..., None] * omega0, alphas, config.R, config.dt, config.substeps)
+    # action-major rows (row a * n + node), so the min over actions runs over contiguous blocks
+    th1, td1 = rk4_step(th[None], v[None] * omega0, alphas[:, None, None], config.R, config.dt, config.substeps)
     v1 = td1 / omega0
     tumble = (np.abs(v1) > config.max_rate).reshape(-1)
     idx, w = grid.stencil(th1, v1)
-    rows = np.repeat(np.arange(n * n_a), 4)
+    # exactly 4 entries per row, already in row order: build the CSR arrays directly
     matrix = sp.csr_matrix(
-        (w.reshape(-1).astype(np.float32), (rows, idx.reshape(-1))), shape=(n * n_a, n), dtype=np.float32
+        (w.reshape(-1).astype(np.float32), idx.reshape(-1).astype(np.int32), np.arange(0, 4 * n * n_a + 1, 4)),
+        shape=(n * n_a, n),
     )
     in_target = (distance(th, v * omega0, target, omega0) <= config.success_tolerance).reshape(-1)
     big = float(horizon)
@@ -275,7 +277,7 @@ def _value_iteration(
         it += 1
         q = matrix @ steps
         q[tumble] = big
-        new = np.minimum(q.reshape(n, n_a).min(axis=1) + 1.0, big)
+        new = np.minimum(q.reshape(n_a, n).min(axis=0) + 1.0, big)
         new[in_target] = 0.0
         change = np.abs(new - steps).max()
         steps = new
