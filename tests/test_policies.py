@@ -59,6 +59,17 @@ def test_unknown_name_lists_known():
     assert agents.make_policy is make_policy
 
 
+@pytest.mark.parametrize("name", ["paper-switching", "energy-switching", "optimal"])
+def test_make_policy_accepts_env_kinds(name):
+    single = gym.make("LorentzPendulum-v0", action_type="discrete")
+    vec = gym.make_vec("LorentzPendulum-v0", num_envs=3, action_type="discrete", backend="numpy")
+    for env in (single, single.unwrapped, vec, single.unwrapped.config):
+        policy = make_policy(name, env)
+        assert policy.config == single.unwrapped.config
+    with pytest.raises(ValueError, match="EnvConfig"):
+        make_policy(name, object())
+
+
 def test_policies_read_config_not_plant():
     """Policies use the nominal model: hidden R_scale / alpha_gain / obs_noise do not change their actions."""
     rng = np.random.default_rng(0)
@@ -162,31 +173,26 @@ def test_energy_switching_scenarios(action_type):
 def _success_rate(action_type: str, n: int, seed: int) -> tuple[float, float]:
     """Fraction of n seeded default-distribution episodes captured and held; median capture step.
 
-    The n envs run in lockstep with one batch predict per step (the policy is stateless).
+    Runs the vector env (gym.make_vec) with one batch predict per step.
     """
-    envs = [gym.make("LorentzPendulum-v0", action_type=action_type) for _ in range(n)]
-    policy = make_policy("energy-switching", envs[0])
-    seeds = np.random.default_rng(seed).integers(0, 2**31, n)
-    obs = np.stack([env.reset(seed=int(s))[0] for env, s in zip(envs, seeds, strict=True)])
-    tol = envs[0].unwrapped.config.success_tolerance
+    envs = gym.make_vec("LorentzPendulum-v0", num_envs=n, action_type=action_type, backend="numpy")
+    policy = make_policy("energy-switching", envs)
+    obs, _ = envs.reset(seed=seed)
+    tol = envs.unwrapped.config.success_tolerance
     alive = np.ones(n, bool)
     last_out = np.zeros(n, int)  # last step with d > tol
     for k in range(1, 401):
         actions, _ = policy.predict(obs)
-        for i, env in enumerate(envs):
-            if not alive[i]:
-                continue
-            obs[i], _, terminated, truncated, info = env.step(actions[i])
-            alive[i] = not terminated
-            if info["distance"] > tol:
-                last_out[i] = k
+        obs, _, terminated, _, info = envs.step(actions)
+        last_out = np.where(alive & (info["distance"] > tol), k, last_out)
+        alive &= ~terminated
     success = alive & (last_out < 400)
     return float(success.mean()), float(np.median(last_out[success] + 1))
 
 
 @pytest.mark.parametrize(("action_type", "bar"), [("continuous", 0.95), ("discrete", 0.90)])
 def test_energy_switching_success_rate(action_type, bar):
-    rate, median = _success_rate(action_type, 100, seed=2024)
+    rate, median = _success_rate(action_type, 200, seed=2024)
     assert rate >= bar, (rate, median)
 
 

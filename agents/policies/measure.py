@@ -1,11 +1,14 @@
 """Measure the reference policies: ``python -m agents.policies.measure [--episodes N] [--seed S] [--dp-targets K]``.
 
 Prints JSON: for each action type the energy-switching (and paper-switching)
-success rate over N seeded episodes of the env's default start/target
-distribution (captured and held ``d <= success_tolerance`` from some step to
+success rate over N seeded episodes (vector env, env i seeded S + i) of the
+env's default start/target distribution (captured and held ``d <= success_tolerance`` from some step to
 the end of the 400-step episode, no tumbling), the median capture step
-(first step of the final in-tolerance run), and the DP solve time of K
-targets on the default grid (uncached; wall seconds on this machine).
+(first step of the final in-tolerance run) and first-entry step, the DP
+solve time of K targets on the default grid (uncached; wall seconds on this
+machine), optionally the DP policy's own success (``--optimal-episodes M``,
+one solve per episode), and the bang-bang check of the continuous DP at the
+paper's target 5pi/3 (360 x 240 grid).
 """
 
 from __future__ import annotations
@@ -14,40 +17,45 @@ import argparse
 import json
 import math
 import time
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
 import lorentz_gym  # noqa: F401  (registers the env)
 from agents.policies import make_policy
-from agents.policies.optimal import solve
+from agents.policies.optimal import bang_bang_check, solve
 
 
-def success_rate(name: str, action_type: str, episodes: int, seed: int, steps: int = 400) -> dict[str, float]:
-    """Run ``episodes`` single envs in lockstep (one batch predict per step); success and capture stats."""
-    envs = [gym.make("LorentzPendulum-v0", action_type=action_type) for _ in range(episodes)]
-    policy = make_policy(name, envs[0])
-    seeds = np.random.default_rng(seed).integers(0, 2**31, episodes)
-    obs = np.stack([env.reset(seed=int(s))[0] for env, s in zip(envs, seeds, strict=True)])
-    tol = envs[0].unwrapped.config.success_tolerance
+def success_rate(
+    name: str, action_type: str, episodes: int, seed: int, steps: int = 400, **policy_kwargs: Any
+) -> dict[str, float]:
+    """Run ``episodes`` envs of the vector env (``gym.make_vec``, seeded ``seed + i``) with batch predicts."""
+    envs = gym.make_vec("LorentzPendulum-v0", num_envs=episodes, action_type=action_type)
+    policy = make_policy(name, envs, **policy_kwargs)
+    obs, _ = envs.reset(seed=seed)
+    tol = envs.unwrapped.config.success_tolerance
     alive = np.ones(episodes, bool)
     last_out = np.zeros(episodes, int)
+    first_in = np.zeros(episodes, int)
     state, start = None, np.ones(episodes, bool)
+    t0 = time.perf_counter()
     for k in range(1, steps + 1):
         actions, state = policy.predict(obs, state=state, episode_start=start)
         start[:] = False
-        for i, env in enumerate(envs):
-            if alive[i]:
-                obs[i], _, terminated, _, info = env.step(actions[i])
-                alive[i] = not terminated
-                if info["distance"] > tol:
-                    last_out[i] = k
+        obs, _, terminated, _, info = envs.step(actions)
+        inside = info["distance"] <= tol
+        first_in = np.where(alive & inside & (first_in == 0), k, first_in)
+        last_out = np.where(alive & ~inside, k, last_out)
+        alive &= ~terminated
     ok = alive & (last_out < steps)
     return {
         "episodes": episodes,
         "success_rate": float(ok.mean()),
         "median_capture_step": float(np.median(last_out[ok] + 1)) if ok.any() else math.nan,
+        "median_first_entry_step": float(np.median(first_in[ok])) if ok.any() else math.nan,
         "tumbled": int((~alive).sum()),
+        "wall_seconds": time.perf_counter() - t0,
     }
 
 
@@ -56,8 +64,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--episodes", type=int, default=200)
     parser.add_argument("--seed", type=int, default=20261213)
     parser.add_argument("--dp-targets", type=int, default=2)
+    parser.add_argument(
+        "--optimal-episodes", type=int, default=0, help="also run the DP policy (one solve per episode)"
+    )
     args = parser.parse_args(argv)
     out: dict[str, object] = {"seed": args.seed}
+    cfg_continuous = gym.make("LorentzPendulum-v0").unwrapped.config
     for action_type in ("continuous", "discrete"):
         for name in ("energy-switching", "paper-switching"):
             out[f"{name}/{action_type}"] = success_rate(name, action_type, args.episodes, args.seed)
@@ -68,6 +80,9 @@ def main(argv: list[str] | None = None) -> int:
             sol = solve(cfg, float(target), use_cache=False)
             times.append({"target": float(target), "seconds": time.perf_counter() - t0, "iterations": sol.iterations})
         out[f"dp_solve/{action_type}"] = times
+        if args.optimal_episodes:
+            out[f"optimal/{action_type}"] = success_rate("optimal", action_type, args.optimal_episodes, args.seed)
+    out["bang_bang_check/5pi3"] = bang_bang_check(cfg_continuous, 5 * math.pi / 3)
     print(json.dumps(out, indent=2))
     return 0
 
