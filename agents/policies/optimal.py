@@ -34,8 +34,9 @@ that of a fine set of levels (see the README for the measured numbers).
 
 Policy. At an observed state, one-step lookahead on the value function:
 ``argmin_a I[T](f(s, a))`` with the nominal model; once the state is captured
-(``d <= success_tolerance``) the energy-switching
-:class:`~agents.policies.switching.HoldController` holds it.
+(``d <= success_tolerance``) the energy-switching policy holds it (its
+:class:`~agents.policies.switching.HoldController`, or its pole logic for
+targets near 0 and pi).
 
 Cache. Solutions are saved as ``.npz`` under ``$LORENTZ_GYM_CACHE`` (default
 ``~/.cache/lorentz_gym``), keyed by a SHA-256 hash of everything they depend
@@ -57,7 +58,7 @@ from typing import Any
 import numpy as np
 
 from agents.policies.base import Policy
-from agents.policies.switching import HoldController
+from agents.policies.switching import EnergySwitchingPolicy
 from lorentz_gym.config import EnvConfig
 from lorentz_gym.physics import distance, rk4_step, wrap_angle
 from lorentz_gym.task import equilibrium_alpha
@@ -322,6 +323,11 @@ def bang_bang_check(
 class OptimalPolicy(Policy):
     """Minimum-time DP policy (one-step lookahead on the cached value function), then the feedback hold.
 
+    Once captured (``d <= success_tolerance``) the energy-switching policy acts,
+    which there is its :class:`~agents.policies.switching.HoldController` (and,
+    for targets within 0.25 rad of 0 or pi, its pole logic: settle on the
+    pole or hold on the target's side of it).
+
     Stateless: the per-target solutions are cached in memory (and on disk)
     keyed by the target, so a batch mixing targets solves each target once.
     Targets are rounded to 1e-9 rad for the key.
@@ -332,7 +338,7 @@ class OptimalPolicy(Policy):
     def __init__(self, config: EnvConfig, n_theta: int = 600, n_v: int = 400, horizon: int = 600) -> None:
         super().__init__(config)
         self.n_theta, self.n_v, self.horizon = n_theta, n_v, horizon
-        self.hold = HoldController(config)
+        self.capture = EnergySwitchingPolicy(config)
         self._solutions: dict[float, DPSolution] = {}
 
     def solution(self, target: float) -> DPSolution:
@@ -371,4 +377,4 @@ class OptimalPolicy(Policy):
             out[m] = sol.alphas[np.argmin(q, axis=1)]
         d = np.hypot(wrap_angle(theta - target), theta_dot / self.omega0)
         captured = d <= self.config.success_tolerance
-        return np.where(captured, self.hold(theta, theta_dot, target), out)
+        return np.where(captured, self.capture.alpha(theta, theta_dot, target), out)
