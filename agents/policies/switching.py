@@ -138,14 +138,17 @@ class EnergySwitchingPolicy(Policy):
     ``e = (J* - J*_sep) / R`` (obs index 7 is ``tanh(e)``),
     ``de/dtau = v sin theta (alpha* - alpha)``, and the law::
 
-        alpha = alpha* + K (e - e_ref) v sin theta           (saturated)
+        alpha = alpha* + 10 sat((e - e_ref) / e_band) sat(v sin theta / vs_band)   (saturated)
 
-    drives ``e`` to ``e_ref`` at the rate ``K (v sin theta)^2`` (bang-bang far
-    from it). ``e_ref = 0`` when the state moves toward ``theta*`` within its
-    well (the right branch: at ``e = 0`` it then lies on the stable manifold of
-    ``theta*``); otherwise ``e_ref = +margin`` when rotating (``e > 0``: pass over
-    the mirror saddle, after which the motion heads to ``theta*``) or ``-margin``
-    when oscillating (``e < 0``: turn around before the mirror saddle).
+    (``sat`` clips to [-1, 1]; ``e_band = 0.05``, ``vs_band = 0.02``) drives
+    ``e`` to ``e_ref``, bang-bang far from it. ``e_ref = 0`` when the state moves
+    toward ``theta*`` within its well (the right branch: at ``e = 0`` it then
+    lies on the stable manifold of ``theta*``); otherwise ``e_ref = +margin``
+    when rotating (``e > 0``: pass over the mirror saddle, after which the
+    motion heads to ``theta*``) or ``-margin`` when oscillating (``e < 0``: turn
+    around before the mirror saddle). Braking is capped while falling (see
+    :meth:`energy_law`). Discrete levels: a relay between the two levels
+    bracketing alpha* while the command lies between them, else the nearest level.
 
     Targets near 0 or pi (``|sin theta*| < s_pole``): the Lorentz torque
     ``-R alpha sin theta`` vanishes there. The reference becomes
@@ -153,12 +156,15 @@ class EnergySwitchingPolicy(Policy):
     makes the nearest of 0 / pi a centre (the only minimum of ``V_alpha_c``
     for ``|alpha_c| > 2``), and the same law with ``J_alpha_c`` drives the energy to
     ``J_alpha_c(theta*, 0)``: an oscillation whose turning points are ``theta*``
-    and its mirror. Since ``alpha_c`` is at the bound of the range, energy is
-    removed only while moving toward the centre (switch to the other end of
-    the range) and added only while moving away.
+    and its mirror (bands 1e-4: bang-bang; braking capped at 0.8 of the
+    falling acceleration). Since ``alpha_c`` is at the bound of the range,
+    energy is removed only while moving toward the centre and added only while
+    moving away. Targets within ``0.6 success_tolerance`` of the pole settle on
+    the pole itself (``d -> |theta* - pole|``).
 
-    Capture: within distance ``r_hold`` of ``(theta*, 0)`` the
-    :class:`HoldController` takes over.
+    Capture: within distance ``r_hold`` of ``(theta*, 0)`` (near the poles
+    ``min(r_hold, |theta* - pole| / 2)``: the control gain changes sign across the
+    pole) the :class:`HoldController` takes over. Stateless.
     """
 
     name = "energy-switching"
@@ -201,13 +207,14 @@ class EnergySwitchingPolicy(Policy):
     ) -> np.ndarray:
         """Continuous alpha that drives the energy ``J_alpha_ref`` by ``-excess`` (normalized by R).
 
-        ``alpha = alpha_ref + K excess v sin theta``, with the braking (energy
-        removal, ``excess > 0``) capped so that it never reverses the motion:
-        where ``alpha_ref`` itself accelerates the motion, braking may at most
-        cancel the acceleration (alpha -> -2 cos theta, the alpha that makes theta an
-        equilibrium); where ``alpha_ref`` already decelerates it, no braking.
-        Without the cap, braking at low speed creates a sliding mode ``v ~ 0``
-        in which no energy is removed at all.
+        ``alpha = alpha_ref + 10 sat(excess / e_band) sat(v sin theta / vs_band)``.
+        Braking (energy removal, ``excess > 0``) while ``alpha_ref`` accelerates
+        the motion ("falling") is capped at the fraction ``brake`` of the alpha
+        change that would cancel the acceleration (``alpha -> -2 cos theta``,
+        which makes ``theta`` an equilibrium): stronger braking reverses the
+        motion before the well's bottom, and at low speed creates a sliding
+        mode ``v ~ 0`` that removes no energy at all. While climbing, braking is
+        not capped (it only moves the turning point down to the reference level).
         """
         sin_th = np.sin(theta)
         du = 10.0 * np.clip(excess / e_band, -1.0, 1.0) * np.clip(v * sin_th / vs_band, -1.0, 1.0)
