@@ -15,7 +15,7 @@
 
 LorentzPendulum-v0:
   n_envs: 16
-  n_timesteps: !!float 1e6
+  n_timesteps: !!float 6e5
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': True}"
   n_steps: 512
