@@ -38,6 +38,7 @@ __all__ = [
     "WEIGHTS_FIELDS",
     "backend_name",
     "fast_cos",
+    "fast_log1p",
     "fast_sin",
     "fast_tanh",
     "rk4_batch_kernel",
@@ -161,6 +162,82 @@ def fast_tanh(x: float) -> float:
     return -t if x < 0.0 else t
 
 
+_SQRT2 = 1.4142135623730951
+# 1 / (2n + 1) for log(m) = 2 atanh(s) = 2 (s + s^3/3 + ...), |s| <= 0.1716 (error < 1e-19)
+_L = tuple(1.0 / (2 * j + 1) for j in range(1, 12))
+_L3, _L5, _L7, _L9, _L11, _L13, _L15, _L17, _L19, _L21, _L23 = _L
+
+
+def fast_log1p(x: float) -> float:
+    """log(1 + x) for x > -1, branch-free: exact power-of-two scaling, an atanh series (rel error ~2e-16)."""
+    u = 1.0 + x
+    m = u
+    k = 0.0
+    # bring m into [1, 2) by exact scalings by 2^j (u in [2^-64, 2^1024))
+    big = m >= 1.3407807929942597e154
+    m = m * 7.458340731200207e-155 if big else m
+    k = k + 512.0 if big else k
+    big = m >= 1.157920892373162e77
+    m = m * 8.636168555094445e-78 if big else m
+    k = k + 256.0 if big else k
+    big = m >= 3.402823669209385e38
+    m = m * 2.938735877055719e-39 if big else m
+    k = k + 128.0 if big else k
+    big = m >= 1.8446744073709552e19
+    m = m * 5.421010862427522e-20 if big else m
+    k = k + 64.0 if big else k
+    big = m >= 4294967296.0
+    m = m * 2.3283064365386963e-10 if big else m
+    k = k + 32.0 if big else k
+    big = m >= 65536.0
+    m = m * 1.52587890625e-05 if big else m
+    k = k + 16.0 if big else k
+    big = m >= 256.0
+    m = m * 0.00390625 if big else m
+    k = k + 8.0 if big else k
+    big = m >= 16.0
+    m = m * 0.0625 if big else m
+    k = k + 4.0 if big else k
+    big = m >= 4.0
+    m = m * 0.25 if big else m
+    k = k + 2.0 if big else k
+    big = m >= 2.0
+    m = m * 0.5 if big else m
+    k = k + 1.0 if big else k
+    small = m < 1.0842021724855044e-19
+    m = m * 1.8446744073709552e19 if small else m
+    k = k - 64.0 if small else k
+    small = m < 4.656612873077393e-10
+    m = m * 4294967296.0 if small else m
+    k = k - 32.0 if small else k
+    small = m < 3.0517578125e-05
+    m = m * 65536.0 if small else m
+    k = k - 16.0 if small else k
+    small = m < 0.0078125
+    m = m * 256.0 if small else m
+    k = k - 8.0 if small else k
+    small = m < 0.125
+    m = m * 16.0 if small else m
+    k = k - 4.0 if small else k
+    small = m < 0.5
+    m = m * 4.0 if small else m
+    k = k - 2.0 if small else k
+    small = m < 1.0
+    m = m * 2.0 if small else m
+    k = k - 1.0 if small else k
+    half = m > _SQRT2
+    m = 0.5 * m if half else m
+    k = k + 1.0 if half else k
+    s = (m - 1.0) / (m + 1.0)
+    s2 = s * s
+    q = _L15 + s2 * (_L17 + s2 * (_L19 + s2 * (_L21 + s2 * _L23)))
+    q = _L3 + s2 * (_L5 + s2 * (_L7 + s2 * (_L9 + s2 * (_L11 + s2 * (_L13 + s2 * q)))))
+    log_u = k * _LN2_HI + (k * _LN2_LO + 2.0 * s * (1.0 + s2 * q))
+    # correct for the rounding of 1 + x (Goldberg): log1p(x) = log(u) x / (u - 1)
+    um1 = u - 1.0
+    return x if um1 == 0.0 else log_u * (x / um1)
+
+
 #: The names of the ``xp`` namespace the compiled per-env code gets: SCALAR's
 #: names (plus log1p); a namedtuple of compiled scalar functions (numba passes
 #: it around at no cost).
@@ -189,8 +266,11 @@ def _register() -> None:  # pragma: no cover - needs numba
     # Let LLVM unroll the (short, constant-count) RK4 substep loop, so that the loop over
     # the envs is innermost and gets vectorized (AVX2/AVX-512): 5-8x faster on this kernel.
     llvm.set_option("lorentz_gym", "-unroll-threshold=5000")
+    llvm.set_option("lorentz_gym", "-inline-threshold=5000")
+    llvm.set_option("lorentz_gym", "-runtime-memory-check-threshold=256")
     for fn in (
         _reduce,
+        fast_log1p,
         physics.acceleration_from_sincos,
         physics.sincos_direct,
         physics.sincos_shift,
@@ -222,7 +302,7 @@ def _xp(fast_trig: bool) -> XPNamespace:  # pragma: no cover - needs numba
             else:
                 funcs[name] = jit((lambda f: lambda x: f(x))(fn))
         if fast_trig:
-            funcs.update(sin=jit(fast_sin), cos=jit(fast_cos), tanh=jit(fast_tanh))
+            funcs.update(sin=jit(fast_sin), cos=jit(fast_cos), tanh=jit(fast_tanh), log1p=jit(lambda x: fast_log1p(x)))
         _KERNELS[key] = XPNamespace(**funcs)
     return _KERNELS[key]
 
@@ -247,7 +327,8 @@ def _build_vector_step(substeps: int, taylor: bool, fast_trig: bool) -> Any:  # 
         alpha,
         e_err,
         stepping,
-        noise,
+        noise_theta,
+        noise_rate,
         use_noise,
         true_R,
         R,
@@ -257,7 +338,14 @@ def _build_vector_step(substeps: int, taylor: bool, fast_trig: bool) -> Any:  # 
         alpha_max,
         tol,
         weights,
-        obs,
+        obs0,
+        obs1,
+        obs2,
+        obs3,
+        obs4,
+        obs5,
+        obs6,
+        obs7,
         rew,
         terminated,
         info_theta,
@@ -269,17 +357,21 @@ def _build_vector_step(substeps: int, taylor: bool, fast_trig: bool) -> Any:  # 
         n = theta.shape[0]
         rate_limit = max_rate * omega0
         tumble = weights.tumble
-        # branch-free body (selects), so that LLVM vectorizes the loop over the envs
+        # pass 1: the RK4 for every env, branch-free and call-free, so that LLVM vectorizes it
+        th1 = np.empty(n)
+        w1 = np.empty(n)
         for i in range(n):
             th0 = theta[i]
-            w0 = theta_dot[i]
+            th1[i], w1[i], _, _ = rk4(
+                th0, theta_dot[i], xp.sin(th0), xp.cos(th0), alpha[i], true_R, dt, substeps, xp, sincos_at, False
+            )
+        # pass 2: wrapping, task functions (they call fmod and log1p, which do not vectorize)
+        for i in range(n):
             tg = target[i]
             a = alpha[i]
             st = stepping[i]
-            th1, w1, _, _ = rk4(th0, w0, xp.sin(th0), xp.cos(th0), a, true_R, dt, substeps, xp, sincos_at, False)
-            th1 = th1 % two_pi
-            th = th1 if st else th0
-            w = w1 if st else w0
+            th = th1[i] % two_pi if st else theta[i]
+            w = w1[i] if st else theta_dot[i]
             e_new = target_energy_error(th, w, tg, R, xp)
             d = distance(th, w, tg, omega0, xp)
             term = st and abs(w) > rate_limit
@@ -295,17 +387,17 @@ def _build_vector_step(substeps: int, taylor: bool, fast_trig: bool) -> Any:  # 
             info_energy[i] = energy(th, w, a, true_R, xp)
             y = th % two_pi
             info_theta[i] = 0.0 if y >= two_pi else y
-            tho = th + noise[i, 0] if use_noise else th
-            wo = w + noise[i, 1] * omega0 if use_noise else w
+            tho = th + noise_theta[i] if use_noise else th
+            wo = w + noise_rate[i] * omega0 if use_noise else w
             o = observation_components(tho, wo, tg, R, omega0, max_rate, xp)
-            obs[0, i] = o[0]
-            obs[1, i] = o[1]
-            obs[2, i] = o[2]
-            obs[3, i] = o[3]
-            obs[4, i] = o[4]
-            obs[5, i] = o[5]
-            obs[6, i] = o[6]
-            obs[7, i] = o[7]
+            obs0[i] = o[0]
+            obs1[i] = o[1]
+            obs2[i] = o[2]
+            obs3[i] = o[3]
+            obs4[i] = o[4]
+            obs5[i] = o[5]
+            obs6[i] = o[6]
+            obs7[i] = o[7]
 
     return vector_step
 

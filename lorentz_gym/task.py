@@ -158,7 +158,7 @@ def reward(
     action bound).
     """
     d0 = weights.distance_scale
-    closeness = 1.0 - xp.log1p(xp.minimum(distance_after, math.pi) / d0) / math.log1p(math.pi / d0)
+    closeness = 1.0 - xp.log1p(xp.minimum(distance_after, math.pi) / d0) / xp.log1p(math.pi / d0)
     held = 1.0 * (distance_after <= success_tolerance)
     shaping = xp.tanh(xp.abs(energy_error_before)) - xp.tanh(xp.abs(energy_error_after))
     return (
