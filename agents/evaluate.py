@@ -6,12 +6,13 @@ through the registered env, ``gym.make("LorentzPendulum-v0", **env_kwargs)``, st
 ``reset(seed=seed + i, options=scenario)`` (the seed only matters for observation noise), for the
 env's ``max_episode_steps`` (400 by default) or until it terminates.
 
-Backends, all giving identical episodes (the tests check it):
+Backends, all giving identical episodes, bit for bit (the tests check it):
 
 * ``"single"``: one env, one episode at a time, one observation per ``predict`` call (the reference);
 * ``"batch"`` (default): up to ``batch_size`` single envs stepped in lockstep, one batched
   ``predict`` per step (the env code is the same, the policy call is amortized);
-* ``"vector"``: the native vector env (``gym.make_vec``), one batched ``predict`` per step.
+* ``"vector"``: the native vector env (``gym.make_vec``, its numpy physics backend), one batched
+  ``predict`` per step.
 
 Success (:func:`capture_step`): let ``d_k`` be the distance to the target after step ``k``
 (``k = 0`` is the reset state), ``k = 0..T``. The *capture step* is the smallest ``c`` with
@@ -404,6 +405,7 @@ def run_episodes(
     keep_trajectories: bool | Callable[[Scenario], bool] = False,
     batch_predict: bool | None = None,
     stats: dict[str, Any] | None = None,
+    vector_backend: str = "numpy",
 ) -> list[EpisodeResult]:
     """Roll ``policy`` out on every scenario; the results are in the scenarios' order.
 
@@ -423,6 +425,10 @@ def run_episodes(
             the single-observation actions (:func:`batch_matches_rows` on the first observations), so
             that every backend reproduces the single-env rollouts exactly.
         stats: if given, filled with ``{"batch_predict": bool}`` (what was used).
+        vector_backend: the vector env's physics backend ("vector" backend only). "numpy" (default)
+            reproduces the single env bit for bit; "numba" is faster and agrees to ~1e-15 per step
+            (measured on the standard suite with energy-switching: final distances within 1e-6,
+            identical successes and capture times).
     """
     stats = {} if stats is None else stats
     if backend not in BACKENDS:
@@ -455,7 +461,9 @@ def run_episodes(
             recs = []
             for k in range(0, len(scenarios), n):
                 chunk = scenarios[k : k + n]
-                venv = gym.make_vec(ENV_ID, num_envs=len(chunk), max_episode_steps=horizon, **kwargs)
+                venv = gym.make_vec(
+                    ENV_ID, num_envs=len(chunk), max_episode_steps=horizon, backend=vector_backend, **kwargs
+                )
                 try:
                     recs += _run_vector(policy, chunk, venv, int(seed), bar, horizon, k, batch_predict, stats)
                 finally:

@@ -315,3 +315,22 @@ def test_evaluate_cli(tmp_path, monkeypatch, capsys):
     bad.write_text('{"scenarios": [{"name": "oops", "theta": 1, "theta_dot": NaN, "target": 0}]}')
     with pytest.raises(ValueError, match=r"scenario #0 \('oops'\).*'theta_dot'"):
         main(["evaluate", "--policy", "bang", "--scenarios", str(bad), "--out", str(out)])
+
+
+def test_vector_backend_reproduces_the_single_env():
+    pytest.importorskip("lorentz_gym.vector")
+    scs = SCEN + [Scenario(f"s{i}", 0.7 * i, (-1) ** i * 0.0004 * i, 0.9 * i + 0.2) for i in range(6)]
+    scs.append(Scenario("tumble", math.pi, 0.0079, 1.0))  # terminates early; its env then autoresets
+    for policy, kw in ((BangPolicy(), {"obs_noise": 0.02}), (CountingStatePolicy(), {"R_scale": 1.1})):
+        ref = run_episodes(policy, scs, kw, backend="single", max_episode_steps=150, keep_trajectories=True)
+        got = run_episodes(
+            policy, scs, kw, backend="vector", batch_size=4, max_episode_steps=150, keep_trajectories=True
+        )
+        for a, b in zip(ref, got, strict=True):
+            ja, jb = a.to_json(), b.to_json()
+            # the vector env computes rewards on arrays: equal to the last few bits
+            assert jb.pop("return") == pytest.approx(ja.pop("return"), rel=1e-12, abs=1e-12)
+            assert ja == jb
+            for key in a.trajectory:
+                assert np.array_equal(a.trajectory[key], b.trajectory[key]), key
+    assert any(e.terminated for e in got)
