@@ -23,6 +23,7 @@ is False and the envs use the numpy/pure-Python paths (same results to ~1e-15).
 from __future__ import annotations
 
 import dataclasses
+import importlib.util
 import math
 from collections import namedtuple
 from typing import Any
@@ -46,13 +47,9 @@ __all__ = [
     "weights_tuple",
 ]
 
-try:  # pragma: no cover - exercised when numba is installed
-    import numba
-except ImportError:  # pragma: no cover - exercised when numba is missing
-    numba = None
-
-#: True when numba is importable (the ``fast`` extra).
-AVAILABLE = numba is not None
+#: True when numba is importable (the ``fast`` extra). numba itself is imported
+#: only when a kernel is first compiled.
+AVAILABLE = importlib.util.find_spec("numba") is not None
 
 #: The fields of :class:`~lorentz_gym.task.RewardWeights`, in order.
 WEIGHTS_FIELDS = tuple(f.name for f in dataclasses.fields(task.RewardWeights))
@@ -256,6 +253,12 @@ def weights_tuple(weights: task.RewardWeights) -> Weights:
     return Weights(*(float(getattr(weights, f)) for f in WEIGHTS_FIELDS))
 
 
+def _numba() -> Any:  # pragma: no cover - needs numba
+    import numba
+
+    return numba
+
+
 def _register() -> None:  # pragma: no cover - needs numba
     global _REGISTERED
     if _REGISTERED:
@@ -293,7 +296,7 @@ def _xp(fast_trig: bool) -> XPNamespace:  # pragma: no cover - needs numba
     key = ("xp", fast_trig)
     if key not in _KERNELS:
         _register()
-        jit = numba.njit(inline="always", error_model="numpy")
+        jit = _numba().njit(inline="always", error_model="numpy")
         funcs = {}
         for name in XP_FIELDS:
             fn = getattr(SCALAR, name, None) or getattr(math, name)
@@ -319,7 +322,7 @@ def _build_vector_step(substeps: int, taylor: bool, fast_trig: bool) -> Any:  # 
     energy = physics.energy
     distance = physics.distance
 
-    @numba.njit(nogil=True, error_model="numpy")
+    @_numba().njit(nogil=True, error_model="numpy")
     def vector_step(
         theta,
         theta_dot,
@@ -407,7 +410,7 @@ def _build_rk4_batch(substeps: int, taylor: bool, fast_trig: bool) -> Any:  # pr
     sincos_at = physics.sincos_shift if taylor else physics.sincos_direct
     rk4 = physics.rk4_step_sincos
 
-    @numba.njit(nogil=True, error_model="numpy")
+    @_numba().njit(nogil=True, error_model="numpy")
     def rk4_batch(theta, theta_dot, alpha, R, dt):
         xp = xp_ns
         n = theta.shape[0]
