@@ -94,7 +94,7 @@ def test_eval_callback_reads_is_success():
 
 
 def test_vec_env_methods():
-    env = lorentz_gym.make_sb3_vec_env(3, seed=4)
+    env = lorentz_gym.make_sb3_vec_env(3, seed=4, backend="numpy")
     obs = env.reset()
     assert obs.shape == (3, 8)
     assert env.get_attr("render_mode") == [None, None, None]
