@@ -166,23 +166,36 @@ def _parse_override(text: str) -> tuple[str, Any]:
 
 
 # -- environments --------------------------------------------------------------------------------
-def make_train_vec_env(n_envs: int, seed: int, env_kwargs: dict[str, Any]) -> tuple[Any, str]:
-    """The training VecEnv: lorentz_gym's native SB3 adapter when present, else DummyVecEnv + Monitor.
+VEC_ENV_KINDS = ("auto", "native", "native-numpy", "dummy")
 
-    Returns (vec_env, description). Env i's first reset is seeded with ``seed + i``.
+
+def make_train_vec_env(n_envs: int, seed: int, env_kwargs: dict[str, Any], kind: str = "auto") -> tuple[Any, str]:
+    """The training VecEnv and its description; env i's first reset is seeded with ``seed + i``.
+
+    ``kind``: "native" is lorentz_gym's batched SB3 adapter (:func:`lorentz_gym.make_sb3_vec_env`,
+    wrapped in VecMonitor; numba backend when installed, compiled once per process, which takes
+    about a minute), "native-numpy" the same adapter on its numpy backend (no compilation),
+    "dummy" SB3's ``make_vec_env`` (DummyVecEnv over ``gym.make`` with Monitor), "auto" the
+    native one when ``lorentz_gym.sb3`` is available, else dummy.
+    Both simulate the same env; they draw episodes from different RNG streams.
     """
-    try:
-        import lorentz_gym.sb3  # noqa: F401
-    except ModuleNotFoundError as exc:
-        if exc.name not in ("lorentz_gym.sb3", "lorentz_gym.vector"):
-            raise
-    else:
+    if kind not in VEC_ENV_KINDS:
+        raise ValueError(f"vec env kind must be one of {VEC_ENV_KINDS}, got {kind!r}")
+    native = kind in ("native", "native-numpy")
+    if kind == "auto":
+        import importlib.util
+
+        native = importlib.util.find_spec("lorentz_gym.sb3") is not None
+    if native:
         from stable_baselines3.common.vec_env import VecMonitor
 
-        venv = lorentz_gym.make_sb3_vec_env(n_envs, seed=seed, **env_kwargs)
+        from lorentz_gym import make_sb3_vec_env
+
+        extra = {"backend": "numpy"} if kind == "native-numpy" else {}
+        venv = make_sb3_vec_env(n_envs, seed=seed, **env_kwargs, **extra)
         if not _has_monitor(venv):
             venv = VecMonitor(venv)
-        return venv, "lorentz_gym.make_sb3_vec_env"
+        return venv, "lorentz_gym.make_sb3_vec_env" + (" (numpy backend)" if extra else "")
     from stable_baselines3.common.env_util import make_vec_env
 
     venv = make_vec_env(ENV_ID, n_envs=n_envs, seed=seed, env_kwargs={"disable_env_checker": True, **env_kwargs})
@@ -430,12 +443,14 @@ def train(
     progress_bar: bool = True,
     command: str | None = None,
     verbose: bool = True,
+    vec_env: str = "auto",
 ) -> dict[str, Any]:
     """Train PPO for ``action_type`` and write the model, statistics and manifest; returns the manifest.
 
     ``timesteps`` / ``n_envs`` default to the YAML's ``n_timesteps`` / ``n_envs``;
     ``overrides`` are ``KEY=VALUE`` strings (YAML values) applied to the YAML entry;
-    ``env_kwargs`` go to ``gym.make`` on top of ``action_type`` (e.g. ``reward_weights``).
+    ``env_kwargs`` go to ``gym.make`` on top of ``action_type`` (e.g. ``reward_weights``);
+    ``vec_env`` picks the training VecEnv (:func:`make_train_vec_env`).
     """
     if action_type not in ENV_IDS:
         raise ValueError(f"action_type must be one of {sorted(ENV_IDS)}, got {action_type!r}")
@@ -474,7 +489,7 @@ def train(
         shutil.rmtree(logs / "best", ignore_errors=True)
     logs.mkdir(parents=True, exist_ok=True)
 
-    venv, venv_kind = make_train_vec_env(n_envs, seed, kwargs)
+    venv, venv_kind = make_train_vec_env(n_envs, seed, kwargs, vec_env)
     venv.seed(seed)
     venv.action_space.seed(seed)
     vec_normalize = None
@@ -593,6 +608,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--env-kwargs", default=None, help='JSON dict of extra env kwargs, e.g. \'{"reward_weights": {"hold": 2}}\''
     )
+    p.add_argument(
+        "--vec-env",
+        choices=VEC_ENV_KINDS,
+        default="auto",
+        help="training VecEnv: lorentz_gym's batched adapter (native: numba if installed; native-numpy), "
+        "SB3's DummyVecEnv (dummy), or auto (native if available; default)",
+    )
     p.add_argument("--no-progress-bar", action="store_true", help="no progress bar")
 
 
@@ -616,6 +638,7 @@ def run(args: argparse.Namespace, command: str | None = None) -> int:
         env_kwargs=env_kwargs,
         progress_bar=not args.no_progress_bar,
         command=command,
+        vec_env=args.vec_env,
     )
     return 0
 

@@ -30,7 +30,7 @@ SMOKE_ARGS = [
     "--n-envs",
     "2",
     "--eval-freq",
-    "1024",
+    "2048",
     "--eval-episodes",
     "2",
     "--final-episodes",
@@ -69,7 +69,7 @@ def _check_run(out: Path, action_type: str, command_prefix: str) -> dict:
 def test_smoke_training_module_cli(tmp_path):
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "agents.train", "--action-type", "discrete", "--seed", "3", "--out", str(out)]
-    cmd += ["--log-dir", str(tmp_path / "logs"), *SMOKE_ARGS]
+    cmd += ["--log-dir", str(tmp_path / "logs"), "--vec-env", "dummy", *SMOKE_ARGS]
     proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert "[eval]" in proc.stdout
@@ -82,8 +82,11 @@ def test_smoke_training_lorentz_gym_verb(tmp_path):
     out = tmp_path / "out"
     argv = ["train", "--action-type", "continuous", "--seed", "3", "--out", str(out)]
     argv += ["--log-dir", str(tmp_path / "logs"), *SMOKE_ARGS]
+    pytest.importorskip("lorentz_gym.sb3")
+    argv += ["--vec-env", "native-numpy"]  # the batched adapter (its numpy backend: no compile time)
     assert main(argv) == 0
-    _check_run(out, "continuous", "lorentz-gym ")
+    manifest = _check_run(out, "continuous", "lorentz-gym ")
+    assert manifest["vec_env"].startswith("lorentz_gym.make_sb3_vec_env")
 
 
 def test_hyperparams_zoo_format():
