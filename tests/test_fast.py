@@ -1,0 +1,139 @@
+"""The fast paths against the reference: Taylor stage trigonometry, polynomial sin/cos/tanh/log1p, numba kernels."""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from lorentz_gym import fast
+from lorentz_gym.physics import (
+    TAYLOR_MAX_OFFSET,
+    SatelliteParams,
+    rk4_step,
+    rk4_step_sincos,
+    sincos_direct,
+    sincos_shift,
+)
+from lorentz_gym.vector import INFO_KEYS
+
+P = SatelliteParams()
+W0 = P.omega0
+needs_numba = pytest.mark.skipif(not fast.AVAILABLE, reason="numba not installed (the 'fast' extra)")
+
+
+def _states(seed: int, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    return rng.uniform(0, 2 * math.pi, n), rng.uniform(-6, 6, n) * W0, rng.uniform(-3, 3, n)
+
+
+def test_sincos_shift_matches_direct_over_its_range():
+    rng = np.random.default_rng(0)
+    theta = rng.uniform(-10, 10, 20000)
+    d = rng.uniform(-TAYLOR_MAX_OFFSET, TAYLOR_MAX_OFFSET, theta.size)
+    s, c = np.sin(theta), np.cos(theta)
+    s1, c1 = sincos_shift(theta, d, s, c)
+    s2, c2 = sincos_direct(theta, d, s, c)
+    # the direct path rounds theta + d (half an ulp of 10 is 9e-16); the shift does not
+    assert np.abs(s1 - s2).max() < 1.5e-15 and np.abs(c1 - c2).max() < 1.5e-15
+
+
+@pytest.mark.parametrize("substeps", [1, 3, 4])
+def test_taylor_rk4_equals_reference_over_100_steps(substeps):
+    theta, w, alpha = _states(1, 500)
+    t1, w1 = theta.copy(), w.copy()
+    t2, w2, s, c = theta.copy(), w.copy(), np.sin(theta), np.cos(theta)
+    for _ in range(100):
+        t1, w1 = rk4_step(t1, w1, alpha, P.R, 30.0, substeps)
+        t2, w2, s, c = rk4_step_sincos(t2, w2, s, c, alpha, P.R, 30.0, substeps, np, sincos_shift, True)
+    assert np.abs(t1 - t2).max() <= 1e-12
+    assert np.abs(w1 - w2).max() <= 1e-12 * W0
+    assert np.abs(s - np.sin(t2)).max() < 1e-13  # the carried sin/cos stay on the angle
+
+
+def test_polynomial_elementary_functions_against_math():
+    rng = np.random.default_rng(2)
+    xs = np.concatenate([rng.uniform(-8, 8, 3000), rng.uniform(-1e5, 1e5, 300), [0.0, -0.0, math.pi / 4, math.pi]])
+    assert max(abs(fast.fast_sin(x) - math.sin(x)) for x in xs) <= 3e-16
+    assert max(abs(fast.fast_cos(x) - math.cos(x)) for x in xs) <= 3e-16
+    ts = np.concatenate([rng.uniform(-4, 4, 3000), rng.uniform(-50, 50, 300), [0.0, 1e-300, 19.9, 20.1, -1e300]])
+    assert max(abs(fast.fast_tanh(x) - math.tanh(x)) for x in ts) <= 5e-16
+    ls = np.concatenate([rng.uniform(0, 70, 3000), rng.uniform(-0.999, 1, 300), 10 ** rng.uniform(-300, 300, 300)])
+    assert max(abs(fast.fast_log1p(x) - math.log1p(x)) / max(abs(math.log1p(x)), 1e-300) for x in ls) <= 1e-15
+
+
+def test_backend_names(monkeypatch):
+    assert fast.backend_name("numpy") == "numpy"
+    with pytest.raises(ValueError, match="backend"):
+        fast.backend_name("torch")
+    monkeypatch.setattr(fast, "AVAILABLE", False)
+    assert fast.backend_name("auto") == "numpy"
+    with pytest.raises(ValueError, match="numba"):
+        fast.backend_name("numba")
+    with pytest.raises(RuntimeError, match="numba"):
+        fast.vector_step_kernel(4, True)
+    venv = gym.make_vec("LorentzPendulum-v0", num_envs=2)  # clean fallback without numba
+    assert venv.backend == "numpy"
+    venv.reset(seed=0)
+    venv.step(venv.action_space.sample())
+
+
+@needs_numba
+@pytest.mark.parametrize("taylor", [True, False])
+def test_numba_rk4_equals_reference_over_100_steps(taylor):
+    theta, w, alpha = _states(3, 300)
+    kernel = fast.rk4_batch_kernel(4, taylor)
+    t1, w1, t2, w2 = theta, w, theta, w
+    for _ in range(100):
+        t1, w1 = rk4_step(t1, w1, alpha, P.R, 30.0, 4)
+        t2, w2 = kernel(t2, w2, alpha, P.R, 30.0)
+    assert np.abs(t1 - t2).max() <= 1e-12
+    assert np.abs(w1 - w2).max() <= 1e-12 * W0
+
+
+@needs_numba
+@pytest.mark.parametrize("action_type", ["continuous", "discrete"])
+def test_numba_vector_env_equals_numpy_vector_env(action_type):
+    n = 64
+    kw = {"num_envs": n, "max_episode_steps": 40, "action_type": action_type}
+    a = gym.make_vec("LorentzPendulum-v0", backend="numba", **kw)
+    b = gym.make_vec("LorentzPendulum-v0", backend="numpy", **kw)
+    rng = np.random.default_rng(4)
+    opts = {"theta": rng.uniform(0, 7, n), "theta_dot": rng.uniform(-6.5, 6.5, n) * W0}
+    oa, _ = a.reset(seed=5, options=opts)
+    ob, _ = b.reset(seed=5, options=opts)
+    np.testing.assert_array_equal(oa, ob)
+    a.action_space.seed(6)
+    ends = 0
+    for _ in range(110):
+        act = a.action_space.sample()
+        oa, ra, ta, tra, ia = a.step(act)
+        ob, rb, tb, trb, ib = b.step(act)
+        np.testing.assert_allclose(oa, ob, rtol=2.0**-23, atol=1e-12)
+        np.testing.assert_allclose(ra, rb, rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(ta, tb)
+        np.testing.assert_array_equal(tra, trb)
+        ends += int(ta.sum() + tra.sum())
+        for key in INFO_KEYS:
+            scale = {"theta_dot": W0, "energy": P.R, "q_over_m": 1e-5}.get(key, 1.0)
+            np.testing.assert_allclose(ia[key], ib[key], rtol=0, atol=1e-12 * scale, err_msg=key)
+    assert ends > 0
+    np.testing.assert_allclose(a.unwrapped.theta, b.unwrapped.theta, rtol=0, atol=1e-12)
+
+
+@needs_numba
+def test_numba_falls_back_for_huge_angles():
+    kw = {"num_envs": 3, "max_episode_steps": 10}
+    a = gym.make_vec("LorentzPendulum-v0", backend="numba", **kw)
+    b = gym.make_vec("LorentzPendulum-v0", backend="numpy", **kw)
+    opts = {"theta": np.array([1.0, 2.5e6, -3.0e7]), "target": np.array([0.0, 1.0, 4.0e6])}
+    a.reset(seed=0, options=opts)
+    b.reset(seed=0, options=opts)
+    act = np.zeros((3, 1))
+    for _ in range(3):
+        oa, ra, *_ = a.step(act)
+        ob, rb, *_ = b.step(act)
+        np.testing.assert_array_equal(oa, ob)
+        np.testing.assert_allclose(ra, rb, rtol=0, atol=1e-12)
