@@ -489,6 +489,7 @@ def train(
         shutil.rmtree(logs / "best", ignore_errors=True)
     logs.mkdir(parents=True, exist_ok=True)
 
+    git_state = _git_state()  # of the code that trains
     venv, venv_kind = make_train_vec_env(n_envs, seed, kwargs, vec_env)
     venv.seed(seed)
     venv.action_space.seed(seed)
@@ -566,7 +567,7 @@ def train(
             **_summary(final),
         },
         "versions": _versions(),
-        "git": _git_state(),
+        "git": git_state,
         "machine": {"platform": platform.platform(), "cpu_count": os.cpu_count(), "torch_threads": 1},
         "files": {
             name: {"path": p.name, "bytes": p.stat().st_size, "sha256": _sha256(p)}
