@@ -45,6 +45,7 @@ __all__ = [
     "episode_from_trajectory",
     "evaluate",
     "make_policy",
+    "observed_target",
     "results_document",
     "run_episodes",
     "summarize",
@@ -490,6 +491,20 @@ def make_policy(name: str, env: Any) -> Any:
 
 
 # -- the yardstick --------------------------------------------------------------------------------
+def observed_target(target: float, env_kwargs: Mapping[str, Any] | None = None) -> float:
+    """The target (rad, in [0, 2 pi)) as a policy decodes it from the env's float32 observation.
+
+    Observations carry cos and sin of the target in float32, so a policy sees the scenario's target to
+    ~1e-7 rad; the optimal policy solves its dynamic program for this value.
+    """
+    from lorentz_gym.config import EnvConfig
+    from lorentz_gym.task import decode_observation, observation_components
+
+    cfg = EnvConfig.from_kwargs(**dict(env_kwargs or {}))
+    obs = np.asarray(observation_components(0.0, 0.0, float(target), cfg.R, cfg.omega0, cfg.max_rate), np.float32)
+    return float(decode_observation(obs, cfg.omega0)[2])
+
+
 def compute_optimal_times(
     scenarios: Sequence[Scenario],
     env_kwargs: Mapping[str, Any] | None = None,
@@ -498,14 +513,17 @@ def compute_optimal_times(
 ) -> list[float | None]:
     """The optimal policy's minimum time to target (s) from each scenario's start, None when infeasible.
 
-    Uses ``optimal_policy.min_time(theta, theta_dot, target)`` (built with
-    ``make_policy("optimal", env)`` for the env of ``env_kwargs`` when not given). Calls are grouped by
-    target, so each target's dynamic-programming solution is computed (or loaded) once.
+    ``optimal_policy.min_time(theta, theta_dot, target)`` (built with ``make_policy("optimal", env)``
+    for the env of ``env_kwargs`` when not given), with the start state exact and the target as the
+    policy sees it in the observation (:func:`observed_target`, within ~1e-7 rad of the scenario's):
+    the value function of the very problem the optimal policy solves and acts on in these episodes,
+    so each target's dynamic program is solved once for both. Calls are grouped by target.
     """
     if optimal_policy is None:
         env = _make_env(dict(env_kwargs or {}), None)
         optimal_policy = make_policy("optimal", env)
-    order = sorted(range(len(scenarios)), key=lambda i: (scenarios[i].target % (2 * math.pi), i))
+    seen = {s.target: observed_target(s.target, env_kwargs) for s in scenarios}
+    order = sorted(range(len(scenarios)), key=lambda i: (seen[scenarios[i].target], i))
     out: list[float | None] = [None] * len(scenarios)
     it: Any = order
     if progress:
@@ -514,7 +532,7 @@ def compute_optimal_times(
         it = tqdm(order, desc="optimal times", unit="scenario", file=sys.stderr, leave=False)
     for i in it:
         s = scenarios[i]
-        t = optimal_policy.min_time(s.theta, s.theta_dot, s.target)
+        t = optimal_policy.min_time(s.theta, s.theta_dot, seen[s.target])
         out[i] = None if t is None or not math.isfinite(float(t)) else float(t)
     return out
 

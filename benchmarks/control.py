@@ -42,7 +42,13 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:  # `python benchmarks/control.py` from anywhere
     sys.path.insert(0, str(ROOT))
 
-from agents.evaluate import EpisodeResult, compute_optimal_times, evaluate, make_policy  # noqa: E402
+from agents.evaluate import (  # noqa: E402
+    EpisodeResult,
+    compute_optimal_times,
+    evaluate,
+    make_policy,
+    observed_target,
+)
 from agents.scenarios import PAPER_SCENARIO, Scenario, load_scenarios  # noqa: E402
 
 POLICIES = ("paper-switching", "energy-switching", "optimal", "ppo")
@@ -136,7 +142,8 @@ def precompute_solutions(
     optimal times then load them. Returns the number of solves and the sum of their recorded solve times
     (s; for solutions already cached, the time recorded when they were solved) and the wall time.
     """
-    targets = sorted({round(s.target % (2 * math.pi), 9) for s in scenarios})
+    # the targets as the policy decodes them from the float32 observation (what the optimal policy solves for)
+    targets = sorted({observed_target(s.target) for s in scenarios})
     # nominal control period first (the headline needs it), then the coarser ones
     work = [
         (_env_kwargs(at, {}, dt), t)
