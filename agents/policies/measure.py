@@ -59,6 +59,42 @@ def success_rate(
     }
 
 
+def paper_scenario(action_type: str) -> dict[str, float | None]:
+    """The paper's start (pi, 0.0015 rad/s) and target 5pi/3: each switching policy's closest approach and capture."""
+    env = gym.make("LorentzPendulum-v0", action_type=action_type)
+    out: dict[str, float | None] = {}
+    for name in ("paper-switching", "energy-switching"):
+        policy = make_policy(name, env)
+        obs, _ = env.reset(options={"theta": math.pi, "theta_dot": 0.0015, "target": 5 * math.pi / 3})
+        state, dist = None, []
+        for _ in range(400):
+            action, state = policy.predict(obs, state=state)
+            obs, _, terminated, truncated, info = env.step(action)
+            dist.append(info["distance"])
+            if terminated or truncated:
+                break
+        d = np.array(dist)
+        out[f"{name}/min_distance"] = float(d.min())
+        held = len(d) == 400 and d[-1] <= 0.05
+        out[f"{name}/capture_step"] = float(np.nonzero(d > 0.05)[0][-1] + 2) if held else None
+    opt = make_policy("optimal", env)
+    out["optimal/min_time_periods"] = opt.min_time(math.pi, 0.0015, 5 * math.pi / 3) / env.unwrapped.config.dt
+    return out
+
+
+def grid_study(n_states: int = 2000, seed: int = 0) -> dict[str, Any]:
+    """Continuous DP at 5pi/3 on 360x240 and 600x400 versus 900x600: value differences (periods), |v| <= 2."""
+    cfg = gym.make("LorentzPendulum-v0").unwrapped.config
+    rng = np.random.default_rng(seed)
+    th, v = rng.uniform(0, 2 * math.pi, n_states), rng.uniform(-2, 2, n_states)
+    ref = solve(cfg, 5 * math.pi / 3, 900, 600).interpolate(th, v)
+    out: dict[str, Any] = {}
+    for n_theta, n_v in ((360, 240), (600, 400)):
+        diff = solve(cfg, 5 * math.pi / 3, n_theta, n_v).interpolate(th, v) - ref
+        out[f"{n_theta}x{n_v}"] = {"mean": float(diff.mean()), "p95_abs": float(np.quantile(np.abs(diff), 0.95))}
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=200)
@@ -67,8 +103,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--optimal-episodes", type=int, default=0, help="also run the DP policy (one solve per episode)"
     )
+    parser.add_argument("--grid-study", action="store_true", help="also compare DP grids (900x600 reference)")
     args = parser.parse_args(argv)
     out: dict[str, object] = {"seed": args.seed}
+    for action_type in ("continuous", "discrete"):
+        out[f"paper_scenario/{action_type}"] = paper_scenario(action_type)
+    if args.grid_study:
+        out["grid_study/5pi3"] = grid_study()
     cfg_continuous = gym.make("LorentzPendulum-v0").unwrapped.config
     for action_type in ("continuous", "discrete"):
         for name in ("energy-switching", "paper-switching"):
