@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from lorentz_gym.config import EnvConfig
-from lorentz_gym.physics import rk4_step, wrap_angle
+from lorentz_gym.physics import rk4_step
 from lorentz_gym.task import OBS_DIM, decode_observation
 
 __all__ = ["Policy", "config_of"]
@@ -172,8 +172,3 @@ class Policy:
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(action_type={self.config.action_type!r})"
-
-
-def angle_error(theta: np.ndarray, target: np.ndarray) -> np.ndarray:
-    """theta - target wrapped to [-pi, pi), rad."""
-    return wrap_angle(theta - target)
