@@ -202,11 +202,14 @@ def run_benchmark(
         raise ValueError(f"unknown variants {unknown}; allowed: {list(var)}")
     if "nominal" not in variants:
         raise ValueError("variants must include 'nominal'")
+    for key in variants:  # one policy object per dt is valid only for kwargs the policies do not see
+        assert set(var[key][2]) <= {"dt", *HIDDEN}, key
     runs: dict[str, dict[str, dict[str, Any]]] = {}
     episodes: dict[tuple[str, str, str], list[EpisodeResult]] = {}
     docs: dict[tuple[str, str], dict[str, Any]] = {}
     unavailable: dict[str, str] = {}
     timings: dict[str, float] = {}
+    built: dict[tuple[str, str], Any] = {}
     for at in action_types:
         for dt in sorted({var[v][3] for v in variants}):
             kw = _env_kwargs(at, {}, dt)
@@ -220,22 +223,28 @@ def run_benchmark(
             timings[f"optimal_times/{at}/dt{dt:g}"] = time.perf_counter() - t0
             _log(f"optimal times {at} dt={dt:g} s: {timings[f'optimal_times/{at}/dt{dt:g}']:.1f} s")
             for name in policies:
+                # a policy knows the nominal configuration only (action type, dt, parameters), so one
+                # object, built from the nominal env, serves every variant with this dt; the variants'
+                # hidden kwargs (obs_noise, R_scale, alpha_gain) act on the plant alone
+                t1 = time.perf_counter()
+                try:
+                    policy: Any = (
+                        opt if name == "optimal" and opt is not None else make_policy(name, _make_env(kw, _steps(dt)))
+                    )
+                except Exception as exc:  # noqa: BLE001 - e.g. PPO agents not shipped yet
+                    unavailable[f"{name}/{at}"] = f"{type(exc).__name__}: {exc}"
+                    _log(f"skipping {name} ({at}, dt={dt:g}): {exc!r}")
+                    continue
+                if dt == 30.0:
+                    built[(name, at)] = policy
+                build_s = time.perf_counter() - t1
                 for key in variants:
                     _, label, extra, vdt = var[key]
                     if vdt != dt:
                         continue
                     kwargs = _env_kwargs(at, extra, dt)
-                    t1 = time.perf_counter()
-                    try:
-                        # the optimal policy knows only the nominal plant and dt: reuse the solved one
-                        if name == "optimal" and opt is not None and set(extra) <= {"dt", *HIDDEN}:
-                            policy: Any = opt
-                        else:
-                            policy = make_policy(name, _make_env(kwargs, _steps(dt)))
-                    except Exception as exc:  # noqa: BLE001 - e.g. PPO agents not shipped yet
-                        unavailable[f"{name}/{at}"] = f"{type(exc).__name__}: {exc}"
-                        _log(f"skipping {name} ({at}, {key}): {exc!r}")
-                        continue
+                    t1 = time.perf_counter() - build_s
+                    build_s = 0.0
                     doc, eps = evaluate(
                         policy,
                         scenarios,
@@ -262,6 +271,7 @@ def run_benchmark(
         "docs": docs,
         "unavailable": unavailable,
         "timings": timings,
+        "policies": built,
         "variants": list(variants),
     }
 
@@ -523,7 +533,7 @@ def plot_policy_maps(
             ax = axes[i][j]
             env = _make_env({"action_type": at}, 400)
             try:
-                pol = make_policy(name, env)
+                pol = result.get("policies", {}).get((name, at)) or make_policy(name, env)
                 A = policy_map(pol, env.unwrapped.config, target, th, rate)
                 im = ax.pcolormesh(th / math.pi, rate, A, cmap="coolwarm", vmin=-3, vmax=3, shading="auto")
             except Exception as exc:  # noqa: BLE001
@@ -756,7 +766,10 @@ def run(args: argparse.Namespace, argv: Sequence[str]) -> int:
         figures["paths on the paper's scenario"] = plot_paths(result, out_dir / "control-paths.png")
         figures["alpha(t) on the paper's scenario"] = plot_alpha(result, out_dir / "control-alpha.png")
         figures["capture time / optimal"] = plot_ratios(result, out_dir / "control-ratios.png")
-        figures["policy maps for the target 5pi/3"] = plot_policy_maps(result, out_dir / "control-policy-maps.png")
+        res = (121, 61) if args.quick else (241, 121)  # paper-switching plans per state: ~3 ms per grid point
+        figures["policy maps for the target 5pi/3"] = plot_policy_maps(
+            result, out_dir / "control-policy-maps.png", n_theta=res[0], n_rate=res[1]
+        )
         result["timings"]["figures"] = time.perf_counter() - t1
     md = write_outputs(result, scenarios, scenario_file, out_dir, argv, time.perf_counter() - t0, figures)
     print(headline_table(result))
