@@ -334,3 +334,15 @@ def test_vector_backend_reproduces_the_single_env():
             for key in a.trajectory:
                 assert np.array_equal(a.trajectory[key], b.trajectory[key]), key
     assert any(e.terminated for e in got)
+
+
+def test_observed_target_is_what_a_policy_decodes():
+    from agents.evaluate import observed_target
+    from lorentz_gym.task import decode_observation
+
+    env = gym.make("LorentzPendulum-v0", obs_noise=0.05)
+    for target in (5 * math.pi / 3, 0.0, 0.05, math.pi, 2 * math.pi - 0.05, 1.234):
+        obs, _ = env.reset(seed=1, options={"theta": 2.0, "theta_dot": 0.001, "target": target})
+        seen = float(decode_observation(obs, env.unwrapped.config.omega0)[2])
+        assert observed_target(target) == seen
+        assert abs(math.remainder(seen - target, 2 * math.pi)) < 1e-6
