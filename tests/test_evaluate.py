@@ -346,3 +346,43 @@ def test_observed_target_is_what_a_policy_decodes():
         seen = float(decode_observation(obs, env.unwrapped.config.omega0)[2])
         assert observed_target(target) == seen
         assert abs(math.remainder(seen - target, 2 * math.pi)) < 1e-6
+
+
+@pytest.mark.parametrize(("name", "action_type"), [("energy-switching", "continuous"), ("paper-switching", "discrete")])
+def test_analytic_policy_on_a_scenario_file_exact_and_independent(tmp_path, name, action_type):
+    from agents import make_policy
+
+    scs = [
+        Scenario("paper", math.pi, 0.0015, 5 * math.pi / 3),
+        Scenario("b", 1.0, -0.001, 2.0),
+        Scenario("c", 4.0, 0.0005, 0.3),
+    ]
+    f = save_scenarios(tmp_path / "three.json", scs)
+    kw = {"action_type": action_type}
+    doc1, _ = evaluate(name, load_scenarios(f), kw, optimal=False)
+    doc2, _ = evaluate(name, load_scenarios(f), kw, optimal=False, backend="single")
+    assert doc1["episodes"] == doc2["episodes"]
+    # an independent measurement: a plain loop over gym.make with SB3-style predict, and its own capture rule
+    env = gym.make("LorentzPendulum-v0", **kw)
+    policy = make_policy(name, env)
+    for s, ep in zip(scs, doc1["episodes"], strict=True):
+        obs, info = env.reset(options=s.reset_options())
+        state, start, ds, alphas, ret = None, True, [info["distance"]], [], 0.0
+        while True:
+            action, state = policy.predict(obs, state=state, episode_start=np.array([start]), deterministic=True)
+            start = False
+            obs, r, term, trunc, info = env.step(action)
+            ds.append(info["distance"])
+            alphas.append(info["alpha"])
+            ret += r
+            if term or trunc:
+                break
+        inside_from = len(ds)
+        while inside_from > 0 and ds[inside_from - 1] <= 0.05:
+            inside_from -= 1
+        captured = inside_from < len(ds)
+        assert ep["success"] == (captured and not term)
+        assert ep["capture_time_s"] == (30.0 * inside_from if captured else None)
+        assert ep["final_distance"] == ds[-1] and ep["return"] == pytest.approx(ret, rel=1e-12)
+        assert ep["switches"] == sum(a != b for a, b in zip(alphas[1:], alphas[:-1], strict=True))
+        assert ep["mean_abs_alpha"] == pytest.approx(np.mean(np.abs(alphas)), rel=1e-12)
