@@ -348,6 +348,46 @@ def group_table(result: Mapping[str, Any], scenarios: Sequence[Scenario]) -> str
     return "\n".join(rows)
 
 
+def findings(result: Mapping[str, Any]) -> list[str]:
+    """Plain-language statements computed from the results (no hand-written numbers)."""
+    labels = {v[0]: v[1] for v in VARIANTS}
+    out = []
+    by_at: dict[str, list[tuple[str, dict[str, Any]]]] = {}
+    for key, by_var in result["runs"].items():
+        name, at = key.split("/")
+        by_at.setdefault(at, []).append((name, by_var))
+    for at, rows in by_at.items():
+        nom = [(n, v["nominal"]) for n, v in rows]
+        best = max(nom, key=lambda r: r[1]["success_rate"])
+        out.append(
+            f"{at}: highest success rate {best[1]['success_rate']:.0%} ({best[0]}); "
+            + ", ".join(f"{n} {s['success_rate']:.0%}" for n, s in nom if n != best[0])
+            + "."
+        )
+        timed = [(n, s) for n, s in nom if s["median_capture_over_optimal"] is not None]
+        if timed:
+            parts = [
+                f"{n} {s['median_capture_over_optimal']:.2f}x (p90 {s['p90_capture_over_optimal']:.2f}x)"
+                for n, s in sorted(timed, key=lambda r: r[1]["median_capture_over_optimal"])
+            ]
+            out.append(f"{at}: median capture time relative to the DP optimum: " + ", ".join(parts) + ".")
+        charge = sorted(nom, key=lambda r: r[1]["mean_abs_q_over_m"])
+        out.append(
+            f"{at}: mean charge |q/m| (C/kg): "
+            + ", ".join(f"{n} {s['mean_abs_q_over_m']:.2e} (|alpha| {s['mean_abs_alpha']:.2f})" for n, s in charge)
+            + "."
+        )
+        for n, v in rows:
+            worst = [(k, v[k]["success_rate"]) for k in v if k != "nominal"]
+            if worst:
+                k, rate = min(worst, key=lambda r: r[1])
+                out.append(
+                    f"{at}: {n}: worst robustness column {labels[k]} at {rate:.0%} "
+                    f"(nominal {v['nominal']['success_rate']:.0%})."
+                )
+    return out
+
+
 # -- figures -------------------------------------------------------------------------------------------
 def _phase_grid(target: float, R: float, omega0: float, n_theta: int = 361, n_rate: int = 241, rate_max: float = 3.0):
     from lorentz_gym.physics import energy
@@ -638,6 +678,10 @@ def render_markdown(
         "## Headline (nominal plant)",
         "",
         headline_table(result),
+        "",
+        "## Findings (computed from the tables)",
+        "",
+        *[f"- {line}" for line in findings(result)],
         "",
         "## Robustness: success rate on the same scenarios",
         "",
