@@ -302,7 +302,8 @@ def headline_table(result: Mapping[str, Any], q_unit: float = 1e-5) -> str:
     for key, why in result["unavailable"].items():
         if key not in result["runs"]:
             name, at = key.split("/")
-            rows.append(f"| {name} | {at} | not available: {why} |" + " |" * 7)
+            short = why if len(why) <= 90 else why[:87] + "..."
+            rows.append(f"| {name} | {at} | not available ({short}) |" + " |" * 7)
     return "\n".join(rows)
 
 
