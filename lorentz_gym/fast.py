@@ -235,6 +235,20 @@ def fast_log1p(x: float) -> float:
     return x if um1 == 0.0 else log_u * (x / um1)
 
 
+#: Angles (rad) for which :func:`mod_two_pi_near` equals ``x % TWO_PI`` bit for bit.
+MOD_RANGE = (-physics.TWO_PI, 2.0 * physics.TWO_PI)
+
+
+def mod_two_pi_near(x: float) -> float:
+    """``x % TWO_PI`` (Python's float modulo) for x in MOD_RANGE, without fmod (so it vectorizes).
+
+    Bit for bit: in [2pi, 4pi) both subtract 2pi exactly (Sterbenz), in [-2pi, 0) both add
+    2pi with one rounding, in [0, 2pi) both return x. Callers check the range.
+    """
+    y = x - physics.TWO_PI if x >= physics.TWO_PI else x
+    return y + physics.TWO_PI if y < 0.0 else y + 0.0  # + 0.0: -0.0 % 2pi is +0.0
+
+
 #: The names of the ``xp`` namespace the compiled per-env code gets: SCALAR's
 #: names (plus log1p); a namedtuple of compiled scalar functions (numba passes
 #: it around at no cost).
@@ -270,9 +284,11 @@ def _register() -> None:  # pragma: no cover - needs numba
     # the envs is innermost and gets vectorized (AVX2/AVX-512): 5-8x faster on this kernel.
     llvm.set_option("lorentz_gym", "-unroll-threshold=5000")
     llvm.set_option("lorentz_gym", "-inline-threshold=5000")
-    llvm.set_option("lorentz_gym", "-runtime-memory-check-threshold=256")
+    llvm.set_option("lorentz_gym", "-runtime-memory-check-threshold=4096")
+    llvm.set_option("lorentz_gym", "-pragma-vectorize-memory-check-threshold=4096")
     for fn in (
         _reduce,
+        mod_two_pi_near,
         fast_log1p,
         physics.acceleration_from_sincos,
         physics.sincos_direct,
@@ -321,6 +337,7 @@ def _build_vector_step(substeps: int, taylor: bool, fast_trig: bool) -> Any:  # 
     reward = task.reward
     energy = physics.energy
     distance = physics.distance
+    mod_two_pi = mod_two_pi_near
 
     @_numba().njit(nogil=True, error_model="numpy")
     def vector_step(
@@ -341,66 +358,78 @@ def _build_vector_step(substeps: int, taylor: bool, fast_trig: bool) -> Any:  # 
         alpha_max,
         tol,
         weights,
-        obs0,
-        obs1,
-        obs2,
-        obs3,
-        obs4,
-        obs5,
-        obs6,
-        obs7,
-        rew,
-        terminated,
-        info_theta,
-        info_energy,
-        info_distance,
-        success,
     ):
+        """One env-step of every env with ``stepping[i]`` (the others were just reset: obs/info only).
+
+        Returns ``out`` (OUT_ROWS, n) float64: the new theta (rad), theta_dot (rad/s) and energy
+        error, the reward, terminated (0/1), info theta/energy/distance, is_success (0/1), obs[0..7].
+        Everything goes to one output array so that LLVM's alias checks stay few and the loops vectorize.
+        """
         xp = xp_ns
         n = theta.shape[0]
         rate_limit = max_rate * omega0
         tumble = weights.tumble
-        # pass 1: the RK4 for every env, branch-free and call-free, so that LLVM vectorizes it
-        th1 = np.empty(n)
-        w1 = np.empty(n)
+        out = np.empty((17, n))
+        o0 = out[0]
+        o1 = out[1]
+        o2 = out[2]
+        o3 = out[3]
+        o4 = out[4]
+        o5 = out[5]
+        o6 = out[6]
+        o7 = out[7]
+        o8 = out[8]
+        o9 = out[9]
+        o10 = out[10]
+        o11 = out[11]
+        o12 = out[12]
+        o13 = out[13]
+        o14 = out[14]
+        o15 = out[15]
+        o16 = out[16]
+        # pass 1: the RK4 for every env, branch-free and call-free
         for i in range(n):
             th0 = theta[i]
-            th1[i], w1[i], _, _ = rk4(
+            o0[i], o1[i], _, _ = rk4(
                 th0, theta_dot[i], xp.sin(th0), xp.cos(th0), alpha[i], true_R, dt, substeps, xp, sincos_at, False
             )
-        # pass 2: wrapping, task functions (they call fmod and log1p, which do not vectorize)
+        # pass 2..: wrapping and the task functions, one per loop (each loop vectorizes; one big loop does not)
         for i in range(n):
-            tg = target[i]
-            a = alpha[i]
             st = stepping[i]
-            th = th1[i] % two_pi if st else theta[i]
-            w = w1[i] if st else theta_dot[i]
-            e_new = target_energy_error(th, w, tg, R, xp)
-            d = distance(th, w, tg, omega0, xp)
-            term = st and abs(w) > rate_limit
-            r = reward(d, e_err[i], e_new, a, alpha_max, tol, weights, xp)
+            th = mod_two_pi(o0[i]) if st else theta[i]
+            w = o1[i] if st else theta_dot[i]
+            o0[i] = th
+            o1[i] = w
+            o2[i] = target_energy_error(th, w, target[i], R, xp)
+        for i in range(n):
+            d = distance(o0[i], o1[i], target[i], omega0, xp)
+            o7[i] = d
+            o8[i] = 1.0 if d <= tol else 0.0
+        for i in range(n):
+            st = stepping[i]
+            term = (abs(o1[i]) > rate_limit) & st
+            r = reward(o7[i], e_err[i], o2[i], alpha[i], alpha_max, tol, weights, xp)
             r = r - tumble if term else r
-            rew[i] = r if st else 0.0
-            theta[i] = th
-            theta_dot[i] = w
-            e_err[i] = e_new
-            terminated[i] = term
-            info_distance[i] = d
-            success[i] = d <= tol
-            info_energy[i] = energy(th, w, a, true_R, xp)
-            y = th % two_pi
-            info_theta[i] = 0.0 if y >= two_pi else y
-            tho = th + noise_theta[i] if use_noise else th
-            wo = w + noise_rate[i] * omega0 if use_noise else w
-            o = observation_components(tho, wo, tg, R, omega0, max_rate, xp)
-            obs0[i] = o[0]
-            obs1[i] = o[1]
-            obs2[i] = o[2]
-            obs3[i] = o[3]
-            obs4[i] = o[4]
-            obs5[i] = o[5]
-            obs6[i] = o[6]
-            obs7[i] = o[7]
+            o3[i] = r if st else 0.0
+            o4[i] = 1.0 if term else 0.0
+        for i in range(n):
+            th = o0[i]
+            o6[i] = energy(th, o1[i], alpha[i], true_R, xp)
+            y = mod_two_pi(th)
+            o5[i] = 0.0 if y >= two_pi else y
+        for i in range(n):
+            th = o0[i] + noise_theta[i] if use_noise else o0[i]
+            w = o1[i] + noise_rate[i] * omega0 if use_noise else o1[i]
+            o = observation_components(th, w, target[i], R, omega0, max_rate, xp)
+            o9[i] = o[0]
+            o10[i] = o[1]
+            o11[i] = o[2]
+            o12[i] = o[3]
+            o13[i] = o[4]
+            o14[i] = o[5]
+            o15[i] = o[6]
+            o16[i] = o[7]
+        return out
 
     return vector_step
 

@@ -126,6 +126,7 @@ class LorentzPendulumVectorEnv(VectorEnv):
         self._autoreset = np.zeros(n, dtype=np.bool_)
         self._obs = np.zeros((n, 8), dtype=np.float32)
         self._zero_noise = np.zeros((n, 2))
+        self._zero_noise_row = np.zeros(n)
         self._rngs: list[np.random.Generator | None] = [None] * n
         self._seeds: list[int | None] = [None] * n
         self._reset_called = False
@@ -317,9 +318,16 @@ class LorentzPendulumVectorEnv(VectorEnv):
         return obs, r, terminated, d, wrap_to_2pi(th), info_energy, d <= cfg.success_tolerance
 
     def _numba_ok(self, alpha: np.ndarray, noise: np.ndarray) -> bool:
-        """Whether the compiled step's polynomial sin/cos cover every angle of this step."""
-        lim = fast.FAST_TRIG_MAX - 10.0
-        if np.abs(self.theta).max() > lim or np.abs(self.target).max() > lim:
+        """Whether the compiled step covers this step: its polynomial sin/cos and its fmod-free
+        ``% 2pi`` (exact for angles in [-2pi, 4pi)) hold for every angle it will see."""
+        th = self.theta
+        if th.min() < -math.pi or th.max() > 3.0 * math.pi or np.abs(self.target).max() > fast.FAST_TRIG_MAX - 10.0:
+            return False
+        # |theta change over one step| <= dt (|theta_dot| + dt R (2 + |alpha|)) must stay below pi
+        reach = self.config.dt * (
+            np.abs(self.theta_dot).max() + self.config.dt * self._true_R * (2.0 + np.abs(alpha).max())
+        )
+        if reach > math.pi:
             return False
         return not (noise is not self._zero_noise and np.abs(noise[:, 0]).max() > 1.0e4)
 
@@ -332,27 +340,20 @@ class LorentzPendulumVectorEnv(VectorEnv):
     def _step_numba(self, alpha: np.ndarray, stepping: np.ndarray, noise: np.ndarray) -> tuple[np.ndarray, ...]:
         """The compiled step (same functions; see :mod:`lorentz_gym.fast`)."""
         cfg = self.config
-        n = self.num_envs
         # |stage offset| <= h * (|theta_dot| + dt * R (2 + |alpha|)) over the whole step
         bound = self._h * (np.abs(self.theta_dot).max() + cfg.dt * self._true_R * (2.0 + np.abs(alpha).max()))
         kernel = self._kernel(bool(bound <= TAYLOR_MAX_OFFSET))
-        obs_t = np.empty((8, n), dtype=np.float32)
-        rew = np.empty(n)
-        terminated = np.empty(n, dtype=np.bool_)
-        info_theta = np.empty(n)
-        info_energy = np.empty(n)
-        d = np.empty(n)
-        success = np.empty(n, dtype=np.bool_)
-        kernel(
+        use_noise = noise is not self._zero_noise
+        out = kernel(
             self.theta,
             self.theta_dot,
             self.target,
             alpha,
             self._energy_error,
             stepping,
-            np.ascontiguousarray(noise[:, 0]),
-            np.ascontiguousarray(noise[:, 1]),
-            noise is not self._zero_noise,
+            np.ascontiguousarray(noise[:, 0]) if use_noise else self._zero_noise_row,
+            np.ascontiguousarray(noise[:, 1]) if use_noise else self._zero_noise_row,
+            use_noise,
             self._true_R,
             self._R,
             self._omega0,
@@ -361,15 +362,11 @@ class LorentzPendulumVectorEnv(VectorEnv):
             cfg.alpha_max,
             cfg.success_tolerance,
             self._weights,
-            *obs_t,
-            rew,
-            terminated,
-            info_theta,
-            info_energy,
-            d,
-            success,
         )
-        return np.ascontiguousarray(obs_t.T), rew, terminated, d, info_theta, info_energy, success
+        # rows of the fresh output array become the new state (views; the next step writes a new array)
+        self.theta, self.theta_dot, self._energy_error = out[0], out[1], out[2]
+        obs = np.ascontiguousarray(out[9:17].T, dtype=np.float32)
+        return obs, out[3], out[4] > 0.5, out[7], out[5], out[6], out[8] > 0.5
 
     # -- observation and info -------------------------------------------------------------
     def _observation_np(self, th: np.ndarray, w: np.ndarray, tg: np.ndarray, noise: np.ndarray) -> np.ndarray:
