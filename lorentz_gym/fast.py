@@ -361,43 +361,45 @@ def _build_vector_step(substeps: int, taylor: bool, fast_trig: bool) -> Any:  # 
     ):
         """One env-step of every env with ``stepping[i]`` (the others were just reset: obs/info only).
 
-        Returns ``out`` (OUT_ROWS, n) float64: the new theta (rad), theta_dot (rad/s) and energy
-        error, the reward, terminated (0/1), info theta/energy/distance, is_success (0/1), obs[0..7].
-        Everything goes to one output array so that LLVM's alias checks stay few and the loops vectorize.
+        Returns ``(out, obs)``: ``out`` (9, n) float64 holds the new theta (rad), theta_dot (rad/s)
+        and energy error, the reward, terminated (0/1), info theta, energy, distance, is_success
+        (0/1); ``obs`` (n, 8) float32.
         """
         xp = xp_ns
         n = theta.shape[0]
         rate_limit = max_rate * omega0
         tumble = weights.tumble
-        out = np.empty((17, n))
-        o0 = out[0]
-        o1 = out[1]
-        o2 = out[2]
-        o3 = out[3]
-        o4 = out[4]
-        o5 = out[5]
-        o6 = out[6]
-        o7 = out[7]
-        o8 = out[8]
-        o9 = out[9]
-        o10 = out[10]
-        o11 = out[11]
-        o12 = out[12]
-        o13 = out[13]
-        o14 = out[14]
-        o15 = out[15]
-        o16 = out[16]
-        # pass 1: the RK4 for every env, branch-free and call-free
+        out = np.empty((9, n))
+        obs = np.empty((n, 8), dtype=np.float32)
+        p0 = np.empty(n)
+        p1 = np.empty(n)
+        o0 = np.empty(n)
+        o1 = np.empty(n)
+        o2 = np.empty(n)
+        o3 = np.empty(n)
+        o4 = np.empty(n)
+        o5 = np.empty(n)
+        o6 = np.empty(n)
+        o7 = np.empty(n)
+        o8 = np.empty(n)
+        o9 = np.empty(n)
+        o10 = np.empty(n)
+        o11 = np.empty(n)
+        o12 = np.empty(n)
+        o13 = np.empty(n)
+        o14 = np.empty(n)
+        o15 = np.empty(n)
+        o16 = np.empty(n)
         for i in range(n):
             th0 = theta[i]
-            o0[i], o1[i], _, _ = rk4(
+            p0[i], p1[i], _, _ = rk4(
                 th0, theta_dot[i], xp.sin(th0), xp.cos(th0), alpha[i], true_R, dt, substeps, xp, sincos_at, False
             )
         # pass 2..: wrapping and the task functions, one per loop (each loop vectorizes; one big loop does not)
         for i in range(n):
             st = stepping[i]
-            th = mod_two_pi(o0[i]) if st else theta[i]
-            w = o1[i] if st else theta_dot[i]
+            th = mod_two_pi(p0[i]) if st else theta[i]
+            w = p1[i] if st else theta_dot[i]
             o0[i] = th
             o1[i] = w
             o2[i] = target_energy_error(th, w, target[i], R, xp)
@@ -429,7 +431,26 @@ def _build_vector_step(substeps: int, taylor: bool, fast_trig: bool) -> Any:  # 
             o14[i] = o[5]
             o15[i] = o[6]
             o16[i] = o[7]
-        return out
+        # pack (separate arrays above: LLVM proves them disjoint, so the loops vectorize)
+        for i in range(n):
+            out[0, i] = o0[i]
+            out[1, i] = o1[i]
+            out[2, i] = o2[i]
+            out[3, i] = o3[i]
+            out[4, i] = o4[i]
+            out[5, i] = o5[i]
+            out[6, i] = o6[i]
+            out[7, i] = o7[i]
+            out[8, i] = o8[i]
+            obs[i, 0] = o9[i]
+            obs[i, 1] = o10[i]
+            obs[i, 2] = o11[i]
+            obs[i, 3] = o12[i]
+            obs[i, 4] = o13[i]
+            obs[i, 5] = o14[i]
+            obs[i, 6] = o15[i]
+            obs[i, 7] = o16[i]
+        return out, obs
 
     return vector_step
 

@@ -282,13 +282,14 @@ class LorentzPendulumVectorEnv(VectorEnv):
             self._draw_initial(np.flatnonzero(resetting), {})
             alpha[resetting] = 0.0
         noise = self._noise()
-        if self.backend == "numba" and self._numba_ok(alpha, noise):
-            obs, rew, terminated, d, info_theta, info_energy, success = self._step_numba(alpha, stepping, noise)
+        taylor = self._numba_ok(alpha, noise) if self.backend == "numba" else None
+        if taylor is not None:
+            obs, rew, terminated, d, info_theta, info_energy, success = self._step_numba(alpha, stepping, noise, taylor)
         else:
             obs, rew, terminated, d, info_theta, info_energy, success = self._step_np(alpha, stepping, noise)
         self.alpha = alpha
-        self.time[stepping] += cfg.dt
-        self.elapsed_steps[stepping] += 1
+        self.time += cfg.dt * stepping  # + 0.0 for the envs that were just reset
+        self.elapsed_steps += stepping
         if self.max_episode_steps is None:
             truncated = np.zeros(self.num_envs, dtype=np.bool_)
         else:
@@ -317,19 +318,23 @@ class LorentzPendulumVectorEnv(VectorEnv):
         info_energy = energy(th, w, alpha, self._true_R)
         return obs, r, terminated, d, wrap_to_2pi(th), info_energy, d <= cfg.success_tolerance
 
-    def _numba_ok(self, alpha: np.ndarray, noise: np.ndarray) -> bool:
-        """Whether the compiled step covers this step: its polynomial sin/cos and its fmod-free
-        ``% 2pi`` (exact for angles in [-2pi, 4pi)) hold for every angle it will see."""
+    def _numba_ok(self, alpha: np.ndarray, noise: np.ndarray) -> bool | None:
+        """None if the compiled step does not cover this step, else whether its RK4 may use the Taylor shift.
+
+        Covered: its polynomial sin/cos and its fmod-free ``% 2pi`` (exact for angles in [-2pi, 4pi))
+        hold for every angle it will see.
+        """
+        cfg = self.config
         th = self.theta
         if th.min() < -math.pi or th.max() > 3.0 * math.pi or np.abs(self.target).max() > fast.FAST_TRIG_MAX - 10.0:
-            return False
-        # |theta change over one step| <= dt (|theta_dot| + dt R (2 + |alpha|)) must stay below pi
-        reach = self.config.dt * (
-            np.abs(self.theta_dot).max() + self.config.dt * self._true_R * (2.0 + np.abs(alpha).max())
-        )
-        if reach > math.pi:
-            return False
-        return not (noise is not self._zero_noise and np.abs(noise[:, 0]).max() > 1.0e4)
+            return None
+        if noise is not self._zero_noise and np.abs(noise[:, 0]).max() > 1.0e4:
+            return None
+        # max |theta_dot| over the step <= |theta_dot| + dt R (2 + |alpha|)
+        w_max = np.abs(self.theta_dot).max() + cfg.dt * self._true_R * (2.0 + np.abs(alpha).max())
+        if cfg.dt * w_max > math.pi:  # the step's change of theta must stay below pi
+            return None
+        return bool(self._h * w_max <= TAYLOR_MAX_OFFSET)  # |RK4 stage offsets| <= h max |theta_dot|
 
     def _kernel(self, taylor: bool) -> Any:
         k = self._kernels.get(taylor)
@@ -337,12 +342,12 @@ class LorentzPendulumVectorEnv(VectorEnv):
             k = self._kernels[taylor] = fast.vector_step_kernel(self.config.substeps, taylor)
         return k
 
-    def _step_numba(self, alpha: np.ndarray, stepping: np.ndarray, noise: np.ndarray) -> tuple[np.ndarray, ...]:
+    def _step_numba(
+        self, alpha: np.ndarray, stepping: np.ndarray, noise: np.ndarray, taylor: bool
+    ) -> tuple[np.ndarray, ...]:
         """The compiled step (same functions; see :mod:`lorentz_gym.fast`)."""
         cfg = self.config
-        # |stage offset| <= h * (|theta_dot| + dt * R (2 + |alpha|)) over the whole step
-        bound = self._h * (np.abs(self.theta_dot).max() + cfg.dt * self._true_R * (2.0 + np.abs(alpha).max()))
-        kernel = self._kernel(bool(bound <= TAYLOR_MAX_OFFSET))
+        kernel = self._kernel(taylor)
         use_noise = noise is not self._zero_noise
         out = kernel(
             self.theta,
@@ -364,9 +369,9 @@ class LorentzPendulumVectorEnv(VectorEnv):
             self._weights,
         )
         # rows of the fresh output array become the new state (views; the next step writes a new array)
-        self.theta, self.theta_dot, self._energy_error = out[0], out[1], out[2]
-        obs = np.ascontiguousarray(out[9:17].T, dtype=np.float32)
-        return obs, out[3], out[4] > 0.5, out[7], out[5], out[6], out[8] > 0.5
+        rows, obs = out
+        self.theta, self.theta_dot, self._energy_error = rows[0], rows[1], rows[2]
+        return obs, rows[3], rows[4] > 0.5, rows[7], rows[5], rows[6], rows[8] > 0.5
 
     # -- observation and info -------------------------------------------------------------
     def _observation_np(self, th: np.ndarray, w: np.ndarray, tg: np.ndarray, noise: np.ndarray) -> np.ndarray:
@@ -416,8 +421,10 @@ class LorentzPendulumVectorEnv(VectorEnv):
             "time": self.time.copy(),
             "is_success": success,
         }
+        mask = np.ones(n, dtype=np.bool_)
+        mask.flags.writeable = False  # one all-True mask, shared by the keys (read-only)
         for key in INFO_KEYS:
-            info["_" + key] = np.ones(n, dtype=np.bool_)
+            info["_" + key] = mask
         return info
 
     # -- rendering -----------------------------------------------------------------------
