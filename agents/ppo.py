@@ -190,7 +190,11 @@ def load_ppo_policy_from_files(
 
 
 def _env_config(env: Any) -> Any:
-    """The EnvConfig of a gym env (wrapped or not), the native vector env or an SB3 VecEnv."""
+    """The EnvConfig of a gym env (wrapped or not), the native vector env, an SB3 VecEnv, or an EnvConfig."""
+    from lorentz_gym.config import EnvConfig
+
+    if isinstance(env, EnvConfig):
+        return env
     for candidate in (env, getattr(env, "unwrapped", None)):
         cfg = getattr(candidate, "config", None)
         if cfg is not None and hasattr(cfg, "action_type"):
@@ -209,10 +213,10 @@ def _env_config(env: Any) -> Any:
 def load_ppo_policy(env: Any, directory: str | Path = TRAINED_DIR) -> PPOPolicy:
     """Load the shipped PPO agent for ``env``'s action type (``env.unwrapped.config.action_type``).
 
-    Works for a single env (wrapped or not), the native vector env and SB3 VecEnvs; the env
-    need not be wrapped in VecNormalize. Warns if the env's action or observation settings
-    differ from those the agent was trained with; raises ``ValueError`` if a discrete env
-    has a different number of levels.
+    Works for a single env (wrapped or not), the native vector env, SB3 VecEnvs and a bare
+    :class:`~lorentz_gym.config.EnvConfig`; the env need not be wrapped in VecNormalize.
+    Warns if the env's action or observation settings differ from those the agent was
+    trained with; raises ``ValueError`` if a discrete env has a different number of levels.
     """
     cfg = _env_config(env)
     paths = trained_paths(cfg.action_type, directory)

@@ -165,12 +165,20 @@ def test_load_ppo_policy_single_batch_and_vector(action_type):
 
 def test_load_ppo_policy_native_vector_env():
     pytest.importorskip("lorentz_gym.vector")
-    venv = gym.make_vec("LorentzPendulum-v0", num_envs=3, vectorization_mode="vector_entry_point")
+    # numpy backend: no numba compile time in the test
+    venv = gym.make_vec("LorentzPendulum-v0", num_envs=3, vectorization_mode="vector_entry_point", backend="numpy")
     policy = load_ppo_policy(venv)
+    assert policy.action_type == "continuous"
     obs, _ = venv.reset(seed=0)
     actions, _ = policy.predict(obs)
+    assert actions.shape == (3, 1)
     venv.step(actions)
     venv.close()
+    from lorentz_gym import make_sb3_vec_env
+
+    sb3_venv = make_sb3_vec_env(2, seed=0, action_type="discrete", backend="numpy")
+    assert load_ppo_policy(sb3_venv).action_type == "discrete"
+    sb3_venv.close()
 
 
 def test_load_ppo_policy_rejects_other_envs():
@@ -179,3 +187,19 @@ def test_load_ppo_policy_rejects_other_envs():
     env = gym.make("LorentzPendulum-v0", action_type="discrete", alpha_levels=[-1.0, 1.0])
     with pytest.raises(ValueError, match="alpha_levels"):
         load_ppo_policy(env)
+
+
+@pytest.mark.parametrize("action_type", ["continuous", "discrete"])
+def test_make_policy_ppo(action_type):
+    from agents.policies import make_policy
+
+    env = gym.make("LorentzPendulum-v0", action_type=action_type)
+    policy = make_policy("ppo", env)
+    assert isinstance(policy, PPOPolicy) and policy.action_type == action_type
+    assert make_policy("ppo", env.unwrapped.config).action_type == action_type
+    obs, _ = env.reset(seed=11)
+    for _ in range(5):
+        action, state = policy.predict(obs, deterministic=True)
+        assert state is None
+        obs, _, terminated, truncated, _ = env.step(action)
+        assert not (terminated or truncated)
