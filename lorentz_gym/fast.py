@@ -296,7 +296,6 @@ def _register() -> None:  # pragma: no cover - needs numba
         physics.rk4_step_sincos,
         physics.potential,
         physics.energy,
-        physics.wrap_angle,
         physics.distance,
         task.equilibrium_alpha,
         task.target_energy_error,
@@ -304,6 +303,19 @@ def _register() -> None:  # pragma: no cover - needs numba
         task.reward,
     ):
         register_jitable(inline="always")(fn)
+
+    # wrap_angle's ``(x + pi) % 2pi - pi`` calls fmod, which does not vectorize. The compiled code
+    # uses mod_two_pi_near instead: bit for bit the same for x + pi in MOD_RANGE, which the vector
+    # env checks before it uses the kernel (theta in [-pi, 3pi), target in [0, 2pi]).
+    from numba.extending import overload
+
+    @overload(physics.wrap_angle, inline="always")
+    def _wrap_angle(x):  # noqa: ANN001, ANN202 - numba typing hook
+        def impl(x):  # noqa: ANN001, ANN202
+            return mod_two_pi_near(x + math.pi) - math.pi
+
+        return impl
+
     _REGISTERED = True
 
 
@@ -361,15 +373,15 @@ def _build_vector_step(substeps: int, taylor: bool, fast_trig: bool) -> Any:  # 
     ):
         """One env-step of every env with ``stepping[i]`` (the others were just reset: obs/info only).
 
-        Returns ``(out, obs)``: ``out`` (9, n) float64 holds the new theta (rad), theta_dot (rad/s)
-        and energy error, the reward, terminated (0/1), info theta, energy, distance, is_success
-        (0/1); ``obs`` (n, 8) float32.
+        Returns ``(rows, obs)``: ``rows`` are 9 float64 arrays (n,): the new theta (rad), theta_dot
+        (rad/s) and energy error, the reward, terminated (0/1), info theta, energy, distance,
+        is_success (0/1); ``obs`` (n, 8) float32. Every loop writes its own arrays, so that LLVM
+        can prove them disjoint and vectorize the loops.
         """
         xp = xp_ns
         n = theta.shape[0]
         rate_limit = max_rate * omega0
         tumble = weights.tumble
-        out = np.empty((9, n))
         obs = np.empty((n, 8), dtype=np.float32)
         p0 = np.empty(n)
         p1 = np.empty(n)
@@ -382,14 +394,6 @@ def _build_vector_step(substeps: int, taylor: bool, fast_trig: bool) -> Any:  # 
         o6 = np.empty(n)
         o7 = np.empty(n)
         o8 = np.empty(n)
-        o9 = np.empty(n)
-        o10 = np.empty(n)
-        o11 = np.empty(n)
-        o12 = np.empty(n)
-        o13 = np.empty(n)
-        o14 = np.empty(n)
-        o15 = np.empty(n)
-        o16 = np.empty(n)
         for i in range(n):
             th0 = theta[i]
             p0[i], p1[i], _, _ = rk4(
@@ -423,34 +427,15 @@ def _build_vector_step(substeps: int, taylor: bool, fast_trig: bool) -> Any:  # 
             th = o0[i] + noise_theta[i] if use_noise else o0[i]
             w = o1[i] + noise_rate[i] * omega0 if use_noise else o1[i]
             o = observation_components(th, w, target[i], R, omega0, max_rate, xp)
-            o9[i] = o[0]
-            o10[i] = o[1]
-            o11[i] = o[2]
-            o12[i] = o[3]
-            o13[i] = o[4]
-            o14[i] = o[5]
-            o15[i] = o[6]
-            o16[i] = o[7]
-        # pack (separate arrays above: LLVM proves them disjoint, so the loops vectorize)
-        for i in range(n):
-            out[0, i] = o0[i]
-            out[1, i] = o1[i]
-            out[2, i] = o2[i]
-            out[3, i] = o3[i]
-            out[4, i] = o4[i]
-            out[5, i] = o5[i]
-            out[6, i] = o6[i]
-            out[7, i] = o7[i]
-            out[8, i] = o8[i]
-            obs[i, 0] = o9[i]
-            obs[i, 1] = o10[i]
-            obs[i, 2] = o11[i]
-            obs[i, 3] = o12[i]
-            obs[i, 4] = o13[i]
-            obs[i, 5] = o14[i]
-            obs[i, 6] = o15[i]
-            obs[i, 7] = o16[i]
-        return out, obs
+            obs[i, 0] = o[0]
+            obs[i, 1] = o[1]
+            obs[i, 2] = o[2]
+            obs[i, 3] = o[3]
+            obs[i, 4] = o[4]
+            obs[i, 5] = o[5]
+            obs[i, 6] = o[6]
+            obs[i, 7] = o[7]
+        return (o0, o1, o2, o3, o4, o5, o6, o7, o8), obs
 
     return vector_step
 

@@ -322,11 +322,13 @@ class LorentzPendulumVectorEnv(VectorEnv):
         """None if the compiled step does not cover this step, else whether its RK4 may use the Taylor shift.
 
         Covered: its polynomial sin/cos and its fmod-free ``% 2pi`` (exact for angles in [-2pi, 4pi))
-        hold for every angle it will see.
+        hold for every angle it will see: theta in [-pi, 3pi), target in [0, 2pi], a step changes
+        theta by less than pi.
         """
         cfg = self.config
         th = self.theta
-        if th.min() < -math.pi or th.max() > 3.0 * math.pi or np.abs(self.target).max() > fast.FAST_TRIG_MAX - 10.0:
+        tg = self.target
+        if th.min() < -math.pi or th.max() >= 3.0 * math.pi or tg.min() < 0.0 or tg.max() > TWO_PI:
             return None
         if noise is not self._zero_noise and np.abs(noise[:, 0]).max() > 1.0e4:
             return None
