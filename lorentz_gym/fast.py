@@ -1,20 +1,26 @@
 """Optional numba backend: the core's own functions, compiled.
 
-Nothing here is a second copy of the physics or the task. The kernels below
-call :func:`lorentz_gym.physics.rk4_step_sincos` (the one RK4 formula),
+Nothing here is a second copy of the physics or the task. The vector kernel
+calls :func:`lorentz_gym.physics.rk4_step_sincos` (the one RK4 formula),
 :func:`~lorentz_gym.physics.energy`, :func:`~lorentz_gym.physics.distance`,
 :func:`lorentz_gym.task.observation_components`,
 :func:`~lorentz_gym.task.target_energy_error` and
 :func:`~lorentz_gym.task.reward`, which numba compiles as they are
-(``register_jitable``), with a module of scalar math functions as their
-``xp`` argument. The only loop the kernels add is the loop over the envs.
+(``register_jitable``), with a namespace of compiled scalar functions as their
+``xp`` argument. The kernel only adds the loops over the envs.
 
-What makes the vector kernel fast is the stage trigonometry: per env-step it
-evaluates sin and cos of theta once and gets the RK4 stage angles' sin and cos
-from :func:`~lorentz_gym.physics.sincos_shift` (angle addition with Taylor
-polynomials of the small offsets ``h * theta_dot``). It falls back to the
-direct evaluation, per env, whenever an offset could exceed
-:data:`~lorentz_gym.physics.TAYLOR_MAX_OFFSET` (e.g. long ``dt / substeps``).
+Why it is fast:
+
+* RK4 stage trigonometry: sin and cos of theta once per env-step; the stage
+  angles' sin/cos by angle addition with Taylor polynomials of the small offsets
+  ``h * theta_dot`` (:func:`~lorentz_gym.physics.sincos_shift`). The vector env
+  uses the direct stage evaluation instead whenever an offset could exceed
+  :data:`~lorentz_gym.physics.TAYLOR_MAX_OFFSET` (e.g. long ``dt / substeps``).
+* Vectorization: ``xp``'s sin, cos, tanh and log1p are branch-free polynomials
+  (:func:`fast_sin`, ...; within a few ulp of libm) and ``% 2pi`` is done without
+  fmod in the range the vector env checks (:func:`mod_two_pi_near`), so the
+  loops over the envs have no calls and LLVM compiles them to AVX2/AVX-512 code
+  (LLVM's unroll/inline/alias-check thresholds are raised for that).
 
 Install with ``pip install lorentz-gym[fast]``. Without numba, :data:`AVAILABLE`
 is False and the envs use the numpy/pure-Python paths (same results to ~1e-15).
