@@ -175,8 +175,10 @@ def make_train_vec_env(n_envs: int, seed: int, env_kwargs: dict[str, Any], kind:
     ``kind``: "native" is lorentz_gym's batched SB3 adapter (:func:`lorentz_gym.make_sb3_vec_env`,
     wrapped in VecMonitor; numba backend when installed, compiled once per process, which takes
     about a minute), "native-numpy" the same adapter on its numpy backend (no compilation),
-    "dummy" SB3's ``make_vec_env`` (DummyVecEnv over ``gym.make`` with Monitor), "auto" the
-    native one when ``lorentz_gym.sb3`` is available, else dummy.
+    "dummy" SB3's ``make_vec_env`` (DummyVecEnv over ``gym.make`` with Monitor), "auto"
+    native-numpy when ``lorentz_gym.sb3`` is available, else dummy. (With 16 envs a step of the
+    adapter takes ~0.55 ms on numpy, ~0.4 ms on numba, ~0.75 ms for DummyVecEnv; PPO's updates
+    dominate, so numba's compile time does not pay off below some millions of steps.)
     Both simulate the same env; they draw episodes from different RNG streams.
     """
     if kind not in VEC_ENV_KINDS:
@@ -185,7 +187,8 @@ def make_train_vec_env(n_envs: int, seed: int, env_kwargs: dict[str, Any], kind:
     if kind == "auto":
         import importlib.util
 
-        native = importlib.util.find_spec("lorentz_gym.sb3") is not None
+        if importlib.util.find_spec("lorentz_gym.sb3") is not None:
+            native, kind = True, "native-numpy"
     if native:
         from stable_baselines3.common.vec_env import VecMonitor
 
@@ -614,7 +617,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         choices=VEC_ENV_KINDS,
         default="auto",
         help="training VecEnv: lorentz_gym's batched adapter (native: numba if installed; native-numpy), "
-        "SB3's DummyVecEnv (dummy), or auto (native if available; default)",
+        "SB3's DummyVecEnv (dummy), or auto (native-numpy if available, else dummy; default)",
     )
     p.add_argument("--no-progress-bar", action="store_true", help="no progress bar")
 
