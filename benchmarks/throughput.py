@@ -131,6 +131,11 @@ def bench_vector(ns: list[int], repeats: int, block_s: float, sync_max: int) -> 
         step = _vector_stepper(ours)
         t = _time_block(step, 3) / 3
         cases[f"native ({ours.backend})"] = (step, n, _calls_for(t, block_s))
+        if n == 4096:  # the "default physics" had 3 substeps; the default is now 4
+            three = gym.make_vec("LorentzPendulum-v0", num_envs=n, substeps=3)
+            step = _vector_stepper(three)
+            t = _time_block(step, 3) / 3
+            cases[f"native ({ours.backend}, substeps=3)"] = (step, n, _calls_for(t, block_s))
         if ours.backend != "numpy":
             ref = gym.make_vec("LorentzPendulum-v0", num_envs=n, backend="numpy")
             step = _vector_stepper(ref)
@@ -244,6 +249,13 @@ def write_results(path: Path, meta: dict[str, Any], single: dict, vector: list[d
         cart = f"{row[native] / row['CartPoleVectorEnv']:.2f}"
         lines.append(f"| {row['N']} | " + " | ".join(cells) + f" | {sync} | {cart} |")
     lines += ["", f"SyncVectorEnv is not run above N = {meta['sync_max']} (it would take minutes per repeat)."]
+    for row in vector:
+        three = f"native ({meta['backend']}, substeps=3)"
+        if three in row:
+            lines.append(
+                f"With substeps = 3 (dt / substeps = 10 s) at N = {row['N']}: {_fmt(row[three])} steps/s, "
+                f"{row[three] / row['CartPoleVectorEnv']:.2f} x CartPoleVectorEnv."
+            )
     lines += ["", "## (c) SB3 PPO at n_envs = 16", ""]
     if sb3 is None:
         lines.append("stable-baselines3 is not installed; not run.")
