@@ -137,3 +137,12 @@ def test_numba_falls_back_for_huge_angles():
         ob, rb, *_ = b.step(act)
         np.testing.assert_array_equal(oa, ob)
         np.testing.assert_allclose(ra, rb, rtol=0, atol=1e-12)
+
+
+def test_mod_two_pi_near_is_python_modulo_in_range():
+    rng = np.random.default_rng(8)
+    lo, hi = fast.MOD_RANGE
+    xs = np.concatenate([rng.uniform(lo, hi, 100000), [lo, -1e-300, -0.0, 0.0, 2 * math.pi, hi - 1e-15]])
+    for x in xs.tolist():
+        y, z = fast.mod_two_pi_near(x), x % (2 * math.pi)
+        assert y == z and math.copysign(1.0, y) == math.copysign(1.0, z), x
