@@ -184,10 +184,13 @@ class EnvConfig:
         clipped; NaN/inf raise ``ValueError``). Discrete: ``alpha_levels[a]``.
         """
         if self.action_type == "continuous":
-            a = np.asarray(action, dtype=np.float64).reshape(-1)
-            if a.size != 1:
-                raise ValueError(f"action must hold exactly 1 value, got shape {np.shape(action)}")
-            x = float(a[0])
+            if type(action) is np.ndarray and action.shape == (1,):  # the common case, ~4x faster
+                x = float(action[0])
+            else:
+                a = np.asarray(action, dtype=np.float64).reshape(-1)
+                if a.size != 1:
+                    raise ValueError(f"action must hold exactly 1 value, got shape {np.shape(action)}")
+                x = float(a[0])
             if not math.isfinite(x):
                 raise ValueError(f"action must be finite (in [-1, 1]; larger values are clipped), got {x!r}")
             return self.alpha_max * min(max(x, -1.0), 1.0)
