@@ -10,7 +10,7 @@ $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
 	# torch first, pinned: the CPU wheel; a bare `torch` would pull a multi-GB CUDA build
 	$(BIN)/pip install -q torch==2.13.0
-	$(BIN)/pip install -q -e '.[agents,render,dev]'
+	$(BIN)/pip install -q -e '.[agents,render,dev,fast]'
 	touch $(STAMP)
 
 venv: $(STAMP)

@@ -7,8 +7,8 @@
 
 The hyperparameters come from ``agents/hyperparams/ppo.yml`` in RL Baselines3 Zoo's
 format: the entry ``LorentzPendulum-v0`` (continuous actions) or
-``LorentzPendulumDiscrete-v0`` (the same env with ``action_type="discrete"``; importing
-this module registers that id, so the Zoo finds it with ``--gym-packages agents.train``).
+``LorentzPendulumDiscrete-v0`` (the same env with ``action_type="discrete"``; ``import lorentz_gym``
+registers both ids, so the Zoo finds them with ``--gym-packages lorentz_gym``).
 
 The run writes, into ``--out``:
 
@@ -42,7 +42,7 @@ from typing import Any
 import numpy as np
 
 import lorentz_gym
-from lorentz_gym import ENV_ID, MAX_EPISODE_STEPS
+from lorentz_gym import DISCRETE_ENV_ID, ENV_ID
 
 __all__ = [
     "DISCRETE_ENV_ID",
@@ -58,7 +58,6 @@ __all__ = [
     "train",
 ]
 
-DISCRETE_ENV_ID = "LorentzPendulumDiscrete-v0"
 #: action_type -> the env id that keys its entry in the hyperparameter file
 ENV_IDS = {"continuous": ENV_ID, "discrete": DISCRETE_ENV_ID}
 HYPERPARAMS_PATH = Path(__file__).resolve().parent / "hyperparams" / "ppo.yml"
@@ -69,18 +68,8 @@ FINAL_EVAL_SEED = 10_000_000
 
 
 def register_discrete_env() -> None:
-    """Register ``LorentzPendulumDiscrete-v0`` (= LorentzPendulum-v0 with discrete actions); idempotent."""
-    from gymnasium.envs.registration import register, registry
-
-    if DISCRETE_ENV_ID in registry:
-        return
-    register(
-        id=DISCRETE_ENV_ID,
-        entry_point="lorentz_gym.env:LorentzPendulumEnv",
-        vector_entry_point="lorentz_gym.vector:LorentzPendulumVectorEnv",
-        max_episode_steps=MAX_EPISODE_STEPS,
-        kwargs={"action_type": "discrete"},
-    )
+    """Make sure ``LorentzPendulumDiscrete-v0`` is registered (``import lorentz_gym`` registers it)."""
+    lorentz_gym._register()
 
 
 register_discrete_env()

@@ -19,9 +19,12 @@ from lorentz_gym.task import RewardWeights
 __version__ = "0.1.0"
 
 ENV_ID = "LorentzPendulum-v0"
+#: the same env with ``action_type="discrete"`` (its own id, so RL Zoo's YAML can key it)
+DISCRETE_ENV_ID = "LorentzPendulumDiscrete-v0"
 MAX_EPISODE_STEPS = 400
 
 __all__ = [
+    "DISCRETE_ENV_ID",
     "ENV_ID",
     "MAX_EPISODE_STEPS",
     "EnvConfig",
@@ -33,14 +36,17 @@ __all__ = [
 
 
 def _register() -> None:
-    if ENV_ID in registry:
-        return
-    register(
-        id=ENV_ID,
-        entry_point="lorentz_gym.env:LorentzPendulumEnv",
-        vector_entry_point="lorentz_gym.vector:LorentzPendulumVectorEnv",
-        max_episode_steps=MAX_EPISODE_STEPS,
-    )
+    """Register ``LorentzPendulum-v0`` and ``LorentzPendulumDiscrete-v0``; idempotent."""
+    for env_id, kwargs in ((ENV_ID, {}), (DISCRETE_ENV_ID, {"action_type": "discrete"})):
+        if env_id in registry:
+            continue
+        register(
+            id=env_id,
+            entry_point="lorentz_gym.env:LorentzPendulumEnv",
+            vector_entry_point="lorentz_gym.vector:LorentzPendulumVectorEnv",
+            max_episode_steps=MAX_EPISODE_STEPS,
+            kwargs=kwargs,
+        )
 
 
 _register()

@@ -138,7 +138,7 @@ class LorentzPendulumEnv(gym.Env[np.ndarray, Any]):
       alpha below 1e-7 relative over 10 orbits; 3 gives up to 1.7e-7).
     * ``target`` (rad or None): fixed target, or None to draw one per episode.
     * ``params``: ``SatelliteParams`` or a dict of its fields (mu, r0, v_rel, a, B0, mass).
-    * ``reward_weights``: ``RewardWeights`` or a dict (distance, hold, energy, charge, tumble).
+    * ``reward_weights``: ``RewardWeights`` or a dict (distance, hold, energy, charge, tumble, distance_scale).
     * ``success_tolerance`` (> 0, default 0.05): on d.
     * ``max_rate`` (> 0, default 6): tumbling limit on |theta_dot| / omega0.
     * ``R_scale`` (> 0, default 1): the plant's R is ``params.R * R_scale``; policies,

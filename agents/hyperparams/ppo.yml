@@ -4,11 +4,11 @@
 #   python -m agents.train --action-type discrete        # reads "LorentzPendulumDiscrete-v0"
 #
 # "LorentzPendulumDiscrete-v0" is LorentzPendulum-v0 with action_type="discrete"; importing
-# agents.train registers it, so the Zoo can use it with --gym-packages agents.train:
+# lorentz_gym registers both ids, so the Zoo uses them with --gym-packages lorentz_gym:
 #
 #   python -m rl_zoo3.train --algo ppo --env LorentzPendulum-v0 --gym-packages lorentz_gym \
 #       --conf-file agents/hyperparams/ppo.yml
-#   python -m rl_zoo3.train --algo ppo --env LorentzPendulumDiscrete-v0 --gym-packages agents.train \
+#   python -m rl_zoo3.train --algo ppo --env LorentzPendulumDiscrete-v0 --gym-packages lorentz_gym \
 #       --conf-file agents/hyperparams/ppo.yml
 #
 # See agents/README.md for the ablations behind these values.
