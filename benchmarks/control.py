@@ -528,7 +528,13 @@ def plot_ratios(result: Mapping[str, Any], path: Path) -> Path:
     for i, d in enumerate(data):
         ax.scatter(i + 1 + rng.uniform(-0.18, 0.18, len(d)), d, s=6, alpha=0.5, color="C0")
         ax.text(
-            i + 1, 0.93, f"{rates[i]:.0%} ok", ha="center", va="top", fontsize=8, transform=ax.get_xaxis_transform()
+            i + 1,
+            0.02,
+            f"{rates[i]:.0%} succeed",
+            ha="center",
+            va="bottom",
+            fontsize=8,
+            transform=ax.get_xaxis_transform(),
         )
     ax.axhline(1.0, color="k", lw=0.8, ls="--")
     ax.set_yscale("log")
