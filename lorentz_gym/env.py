@@ -8,13 +8,16 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from lorentz_gym import fast
 from lorentz_gym.config import EnvConfig
-from lorentz_gym.physics import SCALAR, distance, energy, rk4_step, wrap_to_2pi
+from lorentz_gym.physics import SCALAR, TWO_PI, distance, energy, rk4_step, wrap_to_2pi
 from lorentz_gym.task import observation_components, reward, target_energy_error
 
-__all__ = ["RESET_OPTION_KEYS", "LorentzPendulumEnv", "check_reset_options"]
+__all__ = ["BACKENDS", "RESET_OPTION_KEYS", "LorentzPendulumEnv", "check_reset_options"]
 
 RESET_OPTION_KEYS = ("theta", "theta_dot", "target")
+#: The single env's ``backend`` values ("auto": numba if installed, else python).
+BACKENDS = ("python", "numba", "auto")
 
 
 def check_reset_options(options: dict[str, Any] | None) -> dict[str, float]:
@@ -146,6 +149,14 @@ class LorentzPendulumEnv(gym.Env[np.ndarray, Any]):
     * ``alpha_gain`` (default 1): actuator gain, applied alpha = gain * commanded.
     * ``obs_noise`` (>= 0, default 0): observation noise (see above).
     * ``render_mode``: None, "rgb_array" or "human".
+    * ``backend`` (default "python"): "python" computes each step with the core's functions on
+      Python floats (the reference); "numba" (needs the ``fast`` extra) runs the same functions
+      compiled into one call per step, about 2x faster through ``gym.make``, after a compile of
+      several seconds on the first env of each process (so it is not the default); "auto" is
+      "numba" if numba is installed, else "python". The two agree to ~1e-15 (observations to
+      one float32 ulp). Steps the compiled kernel does not cover (a target outside [0, 2pi]
+      set through ``reset(options=...)``) run on the Python path. The vector env has its own
+      ``backend`` (see ``LorentzPendulumVectorEnv``).
 
     ## Version History
 
@@ -154,10 +165,17 @@ class LorentzPendulumEnv(gym.Env[np.ndarray, Any]):
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 15}
 
-    def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
+    def __init__(self, render_mode: str | None = None, backend: str = "python", **kwargs: Any) -> None:
         self.config = EnvConfig.from_kwargs(**kwargs)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
+        if not isinstance(backend, str) or backend not in BACKENDS:
+            raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
+        if backend == "auto":
+            backend = "numba" if fast.AVAILABLE else "python"
+        if backend == "numba" and not fast.AVAILABLE:
+            raise ValueError("backend='numba' needs numba (pip install lorentz-gym[fast]); use 'python' or 'auto'")
+        self.backend = backend
         self.render_mode = render_mode
         self.action_space = self.config.action_space()
         self.observation_space = self.config.observation_space()
@@ -165,12 +183,41 @@ class LorentzPendulumEnv(gym.Env[np.ndarray, Any]):
         self._R = cfg.R
         self._true_R = cfg.true_R
         self._omega0 = cfg.omega0
+        # the step's constants, looked up once
+        self._dt = cfg.dt
+        self._substeps = cfg.substeps
+        self._alpha_gain = cfg.alpha_gain
+        self._alpha_max = cfg.alpha_max
+        self._tol = cfg.success_tolerance
+        self._weights = cfg.reward_weights
+        self._tumble = cfg.reward_weights.tumble
+        self._rate_limit = cfg.max_rate * cfg.omega0
+        self._obs_noise = cfg.obs_noise
+        self._max_rate = cfg.max_rate
+        self._commanded_alpha = cfg.commanded_alpha
+        self._alpha_per_q_over_m = cfg.params.q_over_m_to_alpha(1.0)  # kg/C; q/m = alpha / this
         self.theta = 0.0
         self.theta_dot = 0.0
         self.target = 0.0 if cfg.target is None else cfg.target
         self.alpha = 0.0
         self.time = 0.0
+        self._energy_error = 0.0
         self._renderer: Any = None
+        self._kernel: Any = None
+        if backend == "numba":
+            self._params = fast.single_step_params(
+                cfg.true_R,
+                cfg.R,
+                cfg.omega0,
+                cfg.dt,
+                cfg.max_rate,
+                cfg.alpha_max,
+                cfg.success_tolerance,
+                cfg.reward_weights,
+                self._alpha_per_q_over_m,
+            )
+            self._obs_view = self._params[fast.SINGLE_OBS_SLICE]
+            self._kernel = fast.single_step_kernel(cfg.substeps)  # compiles on the process's first use
 
     # -- convenience views of the configuration -----------------------------------
     @property
@@ -203,25 +250,70 @@ class LorentzPendulumEnv(gym.Env[np.ndarray, Any]):
         return self._observation(), self._info()
 
     def step(self, action: Any):
-        cfg = self.config
-        alpha = cfg.alpha_gain * cfg.commanded_alpha(action)
-        theta, theta_dot = rk4_step(self.theta, self.theta_dot, alpha, self._true_R, cfg.dt, cfg.substeps, SCALAR)
-        self.theta = theta % (2.0 * math.pi)
-        self.theta_dot = theta_dot
-        self.alpha = alpha
-        self.time += cfg.dt
-        e_before = self._energy_error
-        self._energy_error = target_energy_error(self.theta, theta_dot, self.target, self._R, SCALAR)
-        d = distance(self.theta, theta_dot, self.target, self._omega0, SCALAR)
-        terminated = abs(theta_dot) > cfg.max_rate * self._omega0
-        r = reward(
-            d, e_before, self._energy_error, alpha, cfg.alpha_max, cfg.success_tolerance, cfg.reward_weights, SCALAR
-        )
-        if terminated:
-            r -= cfg.reward_weights.tumble
-        if self.render_mode == "human":
-            self.render()
-        return self._observation(), float(r), bool(terminated), False, self._info(d)
+        alpha = self._alpha_gain * self._commanded_alpha(action)
+        target = self.target
+        kernel = self._kernel
+        if kernel is None and self.backend == "numba":  # after unpickling
+            kernel = self._kernel = fast.single_step_kernel(self._substeps)
+        if kernel is not None and 0.0 <= target <= TWO_PI:  # the compiled wrap_angle's range
+            if self._obs_noise > 0.0:
+                noise = self.np_random.normal(0.0, self._obs_noise, size=2)
+                noise_theta, noise_rate = float(noise[0]), float(noise[1])
+            else:
+                noise_theta = noise_rate = 0.0
+            theta, theta_dot, self._energy_error, r, terminated, info_theta, q_over_m, info_energy, d, success = kernel(
+                self._params, self.theta, self.theta_dot, target, alpha, self._energy_error, noise_theta, noise_rate
+            )
+            self.theta = theta
+            self.theta_dot = theta_dot
+            self.alpha = alpha
+            self.time += self._dt
+            if self.render_mode == "human":
+                self.render()
+            obs = self._obs_view.astype(np.float32)
+        else:
+            theta, theta_dot = rk4_step(
+                self.theta, self.theta_dot, alpha, self._true_R, self._dt, self._substeps, SCALAR
+            )
+            theta = theta % TWO_PI
+            self.theta = theta
+            self.theta_dot = theta_dot
+            self.alpha = alpha
+            self.time += self._dt
+            e_before = self._energy_error
+            e_new = self._energy_error = target_energy_error(theta, theta_dot, target, self._R, SCALAR)
+            d = distance(theta, theta_dot, target, self._omega0, SCALAR)
+            terminated = abs(theta_dot) > self._rate_limit
+            r = reward(d, e_before, e_new, alpha, self._alpha_max, self._tol, self._weights, SCALAR)
+            if terminated:
+                r -= self._tumble
+            if self.render_mode == "human":
+                self.render()
+            th_obs, w_obs = theta, theta_dot
+            if self._obs_noise > 0.0:  # as in _observation
+                noise = self.np_random.normal(0.0, self._obs_noise, size=2)
+                th_obs = theta + float(noise[0])
+                w_obs = theta_dot + float(noise[1]) * self._omega0
+            obs = np.array(
+                observation_components(th_obs, w_obs, target, self._R, self._omega0, self._max_rate, SCALAR),
+                dtype=np.float32,
+            )
+            info_theta = 0.0 if theta >= TWO_PI else theta  # wrap_to_2pi of theta in [0, 2pi]
+            q_over_m = alpha / self._alpha_per_q_over_m
+            info_energy = energy(theta, theta_dot, alpha, self._true_R, SCALAR)
+            success = d <= self._tol
+        info = {
+            "theta": info_theta,
+            "theta_dot": theta_dot,
+            "target": target,
+            "alpha": alpha,
+            "q_over_m": q_over_m,
+            "energy": info_energy,
+            "distance": d,
+            "time": self.time,
+            "is_success": success,
+        }
+        return obs, r, terminated, False, info
 
     # -- internals -------------------------------------------------------------------
     def _observation(self) -> np.ndarray:
@@ -275,4 +367,5 @@ class LorentzPendulumEnv(gym.Env[np.ndarray, Any]):
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
         state["_renderer"] = None  # drawing resources are recreated lazily
+        state["_kernel"] = None  # the compiled step is looked up again (per process) on the next step
         return state

@@ -49,6 +49,9 @@ __all__ = [
     "fast_sin",
     "fast_tanh",
     "rk4_batch_kernel",
+    "SINGLE_OBS_SLICE",
+    "single_step_kernel",
+    "single_step_params",
     "vector_step_kernel",
     "weights_tuple",
 ]
@@ -446,6 +449,74 @@ def _build_vector_step(substeps: int, taylor: bool, fast_trig: bool) -> Any:  # 
     return vector_step
 
 
+def _build_single_step(substeps: int) -> Any:  # pragma: no cover - needs numba
+    """Compile the single env's step on scalars for a fixed ``substeps`` (libm's sin/cos/tanh/log1p)."""
+    xp_ns = _xp(False)
+    two_pi = _TWO_PI
+    taylor_max = _TAYLOR_MAX
+    h = 1.0 / substeps  # times dt below
+    shift = physics.sincos_shift
+    direct = physics.sincos_direct
+    rk4 = physics.rk4_step_sincos
+    observation_components = task.observation_components
+    target_energy_error = task.target_energy_error
+    reward = task.reward
+    energy = physics.energy
+    distance = physics.distance
+
+    @_numba().njit(nogil=True, error_model="python")
+    def single_step(p, theta, theta_dot, target, alpha, e_before, noise_theta, noise_rate):
+        """One step of the single env on floats; ``target`` must lie in [0, 2pi] (the compiled wrap_angle).
+
+        ``p`` is the float64 array of :func:`single_step_params`; the kernel writes the observation
+        of the new state (plus the noise ``noise_theta``, rad, and ``noise_rate``, units of omega0)
+        into ``p[SINGLE_OBS_SLICE]``. Returns the new theta (rad, in [0, 2pi]), theta_dot (rad/s),
+        energy error, the reward, terminated, and the info's theta (rad, in [0, 2pi)), q_over_m
+        (C/kg), energy (s^-2), distance and is_success.
+        """
+        xp = xp_ns
+        true_R = p[0]
+        R = p[1]
+        omega0 = p[2]
+        dt = p[3]
+        max_rate = p[4]
+        alpha_max = p[5]
+        tol = p[6]
+        weights = Weights(p[7], p[8], p[9], p[10], p[11], p[12])
+        s0 = xp.sin(theta)
+        c0 = xp.cos(theta)
+        # the stage offsets are at most h * max |theta_dot| over the step (the vector env's bound)
+        w_max = abs(theta_dot) + dt * true_R * (2.0 + abs(alpha))
+        if dt * h * w_max <= taylor_max:
+            th1, w, _, _ = rk4(theta, theta_dot, s0, c0, alpha, true_R, dt, substeps, xp, shift, False)
+        else:
+            th1, w, _, _ = rk4(theta, theta_dot, s0, c0, alpha, true_R, dt, substeps, xp, direct, False)
+        th = th1 % two_pi
+        e_new = target_energy_error(th, w, target, R, xp)
+        d = distance(th, w, target, omega0, xp)
+        terminated = abs(w) > max_rate * omega0
+        r = reward(d, e_before, e_new, alpha, alpha_max, tol, weights, xp)
+        if terminated:
+            r = r - weights.tumble
+        o = observation_components(th + noise_theta, w + noise_rate * omega0, target, R, omega0, max_rate, xp)
+        for k in range(8):
+            p[16 + k] = o[k]
+        return (
+            th,
+            w,
+            e_new,
+            r,
+            terminated,
+            0.0 if th >= two_pi else th,
+            alpha / p[13],
+            energy(th, w, alpha, true_R, xp),
+            d,
+            d <= tol,
+        )
+
+    return single_step
+
+
 def _build_rk4_batch(substeps: int, taylor: bool, fast_trig: bool) -> Any:  # pragma: no cover - needs numba
     xp_ns = _xp(fast_trig)
     sincos_at = physics.sincos_shift if taylor else physics.sincos_direct
@@ -476,6 +547,49 @@ def vector_step_kernel(substeps: int, taylor: bool, fast_trig: bool = True) -> A
     key = ("step", int(substeps), bool(taylor), bool(fast_trig))
     if key not in _KERNELS:
         _KERNELS[key] = _build_vector_step(int(substeps), bool(taylor), bool(fast_trig))
+    return _KERNELS[key]
+
+
+#: Where :func:`single_step_kernel`'s kernel writes the observation in its parameter array.
+SINGLE_OBS_SLICE = slice(16, 24)
+
+
+def single_step_params(
+    true_R: float,
+    R: float,
+    omega0: float,
+    dt: float,
+    max_rate: float,
+    alpha_max: float,
+    success_tolerance: float,
+    weights: task.RewardWeights,
+    alpha_per_q_over_m: float,
+) -> np.ndarray:
+    """The float64 parameter array of the single-env kernel (one array: cheaper to pass than 14 floats).
+
+    ``true_R``, ``R`` in s^-2, ``omega0`` in rad/s, ``dt`` in s, ``alpha_per_q_over_m`` in kg/C;
+    ``[16:24]`` receives the observation.
+    """
+    p = np.zeros(24)
+    p[:7] = (true_R, R, omega0, dt, max_rate, alpha_max, success_tolerance)
+    p[7:13] = weights_tuple(weights)
+    p[13] = alpha_per_q_over_m
+    return p
+
+
+def single_step_kernel(substeps: int) -> Any:
+    """The compiled single-env step for ``substeps`` RK4 steps (compiled on first use, then cached).
+
+    The core's RK4 (:func:`~lorentz_gym.physics.rk4_step_sincos`) with the Taylor stage
+    trigonometry when every stage offset is within
+    :data:`~lorentz_gym.physics.TAYLOR_MAX_OFFSET`, else the direct one; then the task
+    functions, all on floats with libm's sin/cos/tanh/log1p. Compiling takes a few seconds.
+    """
+    if not AVAILABLE:
+        raise RuntimeError("numba is not installed; install the 'fast' extra: pip install lorentz-gym[fast]")
+    key = ("single", int(substeps))
+    if key not in _KERNELS:
+        _KERNELS[key] = _build_single_step(int(substeps))
     return _KERNELS[key]
 
 
