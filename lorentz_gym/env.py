@@ -368,4 +368,10 @@ class LorentzPendulumEnv(gym.Env[np.ndarray, Any]):
         state = self.__dict__.copy()
         state["_renderer"] = None  # drawing resources are recreated lazily
         state["_kernel"] = None  # the compiled step is looked up again (per process) on the next step
+        state.pop("_obs_view", None)  # a view of _params; pickle would copy it
         return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        if "_params" in state:
+            self._obs_view = self._params[fast.SINGLE_OBS_SLICE]

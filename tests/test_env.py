@@ -321,6 +321,14 @@ def test_bad_kwargs(kwargs, name):
         LorentzPendulumEnv(**kwargs)
 
 
+@pytest.mark.parametrize("backend", ["numpy", "torch", "", None, 1])
+def test_bad_backend(backend):
+    with pytest.raises(ValueError, match="backend.*python.*numba"):
+        LorentzPendulumEnv(backend=backend)
+    with pytest.raises(ValueError, match="backend"):
+        make(backend=backend)
+
+
 def test_unknown_kwarg_is_an_error():
     with pytest.raises(TypeError):
         LorentzPendulumEnv(alpha_maxx=3.0)

@@ -146,3 +146,121 @@ def test_mod_two_pi_near_is_python_modulo_in_range():
     for x in xs.tolist():
         y, z = fast.mod_two_pi_near(x), x % (2 * math.pi)
         assert y == z and math.copysign(1.0, y) == math.copysign(1.0, z), x
+
+
+# -- the single env's compiled step (backend="numba") against its Python path ---------------------
+INFO_SCALE = {"theta_dot": W0, "energy": P.R, "q_over_m": 1e-5}
+
+
+def _single_pair(**kw):
+    from lorentz_gym.env import LorentzPendulumEnv
+
+    return LorentzPendulumEnv(backend="numba", **kw), LorentzPendulumEnv(backend="python", **kw)
+
+
+def _assert_same_step(out_a, out_b):
+    oa, ra, ta, tra, ia = out_a
+    ob, rb, tb, trb, ib = out_b
+    assert oa.dtype == ob.dtype == np.float32 and oa.shape == ob.shape == (8,)
+    np.testing.assert_array_max_ulp(oa, ob, maxulp=1)
+    assert abs(ra - rb) <= 1e-12
+    assert (ta, tra) == (tb, trb)
+    assert ia.keys() == ib.keys()
+    for key in INFO_KEYS:
+        assert type(ia[key]) is type(ib[key]), key
+        assert abs(ia[key] - ib[key]) <= 1e-12 * INFO_SCALE.get(key, 1.0), key
+
+
+@needs_numba
+@pytest.mark.parametrize(
+    ("action_type", "kw"),
+    [
+        ("continuous", {}),
+        ("discrete", {}),
+        # one RK4 step of 300 s: stage offsets > TAYLOR_MAX_OFFSET, the direct stage trigonometry
+        ("continuous", {"dt": 300.0, "substeps": 1, "R_scale": 1.3, "alpha_gain": 0.8}),
+        ("discrete", {"obs_noise": 0.05, "target": 2.0}),
+    ],
+)
+def test_numba_single_env_equals_python_single_env(action_type, kw):
+    a, b = _single_pair(action_type=action_type, **kw)
+    rng = np.random.default_rng(11)
+    a.action_space.seed(12)
+    steps = ends = 0
+    for episode in range(6):
+        # odd episodes start near the tumbling limit |theta_dot| = 6 omega0
+        rate = rng.uniform(5.9, 6.5) * rng.choice([-1.0, 1.0]) if episode % 2 else rng.uniform(-4, 4)
+        opts = {"theta": float(rng.uniform(-7, 14)), "theta_dot": float(rate) * W0}
+        if "target" not in kw:
+            opts["target"] = float(rng.uniform(0, 2 * math.pi))
+        oa, ia = a.reset(seed=100 + episode, options=opts)
+        ob, ib = b.reset(seed=100 + episode, options=opts)
+        np.testing.assert_array_equal(oa, ob)
+        assert ia == ib
+        for _ in range(30):
+            act = a.action_space.sample()
+            out_a, out_b = a.step(act), b.step(act)
+            _assert_same_step(out_a, out_b)
+            steps += 1
+            ends += out_a[2]  # (stepping on after a tumble is allowed; both paths go on alike)
+        assert abs(a.theta - b.theta) <= 1e-12 and abs(a.theta_dot - b.theta_dot) <= 1e-12 * W0
+    assert steps >= 100
+    if not kw:
+        assert ends > 0  # some episodes tumble (terminated, with the penalty)
+
+
+@needs_numba
+def test_numba_single_env_tumbling_and_fast_spin():
+    # |theta_dot| = 30 omega0: the RK4 stage offsets exceed TAYLOR_MAX_OFFSET (the direct stage trigonometry)
+    a, b = _single_pair()
+    for w in (7.0 * W0, -30.0 * W0):
+        a.reset(seed=0, options={"theta": 1.0, "theta_dot": w})
+        b.reset(seed=0, options={"theta": 1.0, "theta_dot": w})
+        for _ in range(5):
+            act = np.array([0.7], dtype=np.float32)
+            out_a, out_b = a.step(act), b.step(act)
+            _assert_same_step(out_a, out_b)
+        assert out_a[2] is True and out_a[1] < -40.0
+
+
+@needs_numba
+def test_numba_single_env_falls_back_for_targets_outside_0_2pi():
+    a, b = _single_pair()
+    for target in (-1.0, 20.0):
+        a.reset(seed=3, options={"target": target})
+        b.reset(seed=3, options={"target": target})
+        for _ in range(3):
+            out_a, out_b = a.step(np.array([0.5])), b.step(np.array([0.5]))
+            np.testing.assert_array_equal(out_a[0], out_b[0])  # the Python path: identical
+            assert out_a[1:4] == out_b[1:4] and out_a[4] == out_b[4]
+
+
+@needs_numba
+def test_numba_single_env_through_gym_make_and_pickle():
+    import pickle
+
+    env = gym.make("LorentzPendulum-v0", backend="numba", action_type="discrete")
+    assert env.unwrapped.backend == "numba"
+    ref = gym.make("LorentzPendulum-v0", backend="python", action_type="discrete")
+    env.reset(seed=1)
+    ref.reset(seed=1)
+    clone = pickle.loads(pickle.dumps(env.unwrapped))  # (gym.make's wrappers pickle by re-construction)
+    for act in (0, 6, 3):
+        out = env.step(act)
+        _assert_same_step(out, ref.step(act))
+        _assert_same_step(clone.step(act), out)
+    assert gym.make("LorentzPendulum-v0", backend="auto").unwrapped.backend == "numba"
+
+
+def test_single_env_backend_without_numba(monkeypatch):
+    from lorentz_gym.env import LorentzPendulumEnv
+
+    monkeypatch.setattr(fast, "AVAILABLE", False)
+    with pytest.raises(ValueError, match="backend"):
+        LorentzPendulumEnv(backend="numba")
+    env = LorentzPendulumEnv(backend="auto")
+    assert env.backend == "python"
+    env.reset(seed=0)
+    env.step(env.action_space.sample())
+    with pytest.raises(RuntimeError, match="numba"):
+        fast.single_step_kernel(4)
