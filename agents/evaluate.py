@@ -222,6 +222,14 @@ def _make_env(env_kwargs: Mapping[str, Any], max_episode_steps: int | None) -> A
     return gym.make(ENV_ID, **kw)
 
 
+#: env kwargs that select an implementation, not the task (not part of EnvConfig)
+_IMPLEMENTATION_KWARGS = ("backend", "render_mode")
+
+
+def _config_kwargs(env_kwargs: Mapping[str, Any] | None) -> dict[str, Any]:
+    return {k: v for k, v in dict(env_kwargs or {}).items() if k not in _IMPLEMENTATION_KWARGS}
+
+
 def _single_action(action: Any) -> Any:
     """A single-env action from what ``predict`` returned for one observation."""
     a = np.asarray(action)
@@ -462,9 +470,8 @@ def run_episodes(
             recs = []
             for k in range(0, len(scenarios), n):
                 chunk = scenarios[k : k + n]
-                venv = gym.make_vec(
-                    ENV_ID, num_envs=len(chunk), max_episode_steps=horizon, backend=vector_backend, **kwargs
-                )
+                vkw = {"backend": vector_backend, **kwargs}  # an explicit env kwarg "backend" wins
+                venv = gym.make_vec(ENV_ID, num_envs=len(chunk), max_episode_steps=horizon, **vkw)
                 try:
                     recs += _run_vector(policy, chunk, venv, int(seed), bar, horizon, k, batch_predict, stats)
                 finally:
@@ -500,7 +507,7 @@ def observed_target(target: float, env_kwargs: Mapping[str, Any] | None = None) 
     from lorentz_gym.config import EnvConfig
     from lorentz_gym.task import decode_observation, observation_components
 
-    cfg = EnvConfig.from_kwargs(**dict(env_kwargs or {}))
+    cfg = EnvConfig.from_kwargs(**_config_kwargs(env_kwargs))
     obs = np.asarray(observation_components(0.0, 0.0, float(target), cfg.R, cfg.omega0, cfg.max_rate), np.float32)
     return float(decode_observation(obs, cfg.omega0)[2])
 
@@ -629,7 +636,7 @@ def evaluate(
     from lorentz_gym.config import EnvConfig
 
     kwargs = dict(env_kwargs or {})
-    cfg = EnvConfig.from_kwargs(**kwargs)
+    cfg = EnvConfig.from_kwargs(**_config_kwargs(kwargs))
     t0 = _time.perf_counter()
     stats: dict[str, Any] = {}
     obj = policy
