@@ -5,7 +5,8 @@ Usage::
     python benchmarks/throughput.py            # full run, writes benchmarks/results/throughput.md
     python benchmarks/throughput.py --quick    # a short run (fewer repeats, N up to 4096)
 
-(a) the single env through ``gym.make`` against Gymnasium's ``Pendulum-v1``; (b) the
+(a) the single env through ``gym.make`` (the default ``backend="python"`` and
+``backend="numba"``) against Gymnasium's ``Pendulum-v1``; (b) the
 native vector env at N in {1, 64, 1024, 4096, 65536} against ``SyncVectorEnv`` of our own
 env and against Gymnasium's native ``CartPoleVectorEnv``; (c) SB3 PPO's fps with
 ``make_sb3_vec_env`` against ``DummyVecEnv`` at n_envs = 16. Every comparison is
@@ -81,8 +82,8 @@ def _interleaved(cases: dict[str, tuple[Callable[[], Any], int, int]], repeats: 
     return {name: statistics.median(r) for name, r in rates.items()}
 
 
-def _single_env_stepper(env_id: str, seed: int = 0) -> Callable[[], Any]:
-    env = gym.make(env_id)
+def _single_env_stepper(env_id: str, seed: int = 0, **kwargs: Any) -> Callable[[], Any]:
+    env = gym.make(env_id, **kwargs)
     env.reset(seed=seed)
     env.action_space.seed(seed)
     actions = [env.action_space.sample() for _ in range(997)]
@@ -116,11 +117,24 @@ def _calls_for(seconds_per_call: float, target_s: float) -> int:
     return max(1, int(target_s / max(seconds_per_call, 1e-9)))
 
 
-def bench_single(repeats: int, block_s: float) -> dict[str, float]:
-    ours = _single_env_stepper("LorentzPendulum-v0")
-    pend = _single_env_stepper("Pendulum-v1")
+#: The rows of part (a): our single env with each backend, and Gymnasium's Pendulum-v1.
+PYTHON_ROW = "LorentzPendulum-v0 (backend='python', the default)"
+NUMBA_ROW = "LorentzPendulum-v0 (backend='numba')"
+
+
+def bench_single(repeats: int, block_s: float) -> tuple[dict[str, float], float | None]:
+    """(median steps/s per env, seconds the first ``gym.make(..., backend='numba')`` took, or None)."""
+    compile_s = None
+    cases: dict[str, tuple[Callable[[], Any], int, int]] = {}
     calls = _calls_for(15e-6, block_s)
-    return _interleaved({"LorentzPendulum-v0": (ours, 1, calls), "Pendulum-v1": (pend, 1, calls)}, repeats)
+    if fast.AVAILABLE:
+        t0 = time.perf_counter()
+        numba_step = _single_env_stepper("LorentzPendulum-v0", backend="numba")  # numba import + compile
+        compile_s = time.perf_counter() - t0
+        cases[NUMBA_ROW] = (numba_step, 1, calls)
+    cases[PYTHON_ROW] = (_single_env_stepper("LorentzPendulum-v0"), 1, calls)
+    cases["Pendulum-v1"] = (_single_env_stepper("Pendulum-v1"), 1, calls)
+    return _interleaved(cases, repeats), compile_s
 
 
 def bench_vector(ns: list[int], repeats: int, block_s: float, sync_max: int) -> list[dict[str, Any]]:
@@ -222,11 +236,23 @@ def write_results(path: Path, meta: dict[str, Any], single: dict, vector: list[d
         "",
         "## (a) Single env through `gym.make`",
         "",
+        "Each env through `gym.make(...)` with its registered wrappers (TimeLimit, OrderEnforcing, "
+        "PassiveEnvChecker), random actions, reset at episode end; the three are interleaved in one run.",
+        "",
         "| env | steps/s | ratio to Pendulum-v1 |",
         "|---|---:|---:|",
     ]
     for name, rate in single.items():
         lines.append(f"| {name} | {_fmt(rate)} | {rate / single['Pendulum-v1']:.2f} |")
+    lines.append("")
+    if meta["single_compile_s"] is None:
+        lines.append("numba is not installed: the `backend='numba'` row was not run.")
+    else:
+        lines.append(
+            f"`backend='numba'` compiles its step on the first env of each process: the first "
+            f"`gym.make('LorentzPendulum-v0', backend='numba')` here took {meta['single_compile_s']:.1f} s "
+            "(numba import and compilation), once per process. That is why the default stays 'python'."
+        )
     lines += [
         "",
         "## (b) Vector envs",
@@ -317,8 +343,10 @@ def main(argv: list[str] | None = None) -> int:
         "note": args.note,
     }
     print(f"{meta['cpu']}, {meta['cores']} cores, load {meta['load_start']}", flush=True)
-    single = bench_single(repeats, block_s)
+    single, meta["single_compile_s"] = bench_single(repeats, block_s)
     print("single: " + ", ".join(f"{k} {v:,.0f}/s" for k, v in single.items()), flush=True)
+    if meta["single_compile_s"] is not None:
+        print(f"single, backend='numba': first gym.make took {meta['single_compile_s']:.1f} s", flush=True)
     vector = bench_vector(ns, repeats, block_s, sync_max)
     sin = bench_sin()
     sb3 = bench_sb3(16, ppo_timesteps, 2 if args.quick else 3)

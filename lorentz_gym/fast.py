@@ -589,7 +589,9 @@ def single_step_kernel(substeps: int) -> Any:
         raise RuntimeError("numba is not installed; install the 'fast' extra: pip install lorentz-gym[fast]")
     key = ("single", int(substeps))
     if key not in _KERNELS:
-        _KERNELS[key] = _build_single_step(int(substeps))
+        kernel = _build_single_step(int(substeps))
+        kernel(np.ones(24), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # compile now (the env's argument types)
+        _KERNELS[key] = kernel
     return _KERNELS[key]
 
 
