@@ -151,8 +151,9 @@ class LorentzPendulumEnv(gym.Env[np.ndarray, Any]):
     * ``render_mode``: None, "rgb_array" or "human".
     * ``backend`` (default "python"): "python" computes each step with the core's functions on
       Python floats (the reference); "numba" (needs the ``fast`` extra) runs the same functions
-      compiled into one call per step, about 2x faster through ``gym.make``, after a compile of
-      several seconds on the first env of each process (so it is not the default); "auto" is
+      compiled into one call per step (about 3.5x Pendulum-v1's steps/s through ``gym.make``,
+      against 1x for "python"; ``benchmarks/results/throughput.md``), after a compile of about
+      10 s on the first such env of each process (so it is not the default); "auto" is
       "numba" if numba is installed, else "python". The two agree to ~1e-15 (observations to
       one float32 ulp). Steps the compiled kernel does not cover (a target outside [0, 2pi]
       set through ``reset(options=...)``) run on the Python path. The vector env has its own
@@ -217,7 +218,7 @@ class LorentzPendulumEnv(gym.Env[np.ndarray, Any]):
                 self._alpha_per_q_over_m,
             )
             self._obs_view = self._params[fast.SINGLE_OBS_SLICE]
-            self._kernel = fast.single_step_kernel(cfg.substeps)  # compiles on the process's first use
+            self._kernel = fast.single_step_kernel(cfg.substeps)  # compiles on the process's first use (~10 s)
 
     # -- convenience views of the configuration -----------------------------------
     @property

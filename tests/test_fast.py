@@ -252,6 +252,25 @@ def test_numba_single_env_through_gym_make_and_pickle():
     assert gym.make("LorentzPendulum-v0", backend="auto").unwrapped.backend == "numba"
 
 
+@needs_numba
+@pytest.mark.parametrize("action_type", ["continuous", "discrete"])
+def test_numba_single_env_passes_check_env_and_renders(action_type):
+    import warnings
+
+    from gymnasium.utils.env_checker import check_env
+
+    from lorentz_gym.env import LorentzPendulumEnv
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(LorentzPendulumEnv(backend="numba", action_type=action_type), skip_render_check=True)
+    env = LorentzPendulumEnv(backend="numba", action_type=action_type, render_mode="human")  # headless (Agg)
+    env.reset(seed=0)
+    obs, *_ = env.step(env.action_space.sample())
+    assert env.observation_space.contains(obs)
+    env.close()
+
+
 def test_single_env_backend_without_numba(monkeypatch):
     from lorentz_gym.env import LorentzPendulumEnv
 
