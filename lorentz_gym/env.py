@@ -166,7 +166,7 @@ class LorentzPendulumEnv(gym.Env[np.ndarray, Any]):
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 15}
 
-    def __init__(self, render_mode: str | None = None, backend: str = "python", **kwargs: Any) -> None:
+    def __init__(self, render_mode: str | None = None, *, backend: str = "python", **kwargs: Any) -> None:
         self.config = EnvConfig.from_kwargs(**kwargs)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
