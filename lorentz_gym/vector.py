@@ -222,11 +222,15 @@ class LorentzPendulumVectorEnv(VectorEnv):
             high = np.array([2.0 * math.pi, w2])
         rngs = self.np_random
         th, w, tg = self.theta, self.theta_dot, self.target
-        for i in idx.tolist():
-            draw = rngs[i].uniform(low, high)
-            th[i] = draw[0]
-            w[i] = draw[1]
-            tg[i] = draw[2] if cfg.target is None else cfg.target
+        # one call per env for its uniforms, then the scaling batched: Generator.uniform(lo, hi)
+        # is lo + (hi - lo) * random(), so this equals the single env's draws bit for bit
+        u = np.empty((len(idx), len(low)))
+        for j, i in enumerate(idx.tolist()):
+            rngs[i].random(out=u[j])
+        draw = low + (high - low) * u
+        th[idx] = draw[:, 0]
+        w[idx] = draw[:, 1]
+        tg[idx] = draw[:, 2] if cfg.target is None else cfg.target
         for key, arr in values.items():
             state = {"theta": th, "theta_dot": w, "target": tg}[key]
             sel = idx[~np.isnan(arr[idx])]
