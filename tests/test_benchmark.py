@@ -2,10 +2,8 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import math
-import sys
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -19,11 +17,9 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def _load_control():
-    spec = importlib.util.spec_from_file_location("bench_control", ROOT / "benchmarks" / "control.py")
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules["bench_control"] = mod  # picklable workers
-    spec.loader.exec_module(mod)
-    return mod
+    import agents.benchmark
+
+    return agents.benchmark
 
 
 class Feedback:
