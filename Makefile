@@ -1,4 +1,4 @@
-# Two entry points: `make demo` (the main job) and `make test`; both set up .venv first.
+# Two entry points: `make demo` (the main job: the quick control benchmark) and `make test`; both set up .venv first.
 PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
@@ -15,8 +15,9 @@ $(STAMP): pyproject.toml
 
 venv: $(STAMP)
 
+# the main job: the quick control benchmark (16 scenarios, every policy x action type), prints the tables
 demo: $(STAMP)
-	MPLBACKEND=Agg $(BIN)/lorentz-gym demo
+	MPLBACKEND=Agg $(BIN)/lorentz-gym benchmark --quick
 
 test: $(STAMP)
 	MPLBACKEND=Agg SDL_VIDEODRIVER=dummy $(BIN)/python -m pytest -n 2 -q

@@ -14,7 +14,6 @@ from collections.abc import Sequence
 
 #: verb -> module that implements it
 VERBS: dict[str, str] = {
-    "demo": "agents.commands.demo",
     "reproduce": "agents.commands.reproduce",
     "train": "agents.commands.train",
     "evaluate": "agents.commands.evaluate",
