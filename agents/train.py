@@ -357,13 +357,9 @@ def _make_eval_callback(
 # -- manifest helpers ----------------------------------------------------------------------------
 def artifact_paths(out_dir: str | Path, action_type: str) -> dict[str, Path]:
     """Paths of the model zip, VecNormalize statistics and manifest for ``action_type`` in ``out_dir``."""
-    out = Path(out_dir)
-    stem = f"ppo-{action_type}"
-    return {
-        "model": out / f"{stem}.zip",
-        "vecnormalize": out / f"{stem}.vecnormalize.pkl",
-        "manifest": out / f"{stem}.manifest.json",
-    }
+    from agents.ppo import trained_paths
+
+    return trained_paths(action_type, out_dir)
 
 
 def _versions() -> dict[str, str]:
