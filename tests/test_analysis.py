@@ -1,326 +1,92 @@
-"""Tests for lorentz_gym.analysis: equilibria, Table 1, section 5.4 numbers and the manoeuvre.
+"""Tests for the deprecated lorentz_gym.analysis shim (one release): it warns and re-exports lorentz_gym.paper.
 
-Reference values are the paper's (Yamakawa, Hachiyama & Bando 2012), compared at the
-precision they are printed at; equilibria are checked numerically against the physics core.
+The tests of the mathematics are in tests/test_paper.py; those of the simulation, the figures
+and the report writer (moved to agents.reproduction) in tests/test_reproduction.py.
 """
 
 from __future__ import annotations
 
-import math
+import importlib
 import subprocess
 import sys
+import warnings
+from types import ModuleType
 
-import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
 
-from lorentz_gym import analysis
-from lorentz_gym.analysis import (
-    PAPER_TABLE1,
-    STABLE,
-    UNSTABLE,
-    charge_table,
-    compare_table1,
-    equilibria,
-    linear_coefficients,
-    potential_derivative,
-    section54,
-    simulate_manoeuvre,
-    table1,
+from lorentz_gym import paper
+
+
+def _import_analysis() -> ModuleType:
+    """A fresh import of the shim (its warning is raised at import time, once per process otherwise)."""
+    sys.modules.pop("lorentz_gym.analysis", None)
+    return importlib.import_module("lorentz_gym.analysis")
+
+
+@pytest.fixture
+def analysis() -> ModuleType:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        yield _import_analysis()
+    sys.modules.pop("lorentz_gym.analysis", None)
+
+
+def test_import_warns_and_says_where_things_went() -> None:
+    sys.modules.pop("lorentz_gym.analysis", None)
+    with pytest.warns(DeprecationWarning, match="lorentz_gym.analysis is deprecated") as rec:
+        import lorentz_gym.analysis  # noqa: F401
+    sys.modules.pop("lorentz_gym.analysis", None)
+    text = str(rec[0].message)
+    for where in (
+        "lorentz_gym.paper",
+        "agents.reproduction.simulation",
+        "agents.reproduction.figures",
+        "agents.reproduction.report",
+    ):
+        assert where in text, where
+    assert rec[0].filename == __file__  # attributed to the importer, not to importlib
+
+
+def test_reexports_the_paper_maths(analysis: ModuleType) -> None:
+    assert analysis.__all__ == paper.__all__
+    for name in paper.__all__:
+        assert getattr(analysis, name) is getattr(paper, name), name
+    assert analysis.equilibria(2.0) == [(0.0, "stable"), (3.141592653589793, "unstable")]
+    assert analysis.section54()["theta1"] == paper.section54()["theta1"]
+
+
+@pytest.mark.parametrize(
+    ("name", "where"),
+    [
+        ("simulate_manoeuvre", "agents.reproduction.simulation"),
+        ("arc_time", "agents.reproduction.simulation"),
+        ("plot_phase_portrait", "agents.reproduction.figures"),
+        ("plot_manoeuvre", "agents.reproduction.figures"),
+        ("reproduce", "agents.reproduction.report"),
+        ("render_report_md", "agents.reproduction.markdown"),
+    ],
 )
-from lorentz_gym.physics import SCALAR, TWO_PI, SatelliteParams, angular_acceleration, energy, potential
-
-P = SatelliteParams()
-R = P.R
-
-
-# -- helpers: independent numerical checks from the core ------------------------
-def fd_stiffness(theta: float, alpha: float, h: float = 1e-5) -> float:
-    """d theta'' / d theta at theta by central differences of the core (the Jacobian's (2,1) entry)."""
-    return (angular_acceleration(theta + h, alpha, R, SCALAR) - angular_acceleration(theta - h, alpha, R, SCALAR)) / (
-        2 * h
-    )
+def test_moved_names_point_to_their_new_module(analysis: ModuleType, name: str, where: str) -> None:
+    with pytest.raises(AttributeError, match=f"moved to {where}"):
+        getattr(analysis, name)
+    assert hasattr(importlib.import_module(where), name)
+    with pytest.raises(AttributeError, match="no attribute 'nonexistent'"):
+        analysis.nonexistent  # noqa: B018
 
 
-def check_equilibria(alpha: float) -> None:
-    eqs = equilibria(alpha)
-    thetas = [t for t, _ in eqs]
-    assert thetas == sorted(thetas)
-    assert all(0.0 <= t < TWO_PI for t in thetas)
-    assert len(set(thetas)) == len(thetas)
-    assert all(k in (STABLE, UNSTABLE) for _, k in eqs)
-    assert len(eqs) == (4 if abs(alpha) < 2 else 2)
-    scale = R * (2.0 + abs(alpha))
-    for theta, kind in eqs:
-        # the right-hand side of eq. (20) vanishes
-        assert abs(angular_acceleration(theta, alpha, R, SCALAR)) <= 1e-14 * scale
-        # the Jacobian [[0, 1], [k, 0]] agrees with the kind wherever its eigenvalues are clearly non-zero
-        k = fd_stiffness(theta, alpha)
-        if abs(k) > 1e-8 * R * (8.0 + abs(alpha)):
-            ev = np.linalg.eigvals(np.array([[0.0, 1.0], [k, 0.0]]))
-            if kind == STABLE:
-                assert np.all(np.abs(ev.real) < 1e-12 * np.abs(ev.imag)), (alpha, theta, ev)
-            else:
-                assert np.max(ev.real) > 0.0, (alpha, theta, ev)
-            # and the potential has the matching local extremum (core potential, not the linearization)
-            gaps = [abs(wrap(theta - t2)) for t2 in thetas if t2 != theta]
-            delta = min([0.1] + [0.25 * g for g in gaps])
-            # (skipped where V itself overflows: 2 |alpha| R > max float)
-            if abs(k) * delta * delta > 1e-9 * scale and abs(alpha) < 1e300:
-                v0 = potential(theta, alpha, R, SCALAR)
-                dv = [potential(theta + s * delta, alpha, R, SCALAR) - v0 for s in (-1.0, 1.0)]
-                assert (min(dv) > 0) == (kind == STABLE), (alpha, theta, dv)
-
-
-def wrap(x: float) -> float:
-    return (x + math.pi) % TWO_PI - math.pi
-
-
-BORDERLINE = [2.0, -2.0, 0.0, -0.0]
-for sign in (1.0, -1.0):
-    for k in range(1, 16):
-        BORDERLINE += [sign * (2.0 - 10.0**-k), sign * (2.0 + 10.0**-k)]
-    BORDERLINE += [float(np.nextafter(2.0 * sign, 0.0)), float(np.nextafter(2.0 * sign, 10.0 * sign))]
-BORDERLINE += [1e-300, -1e-300, 1e6, -1e6, 1e300, -1e300, 1.999999, 4.0, -4.0, 8.0, -8.0, 6.0, -6.0]
-
-
-@pytest.mark.parametrize("alpha", BORDERLINE)
-def test_equilibria_borderline_and_extreme_alphas(alpha: float) -> None:
-    check_equilibria(alpha)
-
-
-def test_equilibria_many_random_alphas() -> None:
-    rng = np.random.default_rng(20120101)
-    alphas = np.concatenate(
-        [rng.uniform(-5, 5, 300), rng.normal(0, 50, 50), 2.0 + rng.normal(0, 1e-6, 50), -2.0 + rng.normal(0, 1e-6, 50)]
-    )
-    for a in alphas:
-        check_equilibria(float(a))
-
-
-@settings(max_examples=200, deadline=None)
-@given(st.floats(allow_nan=False, allow_infinity=False))
-def test_equilibria_any_real_alpha(alpha: float) -> None:
-    check_equilibria(alpha)
-
-
-@pytest.mark.parametrize("alpha", [-3.7, -1.3, -0.2, 0.4, 1.6, 2.9])
-def test_no_equilibrium_is_missed(alpha: float) -> None:
-    """Sign changes of theta'' on a fine grid (no grid point on an equilibrium) match the list."""
-    th = np.linspace(0.0, TWO_PI, 20001)[:-1] + 1.2345e-5
-    acc = angular_acceleration(th, alpha, R)
-    changes = np.count_nonzero(np.sign(acc) != np.sign(np.roll(acc, -1)))
-    assert changes == len(equilibria(alpha))
-
-
-def test_known_theta_a_from_the_text() -> None:
-    """Cases (iii) and (v): theta_a = 2pi/3, 4pi/3 at alpha = 1 and pi/3, 5pi/3 at alpha = -1; pi/2, 3pi/2 at 0."""
-    for alpha, expect in ((1.0, (2 / 3, 4 / 3)), (-1.0, (1 / 3, 5 / 3)), (0.0, (0.5, 1.5))):
-        ta = [t / math.pi for t, k in equilibria(alpha) if t not in (0.0, math.pi)]
-        assert ta == pytest.approx(expect, abs=1e-14)
-        assert all(k == UNSTABLE for t, k in equilibria(alpha) if t not in (0.0, math.pi))
-
-
-def test_degenerate_cases_decided_by_the_nonlinear_potential() -> None:
-    assert equilibria(2.0) == [(0.0, STABLE), (math.pi, UNSTABLE)]
-    assert equilibria(-2.0) == [(0.0, UNSTABLE), (math.pi, STABLE)]
-    for alpha, theta in ((2.0, math.pi), (-2.0, 0.0)):
-        # the linearization is degenerate (zero eigenvalue) ...
-        assert abs(fd_stiffness(theta, alpha)) < 1e-9 * R
-        assert potential_derivative(theta, alpha, R, 2, SCALAR) == pytest.approx(0.0, abs=1e-20)
-        # ... the potential has a quartic maximum: V(theta +- d) - V(theta) = -R d^4 / 4 + O(d^6)
-        for d in (1e-1, 1e-2):
-            for s in (-1.0, 1.0):
-                dv = potential(theta + s * d, alpha, R, SCALAR) - potential(theta, alpha, R, SCALAR)
-                assert dv < 0.0
-                assert dv == pytest.approx(-R * d**4 / 4, rel=0.01)
-
-
-def test_degenerate_point_is_unstable_in_simulation() -> None:
-    """At alpha = 2 a 1e-2 rad offset from pi runs away; at alpha = 1.9 (a centre at pi) it stays small."""
-    from scipy.integrate import solve_ivp
-
-    def run(alpha: float) -> float:
-        sol = solve_ivp(
-            lambda _t, y: [y[1], angular_acceleration(y[0], alpha, R, SCALAR)],
-            (0.0, 2.0e5),
-            [math.pi + 1e-2, 0.0],
-            method="DOP853",
-            rtol=1e-10,
-            atol=1e-14,
-        )
-        return float(np.max(np.abs(sol.y[0] - math.pi)))
-
-    assert run(2.0) > 1.0
-    assert run(1.9) < 2e-2
-
-
-def test_near_degenerate_alphas() -> None:
-    eqs = equilibria(2.0 - 1e-9)
-    assert [k for _, k in eqs] == [STABLE, UNSTABLE, STABLE, UNSTABLE]
-    ta = [t for t, _ in eqs if t not in (0.0, math.pi)]
-    assert ta == pytest.approx([math.pi - math.sqrt(1e-9), math.pi + math.sqrt(1e-9)], rel=1e-6)
-    assert equilibria(2.0 + 1e-9) == [(0.0, STABLE), (math.pi, UNSTABLE)]
-    eqs = equilibria(-2.0 + 1e-12)
-    assert eqs[0] == (0.0, STABLE) and len(eqs) == 4
-    assert eqs[1][1] == UNSTABLE and 0.0 < eqs[1][0] < 1e-5
-    assert eqs[-1][1] == UNSTABLE and TWO_PI - 1e-5 < eqs[-1][0] < TWO_PI
-    assert equilibria(-2.0 - 1e-12) == [(0.0, UNSTABLE), (math.pi, STABLE)]
-
-
-@pytest.mark.parametrize("bad", [float("nan"), float("inf"), -float("inf"), "1", None, True, 1j, [1.0]])
-def test_equilibria_rejects_bad_alpha(bad: object) -> None:
-    with pytest.raises(ValueError, match="alpha"):
-        equilibria(bad)  # type: ignore[arg-type]
-
-
-def test_equilibria_rejects_bad_params_and_accepts_numpy() -> None:
-    with pytest.raises(ValueError, match="params"):
-        equilibria(1.0, params={"r0": 7e6})  # type: ignore[arg-type]
-    assert equilibria(np.float32(1.0)) == equilibria(1.0)
-    assert equilibria(np.int64(-3)) == equilibria(-3)
-    assert equilibria(1.0, SatelliteParams(r0=7.5e6)) == equilibria(1.0)
-
-
-def test_potential_derivative_matches_the_core() -> None:
-    rng = np.random.default_rng(1)
-    th = rng.uniform(-7, 7, 50)
-    al = rng.uniform(-4, 4, 50)
-    np.testing.assert_allclose(potential_derivative(th, al, R, 0), potential(th, al, R))
-    np.testing.assert_allclose(potential_derivative(th, al, R, 1), -angular_acceleration(th, al, R), atol=1e-20)
-    h = 1e-4
-    for k in range(2, 7):
-        fd = (potential_derivative(th + h, al, R, k - 1) - potential_derivative(th - h, al, R, k - 1)) / (2 * h)
-        np.testing.assert_allclose(potential_derivative(th, al, R, k), fd, rtol=1e-6, atol=1e-9 * R * 2**k)
-    with pytest.raises(ValueError, match="order"):
-        potential_derivative(0.0, 1.0, R, -1)
-
-
-# -- Table 1 ----------------------------------------------------------------------
-@pytest.mark.parametrize("row", PAPER_TABLE1, ids=[r["case"] for r in PAPER_TABLE1])
-def test_table1_rows(row: dict) -> None:
-    computed = table1([row["alpha"]])[0]
-    for col in ("2npi", "(2n+1)pi", "theta_a"):
-        assert computed[col] == row[col], (row["case"], col)
-    cmp = next(c for c in compare_table1() if c["case"] == row["case"])
-    assert cmp["agree"] and all(cmp["match"].values())
-
-
-def test_table1_comparison_detects_a_disagreement(monkeypatch: pytest.MonkeyPatch) -> None:
-    flipped = [dict(r) for r in PAPER_TABLE1]
-    flipped[1]["(2n+1)pi"] = STABLE  # what the linear test alone would not decide at alpha = 2
-    monkeypatch.setattr(analysis, "PAPER_TABLE1", tuple(flipped))
-    rows = compare_table1()
-    assert [r["agree"] for r in rows] == [True, False, True, True, True, True, True]
-
-
-def test_eq25_printed_coefficient_vanishes_and_the_correct_one_is_the_potential_curvature() -> None:
-    for alpha in (1.5, 1.0, 0.3, 0.0, -0.7, -1.0, -1.9):
-        for row in linear_coefficients(alpha):
-            assert row["k"] == pytest.approx(-fd_stiffness(row["theta"], alpha), rel=1e-6, abs=1e-12 * R)
-            if "k_eq25_printed" in row:
-                assert abs(row["k_eq25_printed"]) < 1e-14 * R
-                assert row["k"] == pytest.approx(R * (alpha**2 / 2 - 2), rel=1e-12)
-                assert row["k"] < 0 and row["kind"] == UNSTABLE
-    # eqs. (23) and (24) are right: R (2 + alpha) at 0, R (2 - alpha) at pi
-    rows = {r["theta"]: r["k"] for r in linear_coefficients(1.0)}
-    assert rows[0.0] == pytest.approx(3 * R) and rows[math.pi] == pytest.approx(R)
-
-
-# -- section 5.3 / 5.4 numbers --------------------------------------------------------
-def printed(x: float) -> str:
-    return f"{x:.2e}"
-
-
-def test_paper_numbers_at_printed_precision() -> None:
-    s = section54()
-    assert printed(s["R"]) == "1.82e-06"
-    assert printed(s["J3"]) == "1.20e-05"
-    assert printed(s["J_minus1"]) == "4.55e-07"
-    q1, q3 = charge_table((1.0, 3.0))
-    assert printed(q1["abs_q_over_m"]) == "3.15e-05"
-    assert q3["q_over_m"] == pytest.approx(3 * q1["q_over_m"])
-    assert q1["charge_per_end_mass_C"] == pytest.approx(q1["q_over_m"] * P.mass / 2)
-    assert q1["q_over_m"] < 0  # B0 < 0 in the paper's convention
-    assert P.q_over_m_to_alpha(q1["q_over_m"]) == pytest.approx(1.0)
-
-
-def test_theta1_derivation() -> None:
-    s = section54()
-    J3 = energy(math.pi, 0.0015, 3.0, R, SCALAR)
-    Jm1 = energy(5 * math.pi / 3, 0.0, -1.0, R, SCALAR)
-    assert s["J3"] == J3 and s["J_minus1"] == Jm1
-    assert Jm1 == pytest.approx(R / 4, rel=1e-14)  # V_-1(5pi/3) = R (3/4 - 1/2)
-    assert J3 == pytest.approx(0.5 * 0.0015**2 + 6 * R, rel=1e-14)
-    # eq. (29) solved: cos theta1 = 1 - (J3 - J-1) / (4R), on the branch pi < theta1 < 5pi/3
-    assert s["theta1"] == pytest.approx(TWO_PI - math.acos(1 - (J3 - Jm1) / (4 * R)), rel=1e-14)
-    assert math.pi < s["theta1"] < 5 * math.pi / 3
-    assert s["theta1"] == pytest.approx(s["theta1_numeric"], abs=1e-12)
-    assert abs(s["eq29_residual"]) < 1e-12 * R
-    assert s["rate_at_theta1"] == pytest.approx(s["rate_at_theta1_curve2"], rel=1e-9)  # the curves meet there
-    assert s["theta1_over_pi"] == pytest.approx(1.2983, abs=1e-4)
-    # the printed eq. (30) (J3 + J-1) gives the printed theta1 ~ 5pi/4; the derived one does not
-    assert s["theta1_paper"] == pytest.approx(TWO_PI - math.acos(1 - (J3 + Jm1) / (4 * R)), rel=1e-14)
-    assert abs(s["theta1_paper"] - 1.25 * math.pi) < 0.01 * math.pi
-    assert abs(s["theta1"] - 1.25 * math.pi) > 0.04 * math.pi
-
-
-# -- the manoeuvre ----------------------------------------------------------------------
-@pytest.fixture(scope="module")
-def sims() -> tuple[dict, dict, dict]:
-    s = section54()
-    return s, simulate_manoeuvre(), simulate_manoeuvre(theta_switch=s["theta1_paper"])
-
-
-def test_manoeuvre_with_exact_switching_reaches_the_target(sims: tuple[dict, dict, dict]) -> None:
-    s, m, _ = sims
-    assert m["switch_theta"] == pytest.approx(s["theta1"], abs=1e-10)
-    assert m["switch_theta_dot"] == pytest.approx(s["rate_at_theta1"], rel=1e-8)
-    assert m["switch_time_s"] == pytest.approx(analysis.arc_time(math.pi, s["theta1"], s["J3"], 3.0), rel=1e-8)
-    assert abs(m["energy_after_switch"] - s["J_minus1"]) < 1e-9 * R
-    assert m["closest_approach"] < 1e-2
-    assert m["closest_approach_time_s"] > m["switch_time_s"]
-    assert m["energy_drift_after"] < 1e-8
-    # approach along the stable manifold of a saddle, then departure: not held
-    assert m["stay_below"]["0.05"] > m["stay_below"]["0.01"] > 0.0
-    assert not m["held"]
-    assert "side" in m["exit"] and m["exit"]["d_at_end"] > 0.05
-
-
-def test_manoeuvre_at_the_printed_theta1_misses(sims: tuple[dict, dict, dict]) -> None:
-    s, m, mp = sims
-    assert mp["switch_theta"] == pytest.approx(s["theta1_paper"], abs=1e-10)
-    assert mp["switch_time_s"] == pytest.approx(analysis.arc_time(math.pi, s["theta1_paper"], s["J3"], 3.0), rel=1e-8)
-    # switching there lands on J = J3 - (J3 + J-1) = -J-1 for alpha = -1, far from the target's level
-    assert mp["energy_after_switch"] == pytest.approx(-s["J_minus1"], rel=1e-6)
-    assert mp["closest_approach"] > 0.3 > 100 * m["closest_approach"]
-    assert mp["stay_below"]["0.05"] == 0.0
-
-
-def test_manoeuvre_closest_approach_shrinks_with_tolerance() -> None:
-    coarse = simulate_manoeuvre(rtol=1e-8, atol=1e-11, n_samples=10)
-    fine = simulate_manoeuvre(rtol=1e-11, atol=1e-14, n_samples=10)
-    assert fine["closest_approach"] < coarse["closest_approach"] < 1e-2
-
-
-def test_manoeuvre_rejects_bad_input() -> None:
-    with pytest.raises(ValueError, match="theta_switch"):
-        simulate_manoeuvre(theta_switch=6.0)
-    with pytest.raises(ValueError, match="t_after"):
-        simulate_manoeuvre(t_after=-1.0)
-
-
-def test_plot_phase_portrait_any_alpha(tmp_path) -> None:  # noqa: ANN001
-    path = analysis.plot_phase_portrait(0.5, tmp_path / "p.png")
-    data = path.read_bytes()
-    assert data[:8] == b"\x89PNG\r\n\x1a\n" and 5_000 < len(data) < 150_000
-
-
-def test_import_stays_light() -> None:
+def test_shim_imports_neither_agents_nor_scipy() -> None:
     code = (
-        "import sys, lorentz_gym.analysis\n"
-        "bad = [m for m in ('matplotlib', 'scipy', 'torch', 'stable_baselines3') if m in sys.modules]\n"
+        "import sys, warnings\n"
+        "warnings.simplefilter('error', DeprecationWarning)\n"
+        "try:\n"
+        "    import lorentz_gym.analysis\n"
+        "except DeprecationWarning:\n"
+        "    pass\n"
+        "else:\n"
+        "    raise SystemExit('no DeprecationWarning')\n"
+        "warnings.simplefilter('ignore', DeprecationWarning)\n"
+        "import lorentz_gym.analysis\n"
+        "bad = [m for m in ('agents', 'matplotlib', 'scipy', 'torch') if m in sys.modules]\n"
         "assert not bad, bad\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True)

@@ -18,7 +18,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from lorentz_gym.analysis import reproduce
+    from agents.reproduction.report import reproduce
 
     out = Path(args.out)
     t0 = time.perf_counter()
