@@ -9,40 +9,41 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field, fields, is_dataclass
 from typing import Any
 
 import numpy as np
 from gymnasium import spaces
 
-from lorentz_gym.physics import SatelliteParams
-from lorentz_gym.task import RewardWeights, observation_bounds
+from lorentz_gym.physics import TWO_PI, SatelliteParams
+from lorentz_gym.task import RewardWeights, StepConsts, observation_bounds
+from lorentz_gym.validate import finite_real, integer_in_range
 
-__all__ = ["ACTION_TYPES", "DEFAULT_ALPHA_LEVELS", "EnvConfig"]
+__all__ = ["ACTION_TYPES", "DEFAULT_ALPHA_LEVELS", "MAX_OBS_NOISE", "MAX_SUBSTEPS", "EnvConfig"]
 
 ACTION_TYPES = ("continuous", "discrete")
 DEFAULT_ALPHA_LEVELS = (-3.0, -2.0, -1.0, 0.0, 1.0, 2.0, 3.0)
+#: Largest ``substeps`` accepted.
+MAX_SUBSTEPS = 1000
+#: Largest ``obs_noise`` accepted (rad on theta, omega0 on the rate): far beyond any useful
+#: sensor model, and it keeps the noisy angles inside the compiled kernels' trigonometry range.
+MAX_OBS_NOISE = 10.0
 
 
-def _real(name: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise ValueError(f"{name} must be a real number, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return value
-
-
-def _positive(name: str, value: Any) -> float:
-    value = _real(name, value)
-    if value <= 0.0:
-        raise ValueError(f"{name} must be > 0, got {value!r}")
-    return value
+def _check_numeric(name: str, value: Any) -> None:
+    """``ValueError`` unless ``value`` holds numbers (no strings, bytes or objects)."""
+    if isinstance(value, (str, bytes)) or np.asarray(value).dtype.kind not in "biuf":
+        raise ValueError(f"{name} must be numbers, got {value!r}")
 
 
 @dataclass(frozen=True)
 class EnvConfig:
-    """All settings of a LorentzPendulum env, validated (see the env's docstring for meanings)."""
+    """All settings of a LorentzPendulum env, validated (see the env's docstring for meanings).
+
+    The fields are listed once, here: ``EnvConfig(**kwargs)`` (or :meth:`from_kwargs`) validates
+    and normalizes them in ``__post_init__`` (a ``ValueError`` names the first bad one and its
+    allowed range), and :meth:`to_kwargs` is derived from the same fields.
+    """
 
     action_type: str = "continuous"
     alpha_max: float = 3.0
@@ -58,89 +59,86 @@ class EnvConfig:
     alpha_gain: float = 1.0
     obs_noise: float = 0.0
 
-    @classmethod
-    def from_kwargs(
-        cls,
-        action_type: str = "continuous",
-        alpha_max: float = 3.0,
-        alpha_levels: Sequence[float] | None = None,
-        dt: float = 30.0,
-        substeps: int = 4,
-        target: float | None = None,
-        params: SatelliteParams | Mapping[str, float] | None = None,
-        reward_weights: RewardWeights | Mapping[str, float] | None = None,
-        success_tolerance: float = 0.05,
-        max_rate: float = 6.0,
-        R_scale: float = 1.0,
-        alpha_gain: float = 1.0,
-        obs_noise: float = 0.0,
-    ) -> EnvConfig:
-        """Validate the env's keyword arguments; ``ValueError`` names the first bad one."""
-        if action_type not in ACTION_TYPES:
-            raise ValueError(f"action_type must be one of {ACTION_TYPES}, got {action_type!r}")
-        alpha_max = _positive("alpha_max", alpha_max)
-        if alpha_levels is None:
-            levels = DEFAULT_ALPHA_LEVELS
-        else:
-            if isinstance(alpha_levels, (str, bytes)) or not isinstance(alpha_levels, (Sequence, np.ndarray)):
-                raise ValueError(f"alpha_levels must be a sequence of real numbers, got {alpha_levels!r}")
-            levels = tuple(_real("alpha_levels[...]", v) for v in alpha_levels)
-            if len(levels) < 2:
-                raise ValueError(f"alpha_levels must hold at least 2 levels, got {len(levels)}")
-            if len(set(levels)) != len(levels):
-                raise ValueError(f"alpha_levels must be distinct, got {levels}")
-        dt = _positive("dt", dt)
-        if isinstance(substeps, bool) or not isinstance(substeps, (int, np.integer)) or not 1 <= substeps <= 1000:
-            raise ValueError(f"substeps must be an integer in [1, 1000], got {substeps!r}")
-        if target is not None:
-            target = _real("target", target) % (2.0 * math.pi)
-        if params is None:
-            params = SatelliteParams()
-        elif isinstance(params, Mapping):
+    def __post_init__(self) -> None:
+        def put(name: str, value: Any) -> None:
+            object.__setattr__(self, name, value)
+
+        if self.action_type not in ACTION_TYPES:
+            raise ValueError(f"action_type must be one of {ACTION_TYPES}, got {self.action_type!r}")
+        put("alpha_max", finite_real("alpha_max", self.alpha_max, low=0.0, low_open=True))
+        levels = DEFAULT_ALPHA_LEVELS if self.alpha_levels is None else self.alpha_levels
+        if isinstance(levels, (str, bytes)) or not isinstance(levels, (Sequence, np.ndarray)):
+            raise ValueError(f"alpha_levels must be a sequence of real numbers, got {levels!r}")
+        levels = tuple(finite_real("alpha_levels[...]", v) for v in levels)
+        if len(levels) < 2:
+            raise ValueError(f"alpha_levels must hold at least 2 levels, got {len(levels)}")
+        if len(set(levels)) != len(levels):
+            raise ValueError(f"alpha_levels must be distinct, got {levels}")
+        put("alpha_levels", levels)
+        put("dt", finite_real("dt", self.dt, low=0.0, low_open=True, unit="s"))
+        put("substeps", integer_in_range("substeps", self.substeps, 1, MAX_SUBSTEPS))
+        if self.target is not None:
+            put("target", finite_real("target", self.target, unit="rad") % TWO_PI)
+        params = SatelliteParams() if self.params is None else self.params
+        if isinstance(params, Mapping):
+            unknown = set(params) - {f.name for f in fields(SatelliteParams)}
+            if unknown:
+                raise ValueError(
+                    f"params has unknown keys {sorted(unknown)}; allowed: {[f.name for f in fields(SatelliteParams)]}"
+                )
             params = SatelliteParams(**params)
         elif not isinstance(params, SatelliteParams):
             raise ValueError(f"params must be a SatelliteParams or a mapping of its fields, got {params!r}")
-        if reward_weights is None:
-            reward_weights = RewardWeights()
-        elif isinstance(reward_weights, Mapping):
-            unknown = set(reward_weights) - set(RewardWeights.__dataclass_fields__)
+        put("params", params)
+        weights = RewardWeights() if self.reward_weights is None else self.reward_weights
+        if isinstance(weights, Mapping):
+            unknown = set(weights) - {f.name for f in fields(RewardWeights)}
             if unknown:
                 raise ValueError(
                     f"reward_weights has unknown keys {sorted(unknown)}; allowed: "
-                    f"{sorted(RewardWeights.__dataclass_fields__)}"
+                    f"{sorted(f.name for f in fields(RewardWeights))}"
                 )
-            reward_weights = RewardWeights(**reward_weights)
-        elif not isinstance(reward_weights, RewardWeights):
-            raise ValueError(f"reward_weights must be a RewardWeights or a mapping, got {reward_weights!r}")
-        success_tolerance = _positive("success_tolerance", success_tolerance)
-        max_rate = _positive("max_rate", max_rate)
+            weights = RewardWeights(**weights)
+        elif not isinstance(weights, RewardWeights):
+            raise ValueError(f"reward_weights must be a RewardWeights or a mapping, got {weights!r}")
+        put("reward_weights", weights)
+        put("success_tolerance", finite_real("success_tolerance", self.success_tolerance, low=0.0, low_open=True))
+        put("max_rate", finite_real("max_rate", self.max_rate, low=0.0, low_open=True))
         # RK4 stability/accuracy: the fastest linear rate is sqrt(2 + |alpha|) omega0
-        h_omega = dt / int(substeps) * params.omega0 * math.sqrt(2.0 + max(alpha_max, *map(abs, levels)))
+        h = self.dt / self.substeps
+        h_omega = h * params.omega0 * math.sqrt(2.0 + max(self.alpha_max, *map(abs, levels)))
         if h_omega > 1.0:
             raise ValueError(
-                f"dt / substeps = {dt / int(substeps):g} s is too long for RK4 on this system "
+                f"dt / substeps = {h:g} s is too long for RK4 on this system "
                 f"(need dt/substeps * omega0 * sqrt(2 + alpha_max) <= 1, got {h_omega:.3g}); "
                 "raise substeps or lower dt"
             )
-        R_scale = _positive("R_scale", R_scale)
-        alpha_gain = _real("alpha_gain", alpha_gain)
-        obs_noise = _real("obs_noise", obs_noise)
-        if obs_noise < 0.0:
-            raise ValueError(f"obs_noise must be >= 0, got {obs_noise!r}")
-        return cls(
-            action_type=action_type,
-            alpha_max=alpha_max,
-            alpha_levels=levels,
-            dt=dt,
-            substeps=int(substeps),
-            target=target,
-            params=params,
-            reward_weights=reward_weights,
-            success_tolerance=success_tolerance,
-            max_rate=max_rate,
-            R_scale=R_scale,
-            alpha_gain=alpha_gain,
-            obs_noise=obs_noise,
+        put("R_scale", finite_real("R_scale", self.R_scale, low=0.0, low_open=True))
+        put("alpha_gain", finite_real("alpha_gain", self.alpha_gain))
+        put("obs_noise", finite_real("obs_noise", self.obs_noise, low=0.0, high=MAX_OBS_NOISE))
+
+    @classmethod
+    def from_kwargs(cls, **kwargs: Any) -> EnvConfig:
+        """Validate the env's keyword arguments; ``ValueError`` names the first bad one (or unknown ones)."""
+        names = [f.name for f in fields(cls)]
+        unknown = sorted(set(kwargs) - set(names))
+        if unknown:
+            raise ValueError(f"unknown env argument(s) {unknown}; valid: {names}")
+        return cls(**kwargs)
+
+    def step_consts(self) -> StepConsts:
+        """The constants :func:`lorentz_gym.task.transition` reads for this configuration."""
+        return StepConsts(
+            true_R=self.true_R,
+            R=self.R,
+            omega0=self.omega0,
+            dt=self.dt,
+            substeps=self.substeps,
+            max_rate=self.max_rate,
+            alpha_max=self.alpha_max,
+            success_tolerance=self.success_tolerance,
+            alpha_per_q_over_m=self.params.q_over_m_to_alpha(1.0),
+            weights=self.reward_weights.values(),
         )
 
     # -- derived --------------------------------------------------------------
@@ -158,13 +156,6 @@ class EnvConfig:
     def omega0(self) -> float:
         """Nominal omega0 = sqrt(R), rad/s."""
         return self.params.omega0
-
-    @property
-    def alpha_bound(self) -> float:
-        """Largest |alpha| a policy can command with this action space."""
-        if self.action_type == "continuous":
-            return self.alpha_max
-        return max(abs(v) for v in self.alpha_levels)
 
     def action_space(self) -> spaces.Space:
         """The single-env action space."""
@@ -184,9 +175,10 @@ class EnvConfig:
         clipped; NaN/inf raise ``ValueError``). Discrete: ``alpha_levels[a]``.
         """
         if self.action_type == "continuous":
-            if type(action) is np.ndarray and action.shape == (1,):  # the common case, ~4x faster
+            if type(action) is np.ndarray and action.shape == (1,) and action.dtype.kind == "f":  # ~4x faster
                 x = float(action[0])
             else:
+                _check_numeric("action", action)
                 a = np.asarray(action, dtype=np.float64).reshape(-1)
                 if a.size != 1:
                     raise ValueError(f"action must hold exactly 1 value, got shape {np.shape(action)}")
@@ -195,6 +187,7 @@ class EnvConfig:
                 raise ValueError(f"action must be finite (in [-1, 1]; larger values are clipped), got {x!r}")
             return self.alpha_max * min(max(x, -1.0), 1.0)
         try:
+            _check_numeric("action", action)
             i = int(action)
         except (TypeError, ValueError):
             raise ValueError(
@@ -206,6 +199,7 @@ class EnvConfig:
 
     def commanded_alpha_batch(self, actions: Any, num_envs: int) -> np.ndarray:
         """Vectorized :meth:`commanded_alpha` for ``num_envs`` actions; float64 array (N,)."""
+        _check_numeric("actions", actions)
         if self.action_type == "continuous":
             a = np.asarray(actions, dtype=np.float64).reshape(num_envs, -1)
             if a.shape[1] != 1:
@@ -228,20 +222,12 @@ class EnvConfig:
 
     def to_kwargs(self) -> dict[str, Any]:
         """Plain-Python keyword arguments that rebuild this configuration (JSON-friendly)."""
-        from dataclasses import asdict
-
-        return {
-            "action_type": self.action_type,
-            "alpha_max": self.alpha_max,
-            "alpha_levels": list(self.alpha_levels),
-            "dt": self.dt,
-            "substeps": self.substeps,
-            "target": self.target,
-            "params": asdict(self.params),
-            "reward_weights": asdict(self.reward_weights),
-            "success_tolerance": self.success_tolerance,
-            "max_rate": self.max_rate,
-            "R_scale": self.R_scale,
-            "alpha_gain": self.alpha_gain,
-            "obs_noise": self.obs_noise,
-        }
+        out = {}
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if is_dataclass(value):
+                value = asdict(value)
+            elif isinstance(value, tuple):
+                value = list(value)
+            out[f.name] = value
+        return out

@@ -9,15 +9,16 @@ import gymnasium as gym
 import numpy as np
 
 from lorentz_gym import fast
+from lorentz_gym.backends import BACKENDS, resolve_backend
 from lorentz_gym.config import EnvConfig
-from lorentz_gym.physics import SCALAR, TWO_PI, distance, energy, rk4_step, wrap_to_2pi
-from lorentz_gym.task import observation_components, reward, target_energy_error
+from lorentz_gym.physics import SCALAR
+from lorentz_gym.task import OBS_DIM, initial_state, reset_result
+from lorentz_gym.validate import finite_real
 
 __all__ = ["BACKENDS", "RESET_OPTION_KEYS", "LorentzPendulumEnv", "check_reset_options"]
 
 RESET_OPTION_KEYS = ("theta", "theta_dot", "target")
-#: The single env's ``backend`` values ("auto": numba if installed, else python).
-BACKENDS = ("python", "numba", "auto")
+_OPTION_UNITS = {"theta": "rad", "theta_dot": "rad/s", "target": "rad"}
 
 
 def check_reset_options(options: dict[str, Any] | None) -> dict[str, float]:
@@ -29,14 +30,7 @@ def check_reset_options(options: dict[str, Any] | None) -> dict[str, float]:
     unknown = set(options) - set(RESET_OPTION_KEYS)
     if unknown:
         raise ValueError(f"unknown reset option(s) {sorted(unknown)}; allowed: {list(RESET_OPTION_KEYS)}")
-    out = {}
-    for key, value in options.items():
-        if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-            raise ValueError(f"reset option {key!r} must be a real number, got {value!r}")
-        if not math.isfinite(float(value)):
-            raise ValueError(f"reset option {key!r} must be finite, got {value!r}")
-        out[key] = float(value)
-    return out
+    return {key: finite_real(f"reset option {key!r}", value, unit=_OPTION_UNITS[key]) for key, value in options.items()}
 
 
 class LorentzPendulumEnv(gym.Env[np.ndarray, Any]):
@@ -149,15 +143,14 @@ class LorentzPendulumEnv(gym.Env[np.ndarray, Any]):
     * ``alpha_gain`` (default 1): actuator gain, applied alpha = gain * commanded.
     * ``obs_noise`` (>= 0, default 0): observation noise (see above).
     * ``render_mode``: None, "rgb_array" or "human".
-    * ``backend`` (default "python"): "python" computes each step with the core's functions on
-      Python floats (the reference); "numba" (needs the ``fast`` extra) runs the same functions
-      compiled into one call per step (about 3.5x Pendulum-v1's steps/s through ``gym.make``,
+    * ``backend`` (default "reference"; :mod:`lorentz_gym.backends`): "reference" runs
+      :func:`lorentz_gym.task.transition` on Python floats; "numba" (needs the ``fast`` extra)
+      runs the same function compiled into one call per step (about 3.5x Pendulum-v1's steps/s through ``gym.make``,
       against 1x for "python"; ``benchmarks/results/throughput.md``), after a compile of about
       10 s on the first such env of each process (so it is not the default); "auto" is
-      "numba" if numba is installed, else "python". The two agree to ~1e-15 (observations to
-      one float32 ulp). Steps the compiled kernel does not cover (a target outside [0, 2pi]
-      set through ``reset(options=...)``) run on the Python path. The vector env has its own
-      ``backend`` (see ``LorentzPendulumVectorEnv``).
+      "numba" if numba is installed, else "reference" ("python" is a deprecated spelling of
+      "reference"). The two agree to ~1e-15 (observations to one float32 ulp). The vector env
+      takes the same values.
 
     ## Version History
 
@@ -166,37 +159,22 @@ class LorentzPendulumEnv(gym.Env[np.ndarray, Any]):
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 15}
 
-    def __init__(self, render_mode: str | None = None, *, backend: str = "python", **kwargs: Any) -> None:
+    def __init__(self, render_mode: str | None = None, *, backend: str = "reference", **kwargs: Any) -> None:
         self.config = EnvConfig.from_kwargs(**kwargs)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
-        if not isinstance(backend, str) or backend not in BACKENDS:
-            raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
-        if backend == "auto":
-            backend = "numba" if fast.AVAILABLE else "python"
-        if backend == "numba" and not fast.AVAILABLE:
-            raise ValueError("backend='numba' needs numba (pip install lorentz-gym[fast]); use 'python' or 'auto'")
-        self.backend = backend
+        self.backend = resolve_backend(backend)
         self.render_mode = render_mode
         self.action_space = self.config.action_space()
         self.observation_space = self.config.observation_space()
         cfg = self.config
-        self._R = cfg.R
-        self._true_R = cfg.true_R
-        self._omega0 = cfg.omega0
-        # the step's constants, looked up once
+        self._consts = cfg.step_consts()
+        self._consts_array = fast.consts_array(self._consts)
         self._dt = cfg.dt
-        self._substeps = cfg.substeps
         self._alpha_gain = cfg.alpha_gain
-        self._alpha_max = cfg.alpha_max
-        self._tol = cfg.success_tolerance
-        self._weights = cfg.reward_weights
-        self._tumble = cfg.reward_weights.tumble
-        self._rate_limit = cfg.max_rate * cfg.omega0
         self._obs_noise = cfg.obs_noise
-        self._max_rate = cfg.max_rate
         self._commanded_alpha = cfg.commanded_alpha
-        self._alpha_per_q_over_m = cfg.params.q_over_m_to_alpha(1.0)  # kg/C; q/m = alpha / this
+        self._obs_buffer = np.zeros(OBS_DIM, dtype=np.float32)
         self.theta = 0.0
         self.theta_dot = 0.0
         self.target = 0.0 if cfg.target is None else cfg.target
@@ -204,21 +182,18 @@ class LorentzPendulumEnv(gym.Env[np.ndarray, Any]):
         self.time = 0.0
         self._energy_error = 0.0
         self._renderer: Any = None
-        self._kernel: Any = None
-        if backend == "numba":
-            self._params = fast.single_step_params(
-                cfg.true_R,
-                cfg.R,
-                cfg.omega0,
-                cfg.dt,
-                cfg.max_rate,
-                cfg.alpha_max,
-                cfg.success_tolerance,
-                cfg.reward_weights,
-                self._alpha_per_q_over_m,
-            )
-            self._obs_view = self._params[fast.SINGLE_OBS_SLICE]
-            self._kernel = fast.single_step_kernel(cfg.substeps)  # compiles on the process's first use (~10 s)
+        self._bind_step()
+
+    def _bind_step(self) -> None:
+        """Choose the compute path once: the flat single step, run by Python or compiled (numba)."""
+        if self.backend == "numba":
+            self._step_flat = fast.single_step_kernel(self._consts.substeps)  # compiles once per process (~10 s)
+            self._step_consts: Any = self._consts_array
+            self._xp: tuple[Any, ...] = ()
+        else:
+            self._step_flat = fast.single_step_flat
+            self._step_consts = self._consts
+            self._xp = (SCALAR,)
 
     # -- convenience views of the configuration -----------------------------------
     @property
@@ -238,112 +213,78 @@ class LorentzPendulumEnv(gym.Env[np.ndarray, Any]):
         rng = self.np_random
         cfg = self.config
         theta = rng.uniform(0.0, 2.0 * math.pi)
-        theta_dot = rng.uniform(-2.0 * self._omega0, 2.0 * self._omega0)
+        theta_dot = rng.uniform(-2.0 * self.config.omega0, 2.0 * self.config.omega0)
         target = rng.uniform(0.0, 2.0 * math.pi) if cfg.target is None else cfg.target
-        self.theta = opts.get("theta", float(theta))
-        self.theta_dot = opts.get("theta_dot", float(theta_dot))
-        self.target = opts.get("target", float(target))
+        state = initial_state(
+            opts.get("theta", float(theta)),
+            opts.get("theta_dot", float(theta_dot)),
+            opts.get("target", float(target)),
+            self._consts,
+            SCALAR,
+        )
+        self.theta, self.theta_dot, self.target, self._energy_error = state
         self.alpha = 0.0
         self.time = 0.0
-        self._energy_error = target_energy_error(self.theta, self.theta_dot, self.target, self._R, SCALAR)
+        noise_theta, noise_rate = self._noise()
+        res = reset_result(state, self._consts, SCALAR, noise_theta, noise_rate)
         if self.render_mode == "human":
             self.render()
-        return self._observation(), self._info()
+        info = {
+            "theta": res.theta_wrapped,
+            "theta_dot": state.theta_dot,
+            "target": state.target,
+            "alpha": 0.0,
+            "q_over_m": 0.0,
+            "energy": res.energy,
+            "distance": res.distance,
+            "time": 0.0,
+            "is_success": res.is_success,
+        }
+        return np.array(res.obs, dtype=np.float32), info
 
     def step(self, action: Any):
         alpha = self._alpha_gain * self._commanded_alpha(action)
-        target = self.target
-        kernel = self._kernel
-        if kernel is None and self.backend == "numba":  # after unpickling
-            kernel = self._kernel = fast.single_step_kernel(self._substeps)
-        if kernel is not None and 0.0 <= target <= TWO_PI:  # the compiled wrap_angle's range
-            if self._obs_noise > 0.0:
-                noise = self.np_random.normal(0.0, self._obs_noise, size=2)
-                noise_theta, noise_rate = float(noise[0]), float(noise[1])
-            else:
-                noise_theta = noise_rate = 0.0
-            theta, theta_dot, self._energy_error, r, terminated, info_theta, q_over_m, info_energy, d, success = kernel(
-                self._params, self.theta, self.theta_dot, target, alpha, self._energy_error, noise_theta, noise_rate
+        noise_theta, noise_rate = self._noise() if self._obs_noise > 0.0 else (0.0, 0.0)
+        obs = self._obs_buffer
+        theta, theta_dot, self._energy_error, r, terminated, d, success, info_theta, info_energy, q_over_m = (
+            self._step_flat(
+                self._step_consts,
+                self.theta,
+                self.theta_dot,
+                self.target,
+                self._energy_error,
+                alpha,
+                noise_theta,
+                noise_rate,
+                obs,
+                *self._xp,
             )
-            self.theta = theta
-            self.theta_dot = theta_dot
-            self.alpha = alpha
-            self.time += self._dt
-            if self.render_mode == "human":
-                self.render()
-            obs = self._obs_view.astype(np.float32)
-        else:
-            theta, theta_dot = rk4_step(
-                self.theta, self.theta_dot, alpha, self._true_R, self._dt, self._substeps, SCALAR
-            )
-            theta = theta % TWO_PI
-            self.theta = theta
-            self.theta_dot = theta_dot
-            self.alpha = alpha
-            self.time += self._dt
-            e_before = self._energy_error
-            e_new = self._energy_error = target_energy_error(theta, theta_dot, target, self._R, SCALAR)
-            d = distance(theta, theta_dot, target, self._omega0, SCALAR)
-            terminated = abs(theta_dot) > self._rate_limit
-            r = reward(d, e_before, e_new, alpha, self._alpha_max, self._tol, self._weights, SCALAR)
-            if terminated:
-                r -= self._tumble
-            if self.render_mode == "human":
-                self.render()
-            th_obs, w_obs = theta, theta_dot
-            if self._obs_noise > 0.0:  # as in _observation
-                noise = self.np_random.normal(0.0, self._obs_noise, size=2)
-                th_obs = theta + float(noise[0])
-                w_obs = theta_dot + float(noise[1]) * self._omega0
-            obs = np.array(
-                observation_components(th_obs, w_obs, target, self._R, self._omega0, self._max_rate, SCALAR),
-                dtype=np.float32,
-            )
-            info_theta = 0.0 if theta >= TWO_PI else theta  # wrap_to_2pi of theta in [0, 2pi]
-            q_over_m = alpha / self._alpha_per_q_over_m
-            info_energy = energy(theta, theta_dot, alpha, self._true_R, SCALAR)
-            success = d <= self._tol
+        )
+        self.theta = theta
+        self.theta_dot = theta_dot
+        self.alpha = alpha
+        self.time += self._dt
+        if self.render_mode == "human":
+            self.render()
         info = {
             "theta": info_theta,
             "theta_dot": theta_dot,
-            "target": target,
+            "target": self.target,
             "alpha": alpha,
             "q_over_m": q_over_m,
             "energy": info_energy,
             "distance": d,
             "time": self.time,
-            "is_success": success,
+            "is_success": bool(success),
         }
-        return obs, r, terminated, False, info
+        return obs.copy(), r, bool(terminated), False, info
 
-    # -- internals -------------------------------------------------------------------
-    def _observation(self) -> np.ndarray:
-        cfg = self.config
-        theta, rate_dot = self.theta, self.theta_dot
-        if cfg.obs_noise > 0.0:
-            noise = self.np_random.normal(0.0, cfg.obs_noise, size=2)
-            theta = theta + float(noise[0])
-            rate_dot = rate_dot + float(noise[1]) * self._omega0
-        return np.array(
-            observation_components(theta, rate_dot, self.target, self._R, self._omega0, cfg.max_rate, SCALAR),
-            dtype=np.float32,
-        )
-
-    def _info(self, d: float | None = None) -> dict[str, Any]:
-        cfg = self.config
-        if d is None:
-            d = distance(self.theta, self.theta_dot, self.target, self._omega0, SCALAR)
-        return {
-            "theta": float(wrap_to_2pi(self.theta)),
-            "theta_dot": float(self.theta_dot),
-            "target": float(self.target),
-            "alpha": float(self.alpha),
-            "q_over_m": float(cfg.params.alpha_to_q_over_m(self.alpha)),
-            "energy": float(energy(self.theta, self.theta_dot, self.alpha, self._true_R, SCALAR)),
-            "distance": float(d),
-            "time": float(self.time),
-            "is_success": bool(d <= cfg.success_tolerance),
-        }
+    def _noise(self) -> tuple[float, float]:
+        """Observation noise: N(0, obs_noise) on theta (rad) and on theta_dot / omega0 (0.0, 0.0 without)."""
+        if self._obs_noise <= 0.0:
+            return 0.0, 0.0
+        noise = self.np_random.normal(0.0, self._obs_noise, size=2)
+        return float(noise[0]), float(noise[1])
 
     # -- rendering ---------------------------------------------------------------------
     def render(self):
@@ -368,11 +309,10 @@ class LorentzPendulumEnv(gym.Env[np.ndarray, Any]):
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
         state["_renderer"] = None  # drawing resources are recreated lazily
-        state["_kernel"] = None  # the compiled step is looked up again (per process) on the next step
-        state.pop("_obs_view", None)  # a view of _params; pickle would copy it
+        for key in ("_step_flat", "_step_consts", "_xp"):  # the compute path is bound again on unpickling
+            state.pop(key, None)
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__dict__.update(state)
-        if "_params" in state:
-            self._obs_view = self._params[fast.SINGLE_OBS_SLICE]
+        self._bind_step()

@@ -28,8 +28,6 @@ is False and the envs use the numpy/pure-Python paths (same results to ~1e-15).
 
 from __future__ import annotations
 
-import dataclasses
-import importlib.util
 import math
 from collections import namedtuple
 from typing import Any
@@ -37,33 +35,30 @@ from typing import Any
 import numpy as np
 
 from lorentz_gym import physics, task
+from lorentz_gym.backends import NUMBA_AVAILABLE
 from lorentz_gym.physics import SCALAR
 
 __all__ = [
     "AVAILABLE",
+    "CONSTS_LEAVES",
     "FAST_TRIG_MAX",
-    "WEIGHTS_FIELDS",
-    "backend_name",
+    "MOD_RANGE",
+    "SINGLE_STEP_FIELDS",
+    "consts_array",
     "fast_cos",
     "fast_log1p",
     "fast_sin",
     "fast_tanh",
+    "mod_two_pi_near",
     "rk4_batch_kernel",
-    "SINGLE_OBS_SLICE",
+    "single_step_flat",
     "single_step_kernel",
-    "single_step_params",
     "vector_step_kernel",
-    "weights_tuple",
 ]
 
 #: True when numba is importable (the ``fast`` extra). numba itself is imported
 #: only when a kernel is first compiled.
-AVAILABLE = importlib.util.find_spec("numba") is not None
-
-#: The fields of :class:`~lorentz_gym.task.RewardWeights`, in order.
-WEIGHTS_FIELDS = tuple(f.name for f in dataclasses.fields(task.RewardWeights))
-#: A numba-friendly stand-in for RewardWeights (same attribute names).
-Weights = namedtuple("Weights", WEIGHTS_FIELDS)
+AVAILABLE = NUMBA_AVAILABLE
 
 # -- vectorizable elementary functions -------------------------------------------
 # Branch-free, call-free float64 sin, cos and tanh, so that LLVM can vectorize the
@@ -258,24 +253,77 @@ def mod_two_pi_near(x: float) -> float:
     return y + physics.TWO_PI if y < 0.0 else y + 0.0  # + 0.0: -0.0 % 2pi is +0.0
 
 
-#: The names of the ``xp`` namespace the compiled per-env code gets: SCALAR's
-#: names (plus log1p); a namedtuple of compiled scalar functions (numba passes
-#: it around at no cost).
-XP_FIELDS = tuple(dict.fromkeys((*vars(SCALAR), "log1p")))
+#: The names of the ``xp`` namespace the compiled code gets: SCALAR's names; a namedtuple of
+#: compiled scalar functions (numba passes it around at no cost).
+XP_FIELDS = tuple(vars(SCALAR))
 XPNamespace = namedtuple("XPNamespace", XP_FIELDS)
 
 _TWO_PI = physics.TWO_PI
-_TAYLOR_MAX = physics.TAYLOR_MAX_OFFSET
-
 _KERNELS: dict[Any, Any] = {}
 _REGISTERED = False
 
 
-def weights_tuple(weights: task.RewardWeights) -> Weights:
-    """The reward weights as the namedtuple the kernels take."""
-    return Weights(*(float(getattr(weights, f)) for f in WEIGHTS_FIELDS))
+# -- the kernels' constants: one float64 array, laid out from StepConsts' own fields ----------
+def _flat_names(cls: type) -> list[tuple[str, ...]]:
+    """Paths of the leaves of a (nested) NamedTuple type, from an instance of its defaults."""
+    names: list[tuple[str, ...]] = []
+    for name in cls._fields:
+        sub = _NESTED.get((cls, name))
+        if sub is None:
+            names.append((name,))
+        else:
+            names.extend((name, *path) for path in _flat_names(sub))
+    return names
 
 
+#: the nested NamedTuple fields of StepConsts
+_NESTED = {(task.StepConsts, "weights"): task.WeightValues}
+#: the leaves of StepConsts, in the order of :func:`consts_array`
+CONSTS_LEAVES = tuple(_flat_names(task.StepConsts))
+
+
+def consts_array(consts: task.StepConsts) -> np.ndarray:
+    """``consts`` flattened to a float64 array (order :data:`CONSTS_LEAVES`) for the kernels.
+
+    One array is much cheaper for numba to take per call than a NamedTuple (~0.1 vs ~5 us).
+    """
+    out = []
+    for path in CONSTS_LEAVES:
+        value: Any = consts
+        for name in path:
+            value = getattr(value, name)
+        out.append(float(value))
+    return np.array(out, dtype=np.float64)
+
+
+def _consts_unpacker(substeps: int) -> Any:
+    """A function ``p -> StepConsts`` (the inverse of :func:`consts_array`) with ``substeps`` a constant.
+
+    Generated from the NamedTuple fields, so that no offset is written by hand; ``substeps`` is
+    a compile-time constant so that LLVM unrolls the RK4 substeps (and vectorizes the env loop).
+    """
+    index = {path: i for i, path in enumerate(CONSTS_LEAVES)}
+
+    def build(cls: type, prefix: tuple[str, ...]) -> str:
+        parts = []
+        for name in cls._fields:
+            path = (*prefix, name)
+            sub = _NESTED.get((cls, name))
+            if sub is not None:
+                parts.append(build(sub, path))
+            elif path == ("substeps",):
+                parts.append(str(int(substeps)))
+            else:
+                parts.append(f"p[{index[path]}]")
+        return f"{cls.__name__}({', '.join(parts)})"
+
+    source = f"def unpack(p):\n    return {build(task.StepConsts, ())}\n"
+    scope = {"StepConsts": task.StepConsts, "WeightValues": task.WeightValues}
+    exec(compile(source, f"<lorentz_gym.fast consts unpacker, substeps={substeps}>", "exec"), scope)
+    return scope["unpack"]
+
+
+# -- compilation ----------------------------------------------------------------------------
 def _numba() -> Any:  # pragma: no cover - needs numba
     import numba
 
@@ -287,14 +335,18 @@ def _register() -> None:  # pragma: no cover - needs numba
     if _REGISTERED:
         return
     import llvmlite.binding as llvm
-    from numba.extending import register_jitable
+    from numba.extending import overload, register_jitable
 
     # Let LLVM unroll the (short, constant-count) RK4 substep loop, so that the loop over
     # the envs is innermost and gets vectorized (AVX2/AVX-512): 5-8x faster on this kernel.
     llvm.set_option("lorentz_gym", "-unroll-threshold=5000")
     llvm.set_option("lorentz_gym", "-inline-threshold=5000")
-    llvm.set_option("lorentz_gym", "-runtime-memory-check-threshold=4096")
-    llvm.set_option("lorentz_gym", "-pragma-vectorize-memory-check-threshold=4096")
+    # The one-loop vector step reads 8 arrays and writes 11: allow the runtime alias checks that
+    # takes (LLVM's defaults refuse: "too many memory checks needed").
+    llvm.set_option("lorentz_gym", "-runtime-memory-check-threshold=100000")
+    llvm.set_option("lorentz_gym", "-memory-check-merge-threshold=100000")
+    llvm.set_option("lorentz_gym", "-vectorize-memory-check-threshold=100000")
+    llvm.set_option("lorentz_gym", "-pragma-vectorize-memory-check-threshold=100000")
     for fn in (
         _reduce,
         mod_two_pi_near,
@@ -309,15 +361,24 @@ def _register() -> None:  # pragma: no cover - needs numba
         task.equilibrium_alpha,
         task.target_energy_error,
         task.observation_components,
+        task.observe,
         task.reward,
+        task.stage_offsets_small,
+        task.initial_state,
+        task.advance,
+        task.outcome,
+        task.transition,
+        task.reset_result,
+        single_step_flat,
     ):
         register_jitable(inline="always")(fn)
+    # not inlined by numba's IR inliner, which drops stores into arrays held in a tuple (numba 0.6x);
+    # LLVM inlines it anyway
+    register_jitable(_write_result)
 
     # wrap_angle's ``(x + pi) % 2pi - pi`` calls fmod, which does not vectorize. The compiled code
-    # uses mod_two_pi_near instead: bit for bit the same for x + pi in MOD_RANGE, which the vector
-    # env checks before it uses the kernel (theta in [-pi, 3pi), target in [0, 2pi]).
-    from numba.extending import overload
-
+    # uses mod_two_pi_near instead: bit for bit the same for x + pi in MOD_RANGE, which holds for
+    # every angle difference the kernels see (theta and target in [0, 2pi]).
     @overload(physics.wrap_angle, inline="always")
     def _wrap_angle(x):  # noqa: ANN001, ANN202 - numba typing hook
         def impl(x):  # noqa: ANN001, ANN202
@@ -328,210 +389,225 @@ def _register() -> None:  # pragma: no cover - needs numba
     _REGISTERED = True
 
 
-def _xp(fast_trig: bool) -> XPNamespace:  # pragma: no cover - needs numba
-    """The compiled xp namespace: libm's functions, or the polynomial sin/cos/tanh above."""
-    key = ("xp", fast_trig)
+def _xp(polynomial_trig: bool, taylor: bool) -> XPNamespace:  # pragma: no cover - needs numba
+    """The compiled xp namespace.
+
+    ``polynomial_trig``: the branch-free polynomial sin/cos/tanh/log1p above and the fmod-free
+    ``mod_two_pi`` (so loops over envs vectorize; the vector kernel), else libm's functions and
+    Python's float modulo (the single-env kernel). ``taylor``: the RK4 stage trigonometry by
+    angle addition (:func:`~lorentz_gym.physics.sincos_shift`), else direct.
+    """
+    key = ("xp", polynomial_trig, taylor)
     if key not in _KERNELS:
         _register()
         jit = _numba().njit(inline="always", error_model="numpy")
-        funcs = {}
-        for name in XP_FIELDS:
-            fn = getattr(SCALAR, name, None) or getattr(math, name)
-            if fn in (min, max):
-                funcs[name] = jit((lambda f: lambda a, b: f(a, b))(fn))
-            else:
-                funcs[name] = jit((lambda f: lambda x: f(x))(fn))
-        if fast_trig:
-            funcs.update(sin=jit(fast_sin), cos=jit(fast_cos), tanh=jit(fast_tanh), log1p=jit(lambda x: fast_log1p(x)))
+        two_pi = _TWO_PI
+        funcs: dict[str, Any] = {}
+        for name in ("sin", "cos", "sqrt", "tanh", "log1p", "abs"):
+            funcs[name] = jit((lambda f: lambda x: f(x))(getattr(SCALAR, name)))
+        funcs["minimum"] = jit(lambda a, b: min(a, b))
+        funcs["maximum"] = jit(lambda a, b: max(a, b))
+        funcs["where"] = jit(lambda c, a, b: a if c else b)
+        funcs["mod_two_pi"] = jit(lambda x: x % two_pi)
+        if polynomial_trig:
+            funcs.update(
+                sin=jit(fast_sin),
+                cos=jit(fast_cos),
+                tanh=jit(fast_tanh),
+                log1p=jit(lambda x: fast_log1p(x)),
+                mod_two_pi=jit(lambda x: mod_two_pi_near(x)),
+            )
+        funcs["sincos_at"] = jit(physics.sincos_shift if taylor else physics.sincos_direct)
         _KERNELS[key] = XPNamespace(**funcs)
     return _KERNELS[key]
 
 
-def _build_vector_step(substeps: int, taylor: bool, fast_trig: bool) -> Any:  # pragma: no cover - needs numba
-    """Compile the vector env's step for a fixed ``substeps`` and stage trigonometry."""
-    xp_ns = _xp(fast_trig)
-    two_pi = _TWO_PI
-    sincos_at = physics.sincos_shift if taylor else physics.sincos_direct
-    rk4 = physics.rk4_step_sincos
-    observation_components = task.observation_components
-    target_energy_error = task.target_energy_error
-    reward = task.reward
-    energy = physics.energy
-    distance = physics.distance
-    mod_two_pi = mod_two_pi_near
+# -- the single env's step at the compiled boundary ----------------------------------------------
+#: The values :func:`single_step_flat` returns, in order (the fields of the StepResult it flattens;
+#: the observation goes into the caller's float32 array).
+SINGLE_STEP_FIELDS = (
+    "theta",
+    "theta_dot",
+    "energy_error",
+    "reward",
+    "terminated",
+    "distance",
+    "is_success",
+    "theta_wrapped",
+    "energy",
+    "q_over_m",
+)
 
-    @_numba().njit(nogil=True, error_model="numpy")
-    def vector_step(
-        theta,
-        theta_dot,
-        target,
-        alpha,
-        e_err,
-        stepping,
-        noise_theta,
-        noise_rate,
-        use_noise,
-        true_R,
-        R,
-        omega0,
-        dt,
-        max_rate,
-        alpha_max,
-        tol,
-        weights,
-    ):
-        """One env-step of every env with ``stepping[i]`` (the others were just reset: obs/info only).
 
-        Returns ``(rows, obs)``: ``rows`` are 9 float64 arrays (n,): the new theta (rad), theta_dot
-        (rad/s) and energy error, the reward, terminated (0/1), info theta, energy, distance,
-        is_success (0/1); ``obs`` (n, 8) float32. Every loop writes its own arrays, so that LLVM
-        can prove them disjoint and vectorize the loops.
-        """
-        xp = xp_ns
-        n = theta.shape[0]
-        rate_limit = max_rate * omega0
-        tumble = weights.tumble
-        obs = np.empty((n, 8), dtype=np.float32)
-        p0 = np.empty(n)
-        p1 = np.empty(n)
-        o0 = np.empty(n)
-        o1 = np.empty(n)
-        o2 = np.empty(n)
-        o3 = np.empty(n)
-        o4 = np.empty(n)
-        o5 = np.empty(n)
-        o6 = np.empty(n)
-        o7 = np.empty(n)
-        o8 = np.empty(n)
-        for i in range(n):
-            th0 = theta[i]
-            p0[i], p1[i], _, _ = rk4(
-                th0, theta_dot[i], xp.sin(th0), xp.cos(th0), alpha[i], true_R, dt, substeps, xp, sincos_at, False
-            )
-        # pass 2..: wrapping and the task functions, one per loop (each loop vectorizes; one big loop does not)
-        for i in range(n):
-            st = stepping[i]
-            th = mod_two_pi(p0[i]) if st else theta[i]
-            w = p1[i] if st else theta_dot[i]
-            o0[i] = th
-            o1[i] = w
-            o2[i] = target_energy_error(th, w, target[i], R, xp)
-        for i in range(n):
-            d = distance(o0[i], o1[i], target[i], omega0, xp)
-            o7[i] = d
-            o8[i] = 1.0 if d <= tol else 0.0
-        for i in range(n):
-            st = stepping[i]
-            term = (abs(o1[i]) > rate_limit) & st
-            r = reward(o7[i], e_err[i], o2[i], alpha[i], alpha_max, tol, weights, xp)
-            r = r - tumble if term else r
-            o3[i] = r if st else 0.0
-            o4[i] = 1.0 if term else 0.0
-        for i in range(n):
-            th = o0[i]
-            o6[i] = energy(th, o1[i], alpha[i], true_R, xp)
-            y = mod_two_pi(th)
-            o5[i] = 0.0 if y >= two_pi else y
-        for i in range(n):
-            th = o0[i] + noise_theta[i] if use_noise else o0[i]
-            w = o1[i] + noise_rate[i] * omega0 if use_noise else o1[i]
-            o = observation_components(th, w, target[i], R, omega0, max_rate, xp)
-            obs[i, 0] = o[0]
-            obs[i, 1] = o[1]
-            obs[i, 2] = o[2]
-            obs[i, 3] = o[3]
-            obs[i, 4] = o[4]
-            obs[i, 5] = o[5]
-            obs[i, 6] = o[6]
-            obs[i, 7] = o[7]
-        return (o0, o1, o2, o3, o4, o5, o6, o7, o8), obs
+def single_step_flat(
+    consts: task.StepConsts,
+    theta: float,
+    theta_dot: float,
+    target: float,
+    energy_error: float,
+    alpha: float,
+    noise_theta: float,
+    noise_rate: float,
+    obs_out: np.ndarray,
+    xp: Any,
+) -> tuple[Any, ...]:
+    """:func:`~lorentz_gym.task.transition` on floats, flattened for a cheap call boundary.
 
-    return vector_step
+    Writes the observation into ``obs_out`` (float32, length 8) and returns the values named by
+    :data:`SINGLE_STEP_FIELDS`. The single env's step for both backends: run by Python with
+    ``xp=SCALAR`` (the reference) or compiled (:func:`single_step_kernel`).
+    """
+    res = task.transition(
+        task.TaskState(theta, theta_dot, target, energy_error), alpha, consts, xp, noise_theta, noise_rate
+    )
+    obs = res.obs
+    for k in range(len(obs)):
+        obs_out[k] = obs[k]
+    state = res.state
+    return (
+        state.theta,
+        state.theta_dot,
+        state.energy_error,
+        res.reward,
+        res.terminated,
+        res.distance,
+        res.is_success,
+        res.theta_wrapped,
+        res.energy,
+        res.q_over_m,
+    )
 
 
 def _build_single_step(substeps: int) -> Any:  # pragma: no cover - needs numba
-    """Compile the single env's step on scalars for a fixed ``substeps`` (libm's sin/cos/tanh/log1p)."""
-    xp_ns = _xp(False)
-    two_pi = _TWO_PI
-    taylor_max = _TAYLOR_MAX
-    h = 1.0 / substeps  # times dt below
-    shift = physics.sincos_shift
-    direct = physics.sincos_direct
-    rk4 = physics.rk4_step_sincos
-    observation_components = task.observation_components
-    target_energy_error = task.target_energy_error
-    reward = task.reward
-    energy = physics.energy
-    distance = physics.distance
+    xp_direct = _xp(False, False)
+    xp_taylor = _xp(False, True)
+    unpack = _numba().njit(inline="always")(_consts_unpacker(substeps))
+    small = task.stage_offsets_small
+    step = single_step_flat
 
     @_numba().njit(nogil=True, error_model="python")
-    def single_step(p, theta, theta_dot, target, alpha, e_before, noise_theta, noise_rate):
-        """One step of the single env on floats; ``target`` must lie in [0, 2pi] (the compiled wrap_angle).
-
-        ``p`` is the float64 array of :func:`single_step_params`; the kernel writes the observation
-        of the new state (plus the noise ``noise_theta``, rad, and ``noise_rate``, units of omega0)
-        into ``p[SINGLE_OBS_SLICE]``. Returns the new theta (rad, in [0, 2pi]), theta_dot (rad/s),
-        energy error, the reward, terminated, and the info's theta (rad, in [0, 2pi)), q_over_m
-        (C/kg), energy (s^-2), distance and is_success.
-        """
-        xp = xp_ns
-        true_R = p[0]
-        R = p[1]
-        omega0 = p[2]
-        dt = p[3]
-        max_rate = p[4]
-        alpha_max = p[5]
-        tol = p[6]
-        weights = Weights(p[7], p[8], p[9], p[10], p[11], p[12])
-        s0 = xp.sin(theta)
-        c0 = xp.cos(theta)
-        # the stage offsets are at most h * max |theta_dot| over the step (the vector env's bound)
-        w_max = abs(theta_dot) + dt * true_R * (2.0 + abs(alpha))
-        if dt * h * w_max <= taylor_max:
-            th1, w, _, _ = rk4(theta, theta_dot, s0, c0, alpha, true_R, dt, substeps, xp, shift, False)
-        else:
-            th1, w, _, _ = rk4(theta, theta_dot, s0, c0, alpha, true_R, dt, substeps, xp, direct, False)
-        th = th1 % two_pi
-        e_new = target_energy_error(th, w, target, R, xp)
-        d = distance(th, w, target, omega0, xp)
-        terminated = abs(w) > max_rate * omega0
-        r = reward(d, e_before, e_new, alpha, alpha_max, tol, weights, xp)
-        if terminated:
-            r = r - weights.tumble
-        o = observation_components(th + noise_theta, w + noise_rate * omega0, target, R, omega0, max_rate, xp)
-        for k in range(8):
-            p[16 + k] = o[k]
-        return (
-            th,
-            w,
-            e_new,
-            r,
-            terminated,
-            0.0 if th >= two_pi else th,
-            alpha / p[13],
-            energy(th, w, alpha, true_R, xp),
-            d,
-            d <= tol,
-        )
+    def single_step(p, theta, theta_dot, target, energy_error, alpha, noise_theta, noise_rate, obs_out):
+        consts = unpack(p)
+        if small(abs(theta_dot), abs(alpha), consts):
+            return step(
+                consts, theta, theta_dot, target, energy_error, alpha, noise_theta, noise_rate, obs_out, xp_taylor
+            )
+        return step(consts, theta, theta_dot, target, energy_error, alpha, noise_theta, noise_rate, obs_out, xp_direct)
 
     return single_step
 
 
-def _build_rk4_batch(substeps: int, taylor: bool, fast_trig: bool) -> Any:  # pragma: no cover - needs numba
-    xp_ns = _xp(fast_trig)
-    sincos_at = physics.sincos_shift if taylor else physics.sincos_direct
+def single_step_kernel(substeps: int) -> Any:
+    """The compiled single-env step: ``f(consts_array, theta, theta_dot, target, energy_error, alpha,
+    noise_theta, noise_rate, obs_out) -> values of SINGLE_STEP_FIELDS`` (compiled on first use, cached).
+
+    :func:`single_step_flat` with libm's sin/cos/tanh/log1p, and the Taylor stage trigonometry
+    where :func:`~lorentz_gym.task.stage_offsets_small` allows it (else the direct one).
+    Compiling takes a few seconds.
+    """
+    if not AVAILABLE:
+        raise RuntimeError("numba is not installed; install the 'fast' extra: pip install lorentz-gym[fast]")
+    key = ("single", int(substeps))
+    if key not in _KERNELS:
+        kernel = _build_single_step(int(substeps))
+        consts = task.StepConsts(1.0, 1.0, 1.0, 1.0, int(substeps), 1.0, 1.0, 1.0, 1.0, task.RewardWeights().values())
+        kernel(consts_array(consts), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, np.zeros(8, np.float32))  # compile now
+        _KERNELS[key] = kernel
+    return _KERNELS[key]
+
+
+# -- the vector env's step -------------------------------------------------------------------------
+def _write_result(res: task.StepResult, i: int, out: task.StepResult) -> None:
+    """Store the scalar StepResult ``res`` as row ``i`` of the batched ``out`` (obs: (n, 8) float32)."""
+    state = res.state
+    out.state.theta[i] = state.theta
+    out.state.theta_dot[i] = state.theta_dot
+    out.state.energy_error[i] = state.energy_error
+    out.reward[i] = res.reward
+    out.terminated[i] = res.terminated
+    out.distance[i] = res.distance
+    out.is_success[i] = res.is_success
+    out.theta_wrapped[i] = res.theta_wrapped
+    out.energy[i] = res.energy
+    out.q_over_m[i] = res.q_over_m
+    obs = res.obs
+    for k in range(len(obs)):
+        out.obs[i, k] = obs[k]
+
+
+def _build_vector_step(substeps: int, taylor: bool) -> Any:  # pragma: no cover - needs numba
+    xp = _xp(True, taylor)
+    unpack = _numba().njit(inline="always")(_consts_unpacker(substeps))
+    advance = task.advance
+    outcome = task.outcome
+    reset_result = task.reset_result
+    initial_state = task.initial_state
+    write = _write_result
+    TaskState = task.TaskState
+    StepResult = task.StepResult
+    obs_dim = task.OBS_DIM
+
+    @_numba().njit(nogil=True, error_model="numpy")
+    def vector_step(p, theta, theta_dot, target, energy_error, alpha, noise_theta, noise_rate, reset_idx):
+        """:func:`~lorentz_gym.task.transition` for every env; the envs in ``reset_idx`` get
+        :func:`~lorentz_gym.task.reset_result` of their (freshly drawn) state instead."""
+        consts = unpack(p)
+        n = theta.shape[0]
+        out = StepResult(
+            TaskState(np.empty(n), np.empty(n), target, np.empty(n)),
+            np.empty(n),
+            np.empty(n, dtype=np.bool_),
+            np.empty(n),
+            np.empty(n, dtype=np.bool_),
+            np.empty(n),
+            np.empty(n),
+            np.empty(n),
+            np.empty((n, obs_dim), dtype=np.float32),
+        )
+        th = np.empty(n)
+        w = np.empty(n)
+        for i in range(n):  # the two stages of task.transition, one loop each (both vectorize)
+            th[i], w[i] = advance(theta[i], theta_dot[i], alpha[i], consts, xp)
+        for i in range(n):
+            state = TaskState(theta[i], theta_dot[i], target[i], energy_error[i])
+            write(outcome(state, alpha[i], th[i], w[i], consts, xp, noise_theta[i], noise_rate[i]), i, out)
+        for i in reset_idx:
+            state = initial_state(theta[i], theta_dot[i], target[i], consts, xp)
+            write(reset_result(state, consts, xp, noise_theta[i], noise_rate[i]), i, out)
+        return out
+
+    return vector_step
+
+
+def vector_step_kernel(substeps: int, taylor: bool) -> Any:
+    """The compiled vector-env step (compiled on first use, then cached).
+
+    ``f(consts_array, theta, theta_dot, target, energy_error, alpha, noise_theta, noise_rate,
+    reset_idx) -> StepResult`` of arrays (``obs`` an (n, 8) float32 array). Valid when every
+    angle it sees is in [0, 2pi] plus a step's change below pi (``mod_two_pi_near``'s range);
+    ``taylor`` only where :func:`~lorentz_gym.task.stage_offsets_small` holds for every env.
+    """
+    if not AVAILABLE:
+        raise RuntimeError("numba is not installed; install the 'fast' extra: pip install lorentz-gym[fast]")
+    key = ("vector", int(substeps), bool(taylor))
+    if key not in _KERNELS:
+        _KERNELS[key] = _build_vector_step(int(substeps), bool(taylor))
+    return _KERNELS[key]
+
+
+def _build_rk4_batch(substeps: int, taylor: bool) -> Any:  # pragma: no cover - needs numba
+    xp = _xp(True, taylor)
     rk4 = physics.rk4_step_sincos
 
     @_numba().njit(nogil=True, error_model="numpy")
     def rk4_batch(theta, theta_dot, alpha, R, dt):
-        xp = xp_ns
         n = theta.shape[0]
         th_out = np.empty(n)
         w_out = np.empty(n)
         for i in range(n):
             th = theta[i]
             th1, w1, _, _ = rk4(
-                th, theta_dot[i], xp.sin(th), xp.cos(th), alpha[i], R, dt, substeps, xp, sincos_at, False
+                th, theta_dot[i], xp.sin(th), xp.cos(th), alpha[i], R, dt, substeps, xp, xp.sincos_at, False
             )
             th_out[i] = th1
             w_out[i] = w1
@@ -540,77 +616,11 @@ def _build_rk4_batch(substeps: int, taylor: bool, fast_trig: bool) -> Any:  # pr
     return rk4_batch
 
 
-def vector_step_kernel(substeps: int, taylor: bool, fast_trig: bool = True) -> Any:
-    """The compiled vector-env step for ``substeps`` RK4 steps (compiled on first use, then cached)."""
-    if not AVAILABLE:
-        raise RuntimeError("numba is not installed; install the 'fast' extra: pip install lorentz-gym[fast]")
-    key = ("step", int(substeps), bool(taylor), bool(fast_trig))
-    if key not in _KERNELS:
-        _KERNELS[key] = _build_vector_step(int(substeps), bool(taylor), bool(fast_trig))
-    return _KERNELS[key]
-
-
-#: Where :func:`single_step_kernel`'s kernel writes the observation in its parameter array.
-SINGLE_OBS_SLICE = slice(16, 24)
-
-
-def single_step_params(
-    true_R: float,
-    R: float,
-    omega0: float,
-    dt: float,
-    max_rate: float,
-    alpha_max: float,
-    success_tolerance: float,
-    weights: task.RewardWeights,
-    alpha_per_q_over_m: float,
-) -> np.ndarray:
-    """The float64 parameter array of the single-env kernel (one array: cheaper to pass than 14 floats).
-
-    ``true_R``, ``R`` in s^-2, ``omega0`` in rad/s, ``dt`` in s, ``alpha_per_q_over_m`` in kg/C;
-    ``[16:24]`` receives the observation.
-    """
-    p = np.zeros(24)
-    p[:7] = (true_R, R, omega0, dt, max_rate, alpha_max, success_tolerance)
-    p[7:13] = weights_tuple(weights)
-    p[13] = alpha_per_q_over_m
-    return p
-
-
-def single_step_kernel(substeps: int) -> Any:
-    """The compiled single-env step for ``substeps`` RK4 steps (compiled on first use, then cached).
-
-    The core's RK4 (:func:`~lorentz_gym.physics.rk4_step_sincos`) with the Taylor stage
-    trigonometry when every stage offset is within
-    :data:`~lorentz_gym.physics.TAYLOR_MAX_OFFSET`, else the direct one; then the task
-    functions, all on floats with libm's sin/cos/tanh/log1p. Compiling takes a few seconds.
-    """
-    if not AVAILABLE:
-        raise RuntimeError("numba is not installed; install the 'fast' extra: pip install lorentz-gym[fast]")
-    key = ("single", int(substeps))
-    if key not in _KERNELS:
-        kernel = _build_single_step(int(substeps))
-        kernel(np.ones(24), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # compile now (the env's argument types)
-        _KERNELS[key] = kernel
-    return _KERNELS[key]
-
-
-def rk4_batch_kernel(substeps: int, taylor: bool, fast_trig: bool = True) -> Any:
+def rk4_batch_kernel(substeps: int, taylor: bool) -> Any:
     """Compiled RK4 over arrays, ``f(theta, theta_dot, alpha, R, dt) -> (theta, theta_dot)`` (for tests)."""
     if not AVAILABLE:
         raise RuntimeError("numba is not installed; install the 'fast' extra: pip install lorentz-gym[fast]")
-    key = ("rk4", int(substeps), bool(taylor), bool(fast_trig))
+    key = ("rk4", int(substeps), bool(taylor))
     if key not in _KERNELS:
-        _KERNELS[key] = _build_rk4_batch(int(substeps), bool(taylor), bool(fast_trig))
+        _KERNELS[key] = _build_rk4_batch(int(substeps), bool(taylor))
     return _KERNELS[key]
-
-
-def backend_name(requested: Any) -> str:
-    """Resolve a ``backend`` argument ("auto", "numba" or "numpy") to the one used."""
-    if requested not in ("auto", "numba", "numpy"):
-        raise ValueError(f"backend must be one of 'auto', 'numba', 'numpy', got {requested!r}")
-    if requested == "auto":
-        return "numba" if AVAILABLE else "numpy"
-    if requested == "numba" and not AVAILABLE:
-        raise ValueError("backend='numba' needs numba (pip install lorentz-gym[fast]); use 'numpy' or 'auto'")
-    return requested

@@ -38,7 +38,10 @@ from typing import Any
 
 import numpy as np
 
+from lorentz_gym.validate import finite_real
+
 __all__ = [
+    "ARRAY",
     "SCALAR",
     "TWO_PI",
     "SatelliteParams",
@@ -58,20 +61,6 @@ __all__ = [
 ]
 
 TWO_PI = 2.0 * math.pi
-
-#: Scalar "array namespace": the subset of numpy's names the core uses, backed
-#: by :mod:`math` and builtins. On Python floats it is several times faster
-#: than numpy, which pays a fixed cost per call.
-SCALAR = SimpleNamespace(
-    sin=math.sin,
-    cos=math.cos,
-    sqrt=math.sqrt,
-    tanh=math.tanh,
-    log1p=math.log1p,
-    abs=abs,
-    minimum=min,
-    maximum=max,
-)
 
 
 @dataclass(frozen=True)
@@ -101,12 +90,7 @@ class SatelliteParams:
 
     def __post_init__(self) -> None:
         for f in fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-                raise ValueError(f"SatelliteParams.{f.name} must be a real number, got {value!r}")
-            if not math.isfinite(float(value)):
-                raise ValueError(f"SatelliteParams.{f.name} must be finite, got {value!r}")
-            object.__setattr__(self, f.name, float(value))
+            object.__setattr__(self, f.name, finite_real(f"SatelliteParams.{f.name}", getattr(self, f.name)))
         for name in ("mu", "r0", "v_rel", "a", "mass"):
             if getattr(self, name) <= 0.0:
                 raise ValueError(f"SatelliteParams.{name} must be > 0, got {getattr(self, name)!r}")
@@ -321,3 +305,47 @@ def distance(theta: Any, theta_dot: Any, target: Any, omega0: float, xp: Any = n
     e = wrap_angle(theta - target)
     w = theta_dot / omega0
     return xp.sqrt(e * e + w * w)
+
+
+# -- numerics namespaces ----------------------------------------------------------
+def _select(condition: Any, if_true: Any, if_false: Any) -> Any:
+    return if_true if condition else if_false
+
+
+def _mod_two_pi(x: Any) -> Any:
+    return x % TWO_PI
+
+
+#: Scalar numerics namespace (the ``xp`` argument): the subset of numpy's names the core and
+#: the task use, backed by :mod:`math` and builtins, plus three names of our own: ``where``
+#: (select), ``mod_two_pi`` (``x % 2pi``) and ``sincos_at`` (the RK4 stage trigonometry,
+#: :func:`sincos_direct`). On Python floats it is several times faster than numpy, which pays
+#: a fixed cost per call.
+SCALAR = SimpleNamespace(
+    sin=math.sin,
+    cos=math.cos,
+    sqrt=math.sqrt,
+    tanh=math.tanh,
+    log1p=math.log1p,
+    abs=abs,
+    minimum=min,
+    maximum=max,
+    where=_select,
+    mod_two_pi=_mod_two_pi,
+    sincos_at=sincos_direct,
+)
+
+#: The same namespace on numpy arrays (elementwise, broadcasting).
+ARRAY = SimpleNamespace(
+    sin=np.sin,
+    cos=np.cos,
+    sqrt=np.sqrt,
+    tanh=np.tanh,
+    log1p=np.log1p,
+    abs=np.abs,
+    minimum=np.minimum,
+    maximum=np.maximum,
+    where=np.where,
+    mod_two_pi=_mod_two_pi,
+    sincos_at=sincos_direct,
+)

@@ -1,32 +1,52 @@
-"""The control task on top of the physics: observation, reward and success.
+"""The control task on top of the physics: the one transition, observation, reward and success.
 
-Pure functions of the state, shared by :class:`~lorentz_gym.env.LorentzPendulumEnv`
-and :class:`~lorentz_gym.vector.LorentzPendulumVectorEnv` (and by the policies
-that decode observations), so the single and the vector env cannot drift
-apart. Like :mod:`lorentz_gym.physics` they take ``xp=SCALAR`` for Python
-floats or ``xp=np`` for arrays.
+:func:`transition` is THE task step (gymnax's ``step_env``, Gymnasium phys2d's
+``transition/reward/terminal``): a pure function from the pitch state and the applied
+charge ratio to the next state, the reward, the termination flag, the observation and
+the info quantities, NamedTuples in and out. It is written once with an ``xp`` numerics
+namespace and runs on Python floats (``xp=SCALAR``: the single env's reference path), on
+numpy arrays (``xp=ARRAY``: the vector env's reference path) and compiled by numba
+(:mod:`lorentz_gym.fast`: the single and vector envs' ``backend="numba"``). The envs are
+thin callers of it; :func:`reset_result` gives the same outputs for a freshly reset state.
+
+The smaller functions (:func:`observation_components`, :func:`reward`, ...) are shared by
+the policies that decode observations and by the analysis.
 """
 
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 from dataclasses import dataclass, fields
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
-from lorentz_gym.physics import energy
+from lorentz_gym.physics import TAYLOR_MAX_OFFSET, TWO_PI, distance, energy, rk4_step_sincos
+from lorentz_gym.validate import finite_real
 
 __all__ = [
     "OBS_DIM",
     "OBS_NAMES",
+    "Observation",
     "RewardWeights",
+    "StepConsts",
+    "StepResult",
+    "TaskState",
+    "WeightValues",
+    "advance",
     "decode_observation",
     "equilibrium_alpha",
+    "initial_state",
     "observation_bounds",
     "observation_components",
+    "observe",
+    "outcome",
+    "reset_result",
     "reward",
+    "stage_offsets_small",
     "target_energy_error",
+    "transition",
 ]
 
 #: Names of the observation entries, in order.
@@ -41,6 +61,9 @@ OBS_NAMES = (
     "energy_error",  # tanh((J*(s) - J*(target)) / R), J* about alpha* of the target
 )
 OBS_DIM = len(OBS_NAMES)
+
+#: The observation entries as a NamedTuple (fields :data:`OBS_NAMES`), float or array each.
+Observation = namedtuple("Observation", OBS_NAMES)
 
 
 @dataclass(frozen=True)
@@ -68,14 +91,18 @@ class RewardWeights:
 
     def __post_init__(self) -> None:
         for f in fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-                raise ValueError(f"reward weight {f.name!r} must be a real number, got {value!r}")
-            if not math.isfinite(float(value)) or float(value) < 0.0:
-                raise ValueError(f"reward weight {f.name!r} must be finite and >= 0, got {value!r}")
-            object.__setattr__(self, f.name, float(value))
-        if self.distance_scale <= 0.0:
-            raise ValueError(f"reward weight 'distance_scale' must be finite and > 0, got {self.distance_scale!r}")
+            low_open = f.name == "distance_scale"
+            value = finite_real(f"reward weight {f.name!r}", getattr(self, f.name), low=0.0, low_open=low_open)
+            object.__setattr__(self, f.name, value)
+
+    def values(self) -> WeightValues:
+        """The weights as the plain NamedTuple that :func:`transition` reads (numba can take it)."""
+        return WeightValues(*(getattr(self, name) for name in WeightValues._fields))
+
+
+#: :class:`RewardWeights`' fields as a NamedTuple (the form the transition and its compiled
+#: kernels read; same attribute names).
+WeightValues = namedtuple("WeightValues", [f.name for f in fields(RewardWeights)])
 
 
 def equilibrium_alpha(target: Any, xp: Any = np) -> Any:
@@ -96,13 +123,13 @@ def target_energy_error(theta: Any, theta_dot: Any, target: Any, R: float, xp: A
 def observation_components(
     theta: Any, theta_dot: Any, target: Any, R: float, omega0: float, max_rate: float, xp: Any = np
 ) -> tuple[Any, ...]:
-    """The observation entries (see :data:`OBS_NAMES`) as a tuple, float64."""
+    """The observation entries (see :data:`OBS_NAMES`) as an :class:`Observation`, float64."""
     c, s = xp.cos(theta), xp.sin(theta)
     ct, st = xp.cos(target), xp.sin(target)
     rate = xp.minimum(xp.maximum(theta_dot / omega0, -max_rate), max_rate)
     e = xp.tanh(target_energy_error(theta, theta_dot, target, R, xp))
     # sin/cos of (theta - target) from the angle-difference identities
-    return (c, s, rate, ct, st, s * ct - c * st, c * ct + s * st, e)
+    return Observation(c, s, rate, ct, st, s * ct - c * st, c * ct + s * st, e)
 
 
 def observation_bounds(max_rate: float) -> tuple[np.ndarray, np.ndarray]:
@@ -166,4 +193,173 @@ def reward(
         + weights.hold * held
         + weights.energy * shaping
         - weights.charge * xp.abs(alpha) / alpha_max
+    )
+
+
+# -- the task step ------------------------------------------------------------------
+class TaskState(NamedTuple):
+    """The state of one env (floats) or of a batch (arrays of one shape)."""
+
+    theta: Any  #: pitch angle, rad (in [0, 2pi] after a step or a reset)
+    theta_dot: Any  #: pitch rate, rad/s
+    target: Any  #: target attitude theta*, rad, in [0, 2pi)
+    energy_error: Any  #: (J* - J*(theta*, 0)) / R at this state (the shaping potential's argument)
+
+
+class StepConsts(NamedTuple):
+    """The constants of a step, from :meth:`lorentz_gym.config.EnvConfig.step_consts`."""
+
+    true_R: float  #: R of the simulated plant, s^-2 (params.R * R_scale)
+    R: float  #: nominal R, s^-2 (observations and the energy shaping use it)
+    omega0: float  #: nominal rate unit sqrt(R), rad/s
+    dt: float  #: control period, s (alpha held over it)
+    substeps: int  #: classic RK4 steps per control period
+    max_rate: float  #: tumbling limit and observation clip on |theta_dot| / omega0
+    alpha_max: float  #: |alpha| at full continuous action (charge-use normalization)
+    success_tolerance: float  #: success when the distance d <= this
+    alpha_per_q_over_m: float  #: kg/C: alpha = this * q/m (eq. 19)
+    weights: WeightValues  #: reward weights
+
+
+class StepResult(NamedTuple):
+    """What one step gives (floats, or arrays for a batch)."""
+
+    state: TaskState  #: the state after the step
+    reward: Any  #: the step's reward (tumbling penalty included)
+    terminated: Any  #: tumbled: |theta_dot| / omega0 > max_rate after the step
+    distance: Any  #: distance d to (theta*, 0) after the step
+    is_success: Any  #: d <= success_tolerance
+    theta_wrapped: Any  #: theta in [0, 2pi) (``info["theta"]``)
+    energy: Any  #: J of eq. 26 at the applied alpha with the plant's R, s^-2 (``info["energy"]``)
+    q_over_m: Any  #: specific charge of the applied alpha, C/kg (``info["q_over_m"]``)
+    obs: Observation  #: the observation of the new state (with the observation noise)
+
+
+def initial_state(theta: Any, theta_dot: Any, target: Any, consts: StepConsts, xp: Any = np) -> TaskState:
+    """The :class:`TaskState` of a reset: angles reduced to [0, 2pi), the energy error computed."""
+    theta = xp.mod_two_pi(theta)
+    target = xp.mod_two_pi(target)
+    # x % 2pi rounds up to exactly 2pi for tiny negative x
+    theta = xp.where(theta >= TWO_PI, 0.0, theta)
+    target = xp.where(target >= TWO_PI, 0.0, target)
+    return TaskState(theta, theta_dot, target, target_energy_error(theta, theta_dot, target, consts.R, xp))
+
+
+def observe(
+    theta: Any, theta_dot: Any, target: Any, noise_theta: Any, noise_rate: Any, consts: StepConsts, xp: Any = np
+) -> Observation:
+    """The observation of a state: THE one place observation noise is applied.
+
+    ``noise_theta`` (rad) is added to theta and ``noise_rate`` (units of omega0) to
+    theta_dot / omega0 before :func:`observation_components` (0.0 for no noise).
+    """
+    theta_seen = theta + noise_theta
+    theta_dot_seen = theta_dot + noise_rate * consts.omega0
+    return observation_components(theta_seen, theta_dot_seen, target, consts.R, consts.omega0, consts.max_rate, xp)
+
+
+def stage_offsets_small(theta_dot_abs: Any, alpha_abs: Any, consts: StepConsts) -> Any:
+    """Whether every RK4 stage offset of a step stays within ``TAYLOR_MAX_OFFSET`` (rad).
+
+    The stage offsets are at most ``h max|theta_dot|`` over the step, ``h = dt / substeps``,
+    and ``max|theta_dot| <= |theta_dot| + dt R_true (2 + |alpha|)``. Where this holds, the
+    compiled kernels may use the Taylor stage trigonometry
+    (:func:`~lorentz_gym.physics.sincos_shift`); the one statement of that bound.
+    """
+    w_max = theta_dot_abs + consts.dt * consts.true_R * (2.0 + alpha_abs)
+    return consts.dt / consts.substeps * w_max <= TAYLOR_MAX_OFFSET
+
+
+def advance(theta: Any, theta_dot: Any, alpha: Any, consts: StepConsts, xp: Any = np) -> tuple[Any, Any]:
+    """The dynamics of a step: RK4 of eq. (20) over ``consts.dt`` with the plant's R, theta wrapped.
+
+    ``consts.substeps`` classic RK4 steps (stage trigonometry ``xp.sincos_at``), alpha held;
+    returns (theta [rad, in [0, 2pi]], theta_dot [rad/s]).
+    """
+    th, w, _, _ = rk4_step_sincos(
+        theta,
+        theta_dot,
+        xp.sin(theta),
+        xp.cos(theta),
+        alpha,
+        consts.true_R,
+        consts.dt,
+        consts.substeps,
+        xp,
+        xp.sincos_at,
+        False,
+    )
+    return xp.mod_two_pi(th), w
+
+
+def outcome(
+    state: TaskState,
+    alpha: Any,
+    theta: Any,
+    theta_dot: Any,
+    consts: StepConsts,
+    xp: Any = np,
+    noise_theta: Any = 0.0,
+    noise_rate: Any = 0.0,
+) -> StepResult:
+    """Everything a step gives once the dynamics moved ``state`` to ``(theta, theta_dot)``.
+
+    The energy error, the distance, the tumbling test, the reward (:func:`reward`, minus
+    ``weights.tumble`` on a tumbling step), the observation of the new state
+    (:func:`observe`, with the given noise) and the info quantities.
+    """
+    target = state.target
+    e_new = target_energy_error(theta, theta_dot, target, consts.R, xp)
+    d = distance(theta, theta_dot, target, consts.omega0, xp)
+    terminated = xp.abs(theta_dot) > consts.max_rate * consts.omega0
+    r = reward(d, state.energy_error, e_new, alpha, consts.alpha_max, consts.success_tolerance, consts.weights, xp)
+    r = xp.where(terminated, r - consts.weights.tumble, r)
+    return StepResult(
+        TaskState(theta, theta_dot, target, e_new),
+        r,
+        terminated,
+        d,
+        d <= consts.success_tolerance,
+        xp.where(theta >= TWO_PI, 0.0, theta),
+        energy(theta, theta_dot, alpha, consts.true_R, xp),
+        alpha / consts.alpha_per_q_over_m,
+        observe(theta, theta_dot, target, noise_theta, noise_rate, consts, xp),
+    )
+
+
+def transition(
+    state: TaskState, alpha: Any, consts: StepConsts, xp: Any = np, noise_theta: Any = 0.0, noise_rate: Any = 0.0
+) -> StepResult:
+    """THE task step: hold the applied charge ratio ``alpha`` for ``consts.dt`` seconds.
+
+    :func:`advance` (the dynamics) then :func:`outcome` (energy error, distance, tumbling,
+    reward, the observation with the given noise, the info quantities). ``alpha`` is the
+    applied value (after the actuator gain); ``state`` and ``alpha`` are floats or arrays of
+    one shape. The compiled vector kernel runs the two stages in two loops over the envs
+    (one loop of the whole step does not vectorize as well); everything else calls this.
+    """
+    theta, theta_dot = advance(state.theta, state.theta_dot, alpha, consts, xp)
+    return outcome(state, alpha, theta, theta_dot, consts, xp, noise_theta, noise_rate)
+
+
+def reset_result(
+    state: TaskState, consts: StepConsts, xp: Any = np, noise_theta: Any = 0.0, noise_rate: Any = 0.0
+) -> StepResult:
+    """The outputs of a freshly reset ``state`` (alpha 0, reward 0, not terminated), as a :class:`StepResult`.
+
+    What ``reset`` returns and what a NEXT_STEP autoreset step gives for the envs it resets.
+    """
+    theta, theta_dot = state.theta, state.theta_dot
+    d = distance(theta, theta_dot, state.target, consts.omega0, xp)
+    zero = 0.0 * d
+    return StepResult(
+        state,
+        zero,
+        d < 0.0,  # False (a distance is never negative), as a bool of d's shape
+        d,
+        d <= consts.success_tolerance,
+        xp.where(theta >= TWO_PI, 0.0, theta),
+        energy(theta, theta_dot, zero, consts.true_R, xp),
+        zero,
+        observe(theta, theta_dot, state.target, noise_theta, noise_rate, consts, xp),
     )

@@ -22,12 +22,28 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from lorentz_gym import fast
+from lorentz_gym.backends import resolve_backend
 from lorentz_gym.config import EnvConfig
 from lorentz_gym.env import RESET_OPTION_KEYS, check_reset_options
-from lorentz_gym.physics import TAYLOR_MAX_OFFSET, TWO_PI, distance, energy, rk4_step, wrap_to_2pi
-from lorentz_gym.task import observation_components, reward, target_energy_error
+from lorentz_gym.physics import ARRAY
+from lorentz_gym.task import (
+    OBS_DIM,
+    StepResult,
+    TaskState,
+    initial_state,
+    reset_result,
+    stage_offsets_small,
+    transition,
+)
 
 __all__ = ["INFO_KEYS", "LorentzPendulumVectorEnv"]
+
+
+def _leaves(res: StepResult) -> list[np.ndarray]:
+    """The arrays of a batched StepResult but its observation, in field order."""
+    state, *rest, _obs = res
+    return [*state, *rest]
+
 
 #: The keys of ``info`` (as in the single env), each an array of length ``num_envs``
 #: with a boolean ``"_" + key`` mask (Gymnasium's vector-info convention).
@@ -46,11 +62,12 @@ class LorentzPendulumVectorEnv(VectorEnv):
     * ``num_envs`` (int >= 1); ``max_episode_steps`` (int >= 1 or None, default 400 as registered):
       the env's own time limit, ``truncated`` at that many steps;
     * ``render_mode``: None or "rgb_array" (``render()`` gives one frame per env);
-    * ``backend``: "auto" (numba if installed, else numpy), "numba" or "numpy". "numpy" is the
-      reference (the core's functions on arrays); "numba" compiles the same functions into one
-      loop over the envs, with the RK4 stages' sin/cos by angle addition
+    * ``backend``: "auto" (numba if installed, else reference), "numba" or "reference" (the
+      vocabulary of :mod:`lorentz_gym.backends`; "numpy" is a deprecated spelling of
+      "reference"). Both run :func:`lorentz_gym.task.transition`: "reference" on numpy arrays,
+      "numba" compiled into loops over the envs, with the RK4 stages' sin/cos by angle addition
       (:func:`~lorentz_gym.physics.sincos_shift`) and branch-free polynomial sin/cos/tanh so
-      the loop vectorizes. The two agree to ~1e-15 (tests check 1e-12).
+      the loops vectorize. The two agree to ~1e-15 (tests check 1e-12).
 
     ## Semantics
 
@@ -70,7 +87,9 @@ class LorentzPendulumVectorEnv(VectorEnv):
     draws its initial states, autoreset states and observation noise from its own stream in the
     single env's order, so it reproduces ``gym.make("LorentzPendulum-v0").reset(seed=s + i)``
     followed by the same actions, autoresets included (the same as ``SyncVectorEnv``).
-    ``np_random`` / ``np_random_seed`` are the tuples of the sub-envs' generators and seeds.
+    ``sub_np_random`` / ``sub_np_random_seed`` are the tuples of the sub-envs' generators and
+    seeds; ``np_random`` / ``np_random_seed`` are VectorEnv's own single generator and seed
+    (seeded by an int ``reset(seed=...)``; the sub-envs do not draw from it).
 
     ## Reset options
 
@@ -101,7 +120,7 @@ class LorentzPendulumVectorEnv(VectorEnv):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
         self.config = EnvConfig.from_kwargs(**kwargs)
-        self.backend = fast.backend_name(backend)
+        self.backend = resolve_backend(backend)
         self.num_envs = int(num_envs)
         self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
         self.render_mode = render_mode
@@ -113,8 +132,8 @@ class LorentzPendulumVectorEnv(VectorEnv):
         self.metadata = dict(self.metadata)
 
         n = self.num_envs
-        self._R = cfg.R
-        self._true_R = cfg.true_R
+        self._consts = cfg.step_consts()
+        self._consts_array = fast.consts_array(self._consts)
         self._omega0 = cfg.omega0
         self.theta = np.zeros(n)
         self.theta_dot = np.zeros(n)
@@ -124,31 +143,35 @@ class LorentzPendulumVectorEnv(VectorEnv):
         self.elapsed_steps = np.zeros(n, dtype=np.int64)
         self._energy_error = np.zeros(n)
         self._autoreset = np.zeros(n, dtype=np.bool_)
-        self._obs = np.zeros((n, 8), dtype=np.float32)
-        self._zero_noise = np.zeros((n, 2))
-        self._zero_noise_row = np.zeros(n)
-        self._rngs: list[np.random.Generator | None] = [None] * n
-        self._seeds: list[int | None] = [None] * n
+        self._obs = np.zeros((n, OBS_DIM), dtype=np.float32)
+        self._zero_noise = np.zeros((2, n))
+        self._no_reset = np.zeros(0, dtype=np.int64)
+        self._sub_rngs: list[np.random.Generator | None] = [None] * n
+        self._sub_seeds: list[int | None] = [None] * n
         self._reset_called = False
         self._renderer: Any = None
-        self._weights = fast.weights_tuple(cfg.reward_weights) if self.backend == "numba" else None
-        self._h = cfg.dt / cfg.substeps
         self._kernels: dict[bool, Any] = {}
+        # the compute path, chosen once
+        self._step_batch = self._step_numba if self.backend == "numba" else self._step_reference
 
     # -- seeding -----------------------------------------------------------------------
     @property
-    def np_random(self) -> tuple[np.random.Generator, ...]:  # type: ignore[override]
-        """The sub-envs' generators (seeded by :meth:`reset`; fresh random ones if never seeded)."""
-        for i, rng in enumerate(self._rngs):
+    def sub_np_random(self) -> tuple[np.random.Generator, ...]:
+        """The sub-envs' own generators (seeded by :meth:`reset`; fresh random ones if never seeded).
+
+        ``np_random`` is VectorEnv's one generator of the vector env itself (seeded by an int
+        ``reset(seed=...)``); the sub-envs draw their states and noise from these.
+        """
+        for i, rng in enumerate(self._sub_rngs):
             if rng is None:
-                self._rngs[i], self._seeds[i] = seeding.np_random()
-        return tuple(self._rngs)  # type: ignore[arg-type]
+                self._sub_rngs[i], self._sub_seeds[i] = seeding.np_random()
+        return tuple(self._sub_rngs)  # type: ignore[arg-type]
 
     @property
-    def np_random_seed(self) -> tuple[int | None, ...]:  # type: ignore[override]
+    def sub_np_random_seed(self) -> tuple[int | None, ...]:
         """The seeds of the sub-envs' generators (-1 where not set through a seed)."""
-        self.np_random  # noqa: B018 - make sure every env has one
-        return tuple(self._seeds)
+        self.sub_np_random  # noqa: B018 - make sure every env has one
+        return tuple(self._sub_seeds)
 
     def _seed_list(self, seed: int | Sequence[int | None] | None) -> list[int | None]:
         n = self.num_envs
@@ -220,7 +243,7 @@ class LorentzPendulumVectorEnv(VectorEnv):
         else:
             low = np.array([0.0, -w2])
             high = np.array([2.0 * math.pi, w2])
-        rngs = self.np_random
+        rngs = self.sub_np_random
         th, w, tg = self.theta, self.theta_dot, self.target
         # one call per env for its uniforms, then the scaling batched: Generator.uniform(lo, hi)
         # is lo + (hi - lo) * random(), so this equals the single env's draws bit for bit
@@ -235,17 +258,20 @@ class LorentzPendulumVectorEnv(VectorEnv):
             state = {"theta": th, "theta_dot": w, "target": tg}[key]
             sel = idx[~np.isnan(arr[idx])]
             state[sel] = arr[sel]
+        if values:  # options may set angles outside [0, 2pi): reduce them as a reset does
+            init = initial_state(th[idx], w[idx], tg[idx], self._consts, ARRAY)
+            th[idx], tg[idx] = init.theta, init.target
         self.alpha[idx] = 0.0
         self.time[idx] = 0.0
         self.elapsed_steps[idx] = 0
 
     def _noise(self) -> np.ndarray:
-        """Observation noise (N, 2): N(0, obs_noise) on theta (rad) and on theta_dot/omega0, per env stream."""
+        """Observation noise (2, N): N(0, obs_noise) on theta (rad) and on theta_dot/omega0, per env stream."""
         sigma = self.config.obs_noise
         if sigma <= 0.0:
             return self._zero_noise
-        rngs = self.np_random
-        return np.array([rngs[i].normal(0.0, sigma, size=2) for i in range(self.num_envs)])
+        rngs = self.sub_np_random
+        return np.array([rngs[i].normal(0.0, sigma, size=2) for i in range(self.num_envs)]).T
 
     def reset(
         self,
@@ -255,22 +281,29 @@ class LorentzPendulumVectorEnv(VectorEnv):
     ) -> tuple[np.ndarray, dict[str, Any]]:
         """Reset all envs (or those in ``options["reset_mask"]``); see the class docstring."""
         seeds = self._seed_list(seed)
+        if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+            super().reset(seed=int(seed))  # VectorEnv's own generator
         mask, values = self._parse_options(options)
         idx = np.flatnonzero(mask)
         for i in idx.tolist():
-            if seeds[i] is not None or self._rngs[i] is None:
-                self._rngs[i], self._seeds[i] = seeding.np_random(seeds[i])
+            if seeds[i] is not None or self._sub_rngs[i] is None:
+                self._sub_rngs[i], self._sub_seeds[i] = seeding.np_random(seeds[i])
         self._draw_initial(idx, values)
         self._autoreset[idx] = False
         self._reset_called = True
-        th, w, tg = self.theta[idx], self.theta_dot[idx], self.target[idx]
-        self._energy_error[idx] = target_energy_error(th, w, tg, self._R)
-        noise = self._noise()[idx]
+        noise = self._noise()[:, idx]
+        state = initial_state(self.theta[idx], self.theta_dot[idx], self.target[idx], self._consts, ARRAY)
+        self._energy_error[idx] = state.energy_error
+        res = reset_result(state, self._consts, ARRAY, noise[0], noise[1])
         obs = self._obs.copy()
-        obs[idx] = self._observation_np(th, w, tg, noise)
+        obs[idx] = np.stack(res.obs, axis=1).astype(np.float32)
         self._obs = obs
-        d = distance(th, w, tg, self._omega0)
-        info = self._info_np(idx, d, mask)
+        info: dict[str, Any] = {}
+        for key, column in self._info_columns(res, self.alpha[idx], self.time[idx]).items():
+            full = np.zeros(self.num_envs, dtype=column.dtype)
+            full[idx] = column
+            info[key] = full
+            info["_" + key] = mask.copy()
         return obs, info
 
     # -- step --------------------------------------------------------------------------
@@ -281,157 +314,93 @@ class LorentzPendulumVectorEnv(VectorEnv):
         cfg = self.config
         alpha = cfg.alpha_gain * cfg.commanded_alpha_batch(actions, self.num_envs)
         resetting = self._autoreset
-        stepping = ~resetting
         if resetting.any():
-            self._draw_initial(np.flatnonzero(resetting), {})
-            alpha[resetting] = 0.0
-        noise = self._noise()
-        taylor = self._numba_ok(alpha, noise) if self.backend == "numba" else None
-        if taylor is not None:
-            obs, rew, terminated, d, info_theta, info_energy, success = self._step_numba(alpha, stepping, noise, taylor)
+            reset_idx = np.flatnonzero(resetting)
+            self._draw_initial(reset_idx, {})
+            alpha[reset_idx] = 0.0
         else:
-            obs, rew, terminated, d, info_theta, info_energy, success = self._step_np(alpha, stepping, noise)
+            reset_idx = self._no_reset
+        noise = self._noise()
+        res = self._step_batch(alpha, noise, reset_idx)
+        self.theta, self.theta_dot, self._energy_error = res.state.theta, res.state.theta_dot, res.state.energy_error
         self.alpha = alpha
+        stepping = ~resetting
         self.time += cfg.dt * stepping  # + 0.0 for the envs that were just reset
         self.elapsed_steps += stepping
         if self.max_episode_steps is None:
             truncated = np.zeros(self.num_envs, dtype=np.bool_)
         else:
             truncated = stepping & (self.elapsed_steps >= self.max_episode_steps)
+        terminated = res.terminated
         self._autoreset = terminated | truncated
-        self._obs = obs
-        info = self._pack_info(info_theta, d, info_energy, success)
-        return obs, rew, terminated, truncated, info
-
-    def _step_np(self, alpha: np.ndarray, stepping: np.ndarray, noise: np.ndarray) -> tuple[np.ndarray, ...]:
-        """The reference step: the core's functions on arrays."""
-        cfg = self.config
-        th0, w0, tg = self.theta, self.theta_dot, self.target
-        th1, w1 = rk4_step(th0, w0, alpha, self._true_R, cfg.dt, cfg.substeps)
-        th = np.where(stepping, th1 % TWO_PI, th0)
-        w = np.where(stepping, w1, w0)
-        e_before = self._energy_error
-        e_new = target_energy_error(th, w, tg, self._R)
-        d = distance(th, w, tg, self._omega0)
-        terminated = stepping & (np.abs(w) > cfg.max_rate * self._omega0)
-        r = reward(d, e_before, e_new, alpha, cfg.alpha_max, cfg.success_tolerance, cfg.reward_weights)
-        r = np.where(terminated, r - cfg.reward_weights.tumble, r)
-        r = np.where(stepping, r, 0.0)
-        self.theta, self.theta_dot, self._energy_error = th, w, e_new
-        obs = self._observation_np(th, w, tg, noise)
-        info_energy = energy(th, w, alpha, self._true_R)
-        return obs, r, terminated, d, wrap_to_2pi(th), info_energy, d <= cfg.success_tolerance
-
-    def _numba_ok(self, alpha: np.ndarray, noise: np.ndarray) -> bool | None:
-        """None if the compiled step does not cover this step, else whether its RK4 may use the Taylor shift.
-
-        Covered: its polynomial sin/cos and its fmod-free ``% 2pi`` (exact for angles in [-2pi, 4pi))
-        hold for every angle it will see: theta in [-pi, 3pi), target in [0, 2pi], a step changes
-        theta by less than pi.
-        """
-        cfg = self.config
-        th = self.theta
-        tg = self.target
-        if th.min() < -math.pi or th.max() >= 3.0 * math.pi or tg.min() < 0.0 or tg.max() > TWO_PI:
-            return None
-        if noise is not self._zero_noise and np.abs(noise[:, 0]).max() > 1.0e4:
-            return None
-        # max |theta_dot| over the step <= |theta_dot| + dt R (2 + |alpha|)
-        w_max = np.abs(self.theta_dot).max() + cfg.dt * self._true_R * (2.0 + np.abs(alpha).max())
-        if cfg.dt * w_max > math.pi:  # the step's change of theta must stay below pi
-            return None
-        return bool(self._h * w_max <= TAYLOR_MAX_OFFSET)  # |RK4 stage offsets| <= h max |theta_dot|
-
-    def _kernel(self, taylor: bool) -> Any:
-        k = self._kernels.get(taylor)
-        if k is None:
-            k = self._kernels[taylor] = fast.vector_step_kernel(self.config.substeps, taylor)
-        return k
-
-    def _step_numba(
-        self, alpha: np.ndarray, stepping: np.ndarray, noise: np.ndarray, taylor: bool
-    ) -> tuple[np.ndarray, ...]:
-        """The compiled step (same functions; see :mod:`lorentz_gym.fast`)."""
-        cfg = self.config
-        kernel = self._kernel(taylor)
-        use_noise = noise is not self._zero_noise
-        out = kernel(
-            self.theta,
-            self.theta_dot,
-            self.target,
-            alpha,
-            self._energy_error,
-            stepping,
-            np.ascontiguousarray(noise[:, 0]) if use_noise else self._zero_noise_row,
-            np.ascontiguousarray(noise[:, 1]) if use_noise else self._zero_noise_row,
-            use_noise,
-            self._true_R,
-            self._R,
-            self._omega0,
-            cfg.dt,
-            cfg.max_rate,
-            cfg.alpha_max,
-            cfg.success_tolerance,
-            self._weights,
-        )
-        # rows of the fresh output array become the new state (views; the next step writes a new array)
-        rows, obs = out
-        self.theta, self.theta_dot, self._energy_error = rows[0], rows[1], rows[2]
-        return obs, rows[3], rows[4] > 0.5, rows[7], rows[5], rows[6], rows[8] > 0.5
-
-    # -- observation and info -------------------------------------------------------------
-    def _observation_np(self, th: np.ndarray, w: np.ndarray, tg: np.ndarray, noise: np.ndarray) -> np.ndarray:
-        cfg = self.config
-        if noise is not self._zero_noise:
-            th = th + noise[:, 0]
-            w = w + noise[:, 1] * self._omega0
-        comps = observation_components(th, w, tg, self._R, self._omega0, cfg.max_rate)
-        return np.stack(comps, axis=1).astype(np.float32)
-
-    def _info_np(self, idx: np.ndarray, d: np.ndarray, mask: np.ndarray) -> dict[str, Any]:
-        """Reset info for envs ``idx`` (zeros elsewhere, masked out)."""
-        n = self.num_envs
-        th, w = self.theta[idx], self.theta_dot[idx]
-        alpha = self.alpha[idx]
-        cols = {
-            "theta": wrap_to_2pi(th),
-            "theta_dot": w,
-            "target": self.target[idx],
-            "alpha": alpha,
-            "q_over_m": self.config.params.alpha_to_q_over_m(alpha),
-            "energy": energy(th, w, alpha, self._true_R),
-            "distance": d,
-            "time": self.time[idx],
-            "is_success": d <= self.config.success_tolerance,
-        }
-        info: dict[str, Any] = {}
-        for key in INFO_KEYS:
-            col = cols[key]
-            full = np.zeros(n, dtype=np.bool_ if key == "is_success" else np.float64)
-            full[idx] = col
-            info[key] = full
-            info["_" + key] = mask.copy()
-        return info
-
-    def _pack_info(self, info_theta: np.ndarray, d: np.ndarray, info_energy: np.ndarray, success: np.ndarray) -> dict:
-        n = self.num_envs
-        alpha = self.alpha
-        info = {
-            "theta": info_theta,
-            "theta_dot": self.theta_dot.copy(),
-            "target": self.target.copy(),
-            "alpha": alpha.copy(),
-            "q_over_m": self.config.params.alpha_to_q_over_m(alpha),
-            "energy": info_energy,
-            "distance": d,
-            "time": self.time.copy(),
-            "is_success": success,
-        }
-        mask = np.ones(n, dtype=np.bool_)
+        self._obs = res.obs
+        info: dict[str, Any] = self._info_columns(res, alpha, self.time)
+        mask = np.ones(self.num_envs, dtype=np.bool_)
         mask.flags.writeable = False  # one all-True mask, shared by the keys (read-only)
         for key in INFO_KEYS:
             info["_" + key] = mask
-        return info
+        return res.obs, res.reward, terminated, truncated, info
+
+    def _step_reference(self, alpha: np.ndarray, noise: np.ndarray, reset_idx: np.ndarray) -> StepResult:
+        """The reference step: :func:`~lorentz_gym.task.transition` on numpy arrays."""
+        state = TaskState(self.theta, self.theta_dot, self.target, self._energy_error)
+        res = transition(state, alpha, self._consts, ARRAY, noise[0], noise[1])
+        res = res._replace(obs=np.stack(res.obs, axis=1).astype(np.float32))
+        if len(reset_idx):
+            i = reset_idx
+            fresh = initial_state(self.theta[i], self.theta_dot[i], self.target[i], self._consts, ARRAY)
+            new = reset_result(fresh, self._consts, ARRAY, noise[0][i], noise[1][i])
+            for column, value in zip(_leaves(res), _leaves(new), strict=True):
+                if column is not self.target:
+                    column[i] = value
+            res.obs[i] = np.stack(new.obs, axis=1)
+        return res
+
+    def _step_numba(self, alpha: np.ndarray, noise: np.ndarray, reset_idx: np.ndarray) -> StepResult:
+        """The compiled step (:func:`lorentz_gym.fast.vector_step_kernel`); the reference where it does not apply.
+
+        The compiled loops are valid while every angle stays in ``mod_two_pi_near``'s range: theta
+        and target in [0, 2pi] (reset and the step keep them there) and a step's change of theta
+        below pi; they use the Taylor stage trigonometry where
+        :func:`~lorentz_gym.task.stage_offsets_small` holds for every env.
+        """
+        consts = self._consts
+        w_abs = float(np.abs(self.theta_dot).max())
+        a_abs = float(np.abs(alpha).max())
+        # max |theta_dot| over the step <= |theta_dot| + dt R (2 + |alpha|); theta must move by < pi
+        if consts.dt * (w_abs + consts.dt * consts.true_R * (2.0 + a_abs)) > math.pi:
+            return self._step_reference(alpha, noise, reset_idx)
+        taylor = bool(stage_offsets_small(w_abs, a_abs, consts))
+        kernel = self._kernels.get(taylor)
+        if kernel is None:
+            kernel = self._kernels[taylor] = fast.vector_step_kernel(consts.substeps, taylor)
+        return kernel(
+            self._consts_array,
+            self.theta,
+            self.theta_dot,
+            self.target,
+            self._energy_error,
+            alpha,
+            np.ascontiguousarray(noise[0]),
+            np.ascontiguousarray(noise[1]),
+            reset_idx,
+        )
+
+    # -- info --------------------------------------------------------------------------
+    @staticmethod
+    def _info_columns(res: StepResult, alpha: np.ndarray, time: np.ndarray) -> dict[str, np.ndarray]:
+        """The info keys (:data:`INFO_KEYS`) as arrays, from a batched StepResult (fresh arrays)."""
+        return {
+            "theta": res.theta_wrapped,
+            "theta_dot": res.state.theta_dot,
+            "target": res.state.target.copy(),
+            "alpha": alpha.copy(),
+            "q_over_m": res.q_over_m,
+            "energy": res.energy,
+            "distance": res.distance,
+            "time": time.copy(),
+            "is_success": res.is_success,
+        }
 
     # -- rendering -----------------------------------------------------------------------
     def render(self) -> tuple[np.ndarray, ...] | None:
@@ -467,4 +436,9 @@ class LorentzPendulumVectorEnv(VectorEnv):
         state = self.__dict__.copy()
         state["_renderer"] = None
         state["_kernels"] = {}
+        state.pop("_step_batch", None)
         return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._step_batch = self._step_numba if self.backend == "numba" else self._step_reference

@@ -321,16 +321,17 @@ def test_bad_kwargs(kwargs, name):
         LorentzPendulumEnv(**kwargs)
 
 
-@pytest.mark.parametrize("backend", ["numpy", "torch", "", None, 1])
+@pytest.mark.parametrize("backend", ["torch", "", None, 1])
 def test_bad_backend(backend):
-    with pytest.raises(ValueError, match="backend.*python.*numba"):
+    with pytest.raises(ValueError, match="backend.*reference.*numba"):
         LorentzPendulumEnv(backend=backend)
     with pytest.raises(ValueError, match="backend"):
         make(backend=backend)
 
 
 def test_unknown_kwarg_is_an_error():
-    with pytest.raises(TypeError):
+    # ValueError (not TypeError) listing the valid arguments (issue 11)
+    with pytest.raises(ValueError, match=r"unknown env argument.*alpha_maxx.*valid.*alpha_max"):
         LorentzPendulumEnv(alpha_maxx=3.0)
 
 

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from lorentz_gym import fast
+from lorentz_gym.backends import resolve_backend
 from lorentz_gym.physics import (
     TAYLOR_MAX_OFFSET,
     SatelliteParams,
@@ -65,17 +66,17 @@ def test_polynomial_elementary_functions_against_math():
 
 
 def test_backend_names(monkeypatch):
-    assert fast.backend_name("numpy") == "numpy"
+    assert resolve_backend("reference") == "reference"
     with pytest.raises(ValueError, match="backend"):
-        fast.backend_name("torch")
+        resolve_backend("torch")
     monkeypatch.setattr(fast, "AVAILABLE", False)
-    assert fast.backend_name("auto") == "numpy"
+    assert resolve_backend("auto") == "reference"
     with pytest.raises(ValueError, match="numba"):
-        fast.backend_name("numba")
+        resolve_backend("numba")
     with pytest.raises(RuntimeError, match="numba"):
         fast.vector_step_kernel(4, True)
     venv = gym.make_vec("LorentzPendulum-v0", num_envs=2)  # clean fallback without numba
-    assert venv.backend == "numpy"
+    assert venv.backend == "reference"
     venv.reset(seed=0)
     venv.step(venv.action_space.sample())
 
@@ -99,7 +100,7 @@ def test_numba_vector_env_equals_numpy_vector_env(action_type):
     n = 64
     kw = {"num_envs": n, "max_episode_steps": 40, "action_type": action_type}
     a = gym.make_vec("LorentzPendulum-v0", backend="numba", **kw)
-    b = gym.make_vec("LorentzPendulum-v0", backend="numpy", **kw)
+    b = gym.make_vec("LorentzPendulum-v0", backend="reference", **kw)
     rng = np.random.default_rng(4)
     opts = {"theta": rng.uniform(0, 7, n), "theta_dot": rng.uniform(-6.5, 6.5, n) * W0}
     oa, _ = a.reset(seed=5, options=opts)
@@ -127,7 +128,7 @@ def test_numba_vector_env_equals_numpy_vector_env(action_type):
 def test_numba_falls_back_for_huge_angles():
     kw = {"num_envs": 3, "max_episode_steps": 10}
     a = gym.make_vec("LorentzPendulum-v0", backend="numba", **kw)
-    b = gym.make_vec("LorentzPendulum-v0", backend="numpy", **kw)
+    b = gym.make_vec("LorentzPendulum-v0", backend="reference", **kw)
     opts = {"theta": np.array([1.0, 2.5e6, -3.0e7]), "target": np.array([0.0, 1.0, 4.0e6])}
     a.reset(seed=0, options=opts)
     b.reset(seed=0, options=opts)
@@ -155,7 +156,7 @@ INFO_SCALE = {"theta_dot": W0, "energy": P.R, "q_over_m": 1e-5}
 def _single_pair(**kw):
     from lorentz_gym.env import LorentzPendulumEnv
 
-    return LorentzPendulumEnv(backend="numba", **kw), LorentzPendulumEnv(backend="python", **kw)
+    return LorentzPendulumEnv(backend="numba", **kw), LorentzPendulumEnv(backend="reference", **kw)
 
 
 def _assert_same_step(out_a, out_b):
@@ -241,7 +242,7 @@ def test_numba_single_env_through_gym_make_and_pickle():
 
     env = gym.make("LorentzPendulum-v0", backend="numba", action_type="discrete")
     assert env.unwrapped.backend == "numba"
-    ref = gym.make("LorentzPendulum-v0", backend="python", action_type="discrete")
+    ref = gym.make("LorentzPendulum-v0", backend="reference", action_type="discrete")
     env.reset(seed=1)
     ref.reset(seed=1)
     clone = pickle.loads(pickle.dumps(env.unwrapped))  # (gym.make's wrappers pickle by re-construction)
@@ -278,8 +279,22 @@ def test_single_env_backend_without_numba(monkeypatch):
     with pytest.raises(ValueError, match="backend"):
         LorentzPendulumEnv(backend="numba")
     env = LorentzPendulumEnv(backend="auto")
-    assert env.backend == "python"
+    assert env.backend == "reference"
     env.reset(seed=0)
     env.step(env.action_space.sample())
     with pytest.raises(RuntimeError, match="numba"):
         fast.single_step_kernel(4)
+
+
+@pytest.mark.parametrize("old", ["python", "numpy"])
+def test_old_backend_spellings_warn_and_still_work(old):
+    with pytest.warns(DeprecationWarning, match=f"backend={old!r} is deprecated.*'reference'"):
+        env = gym.make("LorentzPendulum-v0", backend=old)
+    assert env.unwrapped.backend == "reference"
+    env.reset(seed=0)
+    env.step(env.action_space.sample())
+    with pytest.warns(DeprecationWarning, match="deprecated"):
+        venv = gym.make_vec("LorentzPendulum-v0", num_envs=2, backend=old)
+    assert venv.backend == "reference"
+    venv.reset(seed=0)
+    venv.step(venv.action_space.sample())

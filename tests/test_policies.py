@@ -62,7 +62,7 @@ def test_unknown_name_lists_known():
 @pytest.mark.parametrize("name", ["paper-switching", "energy-switching", "optimal"])
 def test_make_policy_accepts_env_kinds(name):
     single = gym.make("LorentzPendulum-v0", action_type="discrete")
-    vec = gym.make_vec("LorentzPendulum-v0", num_envs=3, action_type="discrete", backend="numpy")
+    vec = gym.make_vec("LorentzPendulum-v0", num_envs=3, action_type="discrete", backend="reference")
     for env in (single, single.unwrapped, vec, single.unwrapped.config):
         policy = make_policy(name, env)
         assert policy.config == single.unwrapped.config
@@ -175,7 +175,7 @@ def _success_rate(action_type: str, n: int, seed: int) -> tuple[float, float]:
 
     Runs the vector env (gym.make_vec) with one batch predict per step.
     """
-    envs = gym.make_vec("LorentzPendulum-v0", num_envs=n, action_type=action_type, backend="numpy")
+    envs = gym.make_vec("LorentzPendulum-v0", num_envs=n, action_type=action_type, backend="reference")
     policy = make_policy("energy-switching", envs)
     obs, _ = envs.reset(seed=seed)
     tol = envs.unwrapped.config.success_tolerance

@@ -20,7 +20,7 @@ from lorentz_gym.vector import INFO_KEYS, LorentzPendulumVectorEnv
 
 W0 = SatelliteParams().omega0
 R = SatelliteParams().R
-BACKENDS = ["numpy"] + (["numba"] if fast.AVAILABLE else [])
+BACKENDS = ["reference"] + (["numba"] if fast.AVAILABLE else [])
 # info entries compared relative to their scale (rad/s and s^-2 quantities are tiny in SI)
 INFO_SCALE = {"theta_dot": W0, "energy": R, "q_over_m": 1e-5, "time": 1.0}
 
@@ -138,14 +138,15 @@ def test_seeded_reset_reproduces_single_envs_and_sync_vector_env():
     for key in INFO_KEYS:
         np.testing.assert_allclose(i1[key], i2[key], rtol=0, atol=1e-15)
         np.testing.assert_array_equal(i1["_" + key], i2["_" + key])
-    assert venv.np_random_seed == sync.np_random_seed
+    assert venv.sub_np_random_seed == sync.np_random_seed  # the sub-envs' seeds (issue 10)
+    assert isinstance(venv.np_random, np.random.Generator)  # VectorEnv's one generator
     # a second reset without a seed continues each env's own stream
     o1, _ = venv.reset()
     o2, _ = sync.reset()
     np.testing.assert_array_equal(o1, o2)
     # seeds as a list
     o1, _ = venv.reset(seed=[7, None, 9, 10, 11])
-    assert venv.np_random_seed[0] == 7 and venv.np_random_seed[2] == 9
+    assert venv.sub_np_random_seed[0] == 7 and venv.sub_np_random_seed[2] == 9
     with pytest.raises(ValueError, match="seed"):
         venv.reset(seed=[1, 2])
 
@@ -253,7 +254,7 @@ def test_bad_kwargs_raise_value_error(kwargs, name):
 
 
 def test_unknown_kwarg_and_bad_actions():
-    with pytest.raises(TypeError):
+    with pytest.raises(ValueError, match="unknown env argument"):
         gym.make_vec("LorentzPendulum-v0", num_envs=2, alpha_maxx=3.0)
     venv = gym.make_vec("LorentzPendulum-v0", num_envs=2)
     with pytest.raises(gym.error.ResetNeeded):
