@@ -6,7 +6,8 @@ suite, produced by env kwargs that the policies do not know about: observation n
 error in R (the plant's gravity-gradient coefficient) and in the alpha actuator gain, and a coarser
 control period (dt = 60 s, which the policies do know; same 12 000 s horizon).
 
-Writes, into ``--out-dir`` (default ``benchmarks/results``; ``--quick``: ``out/benchmark-quick``):
+Writes, into ``--out-dir`` (default ``benchmarks/results``; ``--quick``: ``out/benchmark-quick``; both
+relative to the working directory; checked to be writable before anything runs):
 
 * ``control.md``: the headline table (policy x metric), the robustness table, a per-group table,
   timings, the command and the versions;
@@ -19,13 +20,14 @@ Writes, into ``--out-dir`` (default ``benchmarks/results``; ``--quick``: ``out/b
   5 pi / 3, with the target's separatrix).
 
 Run ``python benchmarks/control.py`` (the full benchmark) or ``python benchmarks/control.py --quick``
-(a subset; prints the table), or the same through ``lorentz-gym benchmark``.
+(a subset; prints the table), or the same through ``lorentz-gym benchmark``. The suites are package
+data (``agents/scenarios_data/``, :mod:`agents.scenarios`): ``--scenarios standard`` / ``quick`` by
+name, or any scenario file by path; nothing is read from a source checkout.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import platform
 import shlex
@@ -42,13 +44,12 @@ from agents.evaluate import (
     EpisodeResult,
     compute_optimal_times,
     evaluate,
-    make_policy,
     observed_target,
+    resolve_rollout,
 )
-from agents.scenarios import PAPER_SCENARIO, Scenario, load_scenarios
-
-#: the source checkout (scenario files and default outputs live under its benchmarks/)
-ROOT = Path(__file__).resolve().parents[1]
+from agents.outputs import check_output_dir, write_json
+from agents.policies import make_policy
+from agents.scenarios import PAPER_SCENARIO, Scenario, load_scenarios, scenario_source
 
 POLICIES = ("paper-switching", "energy-switching", "optimal", "ppo")
 ACTION_TYPES = ("continuous", "discrete")
@@ -68,8 +69,9 @@ VARIANTS: tuple[tuple[str, str, dict[str, Any], float], ...] = (
 HIDDEN = ("obs_noise", "R_scale", "alpha_gain")
 QUICK_POLICIES = POLICIES
 QUICK_VARIANTS = ("nominal", "R_1.1")
-DEFAULT_SCENARIOS = ROOT / "benchmarks" / "scenarios" / "standard.json"
-QUICK_SCENARIOS = ROOT / "benchmarks" / "scenarios" / "quick.json"
+#: the shipped suites, by name (package data, see :mod:`agents.scenarios`)
+DEFAULT_SCENARIOS = "standard"
+QUICK_SCENARIOS = "quick"
 
 
 def _log(msg: str) -> None:
@@ -110,7 +112,12 @@ def versions() -> dict[str, str]:
             pass
     try:
         out["git_commit"] = subprocess.run(
-            ["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True, check=True
+            # the commit of the checkout this package runs from (none for an installed wheel)
+            ["git", "rev-parse", "--short", "HEAD"],
+            cwd=Path(__file__).resolve().parent,
+            capture_output=True,
+            text=True,
+            check=True,
         ).stdout.strip()
     except (OSError, subprocess.CalledProcessError):
         pass
@@ -186,15 +193,22 @@ def run_benchmark(
     policies: Sequence[str] = POLICIES,
     action_types: Sequence[str] = ACTION_TYPES,
     variants: Sequence[str] = tuple(v[0] for v in VARIANTS),
-    backend: str = "batch",
+    rollout: str | None = None,
     progress: bool = True,
+    optimal: bool = True,
+    backend: str | None = None,
 ) -> dict[str, Any]:
     """Evaluate every (policy, action type, variant); returns summaries, episodes and timings.
 
     Optimal times (the yardstick) are computed once per (action type, dt) with the optimal policy
     of the nominal env and shared by all policies and all variants with that dt (the perturbations
     obs_noise / R_scale / alpha_gain are unknown to the policies, so the nominal yardstick applies).
+    ``optimal=False`` skips them (no DP solved; the "optimal" policy must not be among ``policies``).
+    ``rollout``: see :func:`agents.evaluate.run_episodes` (``backend`` is its deprecated spelling).
     """
+    rollout = resolve_rollout(rollout, backend)
+    if not optimal and "optimal" in policies:
+        raise ValueError("optimal=False (--no-optimal) skips the dynamic programs; remove 'optimal' from policies")
     var = {v[0]: v for v in VARIANTS}
     unknown = [v for v in variants if v not in var]
     if unknown:
@@ -214,6 +228,8 @@ def run_benchmark(
             kw = _env_kwargs(at, {}, dt)
             t0 = time.perf_counter()
             try:
+                if not optimal:
+                    raise RuntimeError("skipped (--no-optimal)")
                 opt = make_policy("optimal", _make_env(kw, _steps(dt)))
                 times = compute_optimal_times(scenarios, kw, opt, progress=progress)
             except Exception as exc:  # noqa: BLE001 - report and carry on without the yardstick
@@ -250,7 +266,7 @@ def run_benchmark(
                         kwargs,
                         policy_name=name,
                         optimal=times,
-                        backend=backend,
+                        rollout=rollout,
                         max_episode_steps=_steps(dt),
                         progress=progress,
                         keep_trajectories=(lambda s: s.name == PAPER_SCENARIO.name) if key == "nominal" else False,
@@ -611,7 +627,7 @@ def _command(argv: Sequence[str]) -> str:
 def write_outputs(
     result: Mapping[str, Any],
     scenarios: Sequence[Scenario],
-    scenario_file: Path,
+    scenario_file: str | Path,
     out_dir: Path,
     argv: Sequence[str],
     total_wall: float,
@@ -622,13 +638,13 @@ def write_outputs(
     ver = versions()
     for (name, at), doc in result["docs"].items():
         doc = dict(doc, scenarios={"file": _rel(scenario_file)})
-        (out_dir / f"control-{name}-{at}.json").write_text(json.dumps(doc, indent=1, allow_nan=False) + "\n")
+        write_json(out_dir / f"control-{name}-{at}.json", doc)
     rob = {
         f"{name}/{at}/{var}": [[e.name, e.success, e.capture_time_s] for e in eps]
         for (name, at, var), eps in result["episodes"].items()
     }
-    (out_dir / "control-robustness.json").write_text(
-        json.dumps({"columns": ["name", "success", "capture_time_s"], "runs": rob}, allow_nan=False) + "\n"
+    write_json(
+        out_dir / "control-robustness.json", {"columns": ["name", "success", "capture_time_s"], "runs": rob}, None
     )
     summary = {
         "command": _command(argv),
@@ -642,16 +658,20 @@ def write_outputs(
         "timings_s": result["timings"],
         "total_wall_time_s": total_wall,
     }
-    (out_dir / "control.json").write_text(json.dumps(summary, indent=1, allow_nan=False) + "\n")
+    write_json(out_dir / "control.json", summary)
     md = render_markdown(result, scenarios, scenario_file, argv, ver, total_wall, figures, out_dir)
     path = out_dir / "control.md"
     path.write_text(md)
     return path
 
 
-def _rel(p: Path) -> str:
+def _rel(p: str | Path) -> str:
+    """A scenario source as results name it: a shipped suite's package path, else the path relative to the cwd."""
+    label = scenario_source(p)
+    if label != str(p):
+        return label
     try:
-        return str(Path(p).resolve().relative_to(ROOT))
+        return str(Path(p).resolve().relative_to(Path.cwd()))
     except ValueError:
         return str(p)
 
@@ -659,7 +679,7 @@ def _rel(p: Path) -> str:
 def render_markdown(
     result: Mapping[str, Any],
     scenarios: Sequence[Scenario],
-    scenario_file: Path,
+    scenario_file: str | Path,
     argv: Sequence[str],
     ver: Mapping[str, str],
     total_wall: float,
@@ -740,9 +760,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--quick",
         action="store_true",
-        help="quick subset: benchmarks/scenarios/quick.json, variants nominal and R x1.1 (~minutes)",
+        help="quick subset: the 'quick' suite, variants nominal and R x1.1 (~minutes)",
     )
-    p.add_argument("--scenarios", default=None, help="scenario file (default: standard.json; --quick: quick.json)")
+    p.add_argument(
+        "--scenarios",
+        default=None,
+        help="a shipped suite by name ('standard', 'quick') or a scenario file (default: standard; --quick: quick)",
+    )
     p.add_argument("--policies", nargs="+", default=None, choices=POLICIES, help="policies (default: all)")
     p.add_argument("--action-types", nargs="+", default=list(ACTION_TYPES), choices=ACTION_TYPES)
     p.add_argument(
@@ -756,7 +780,18 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--out-dir", default=None, help="output folder (default benchmarks/results; --quick: out/benchmark-quick)"
     )
     p.add_argument("--no-figures", action="store_true", help="skip the PNGs")
-    p.add_argument("--backend", default="batch", choices=("single", "batch", "vector"))
+    p.add_argument(
+        "--rollout",
+        default=None,
+        choices=("single", "batch", "vector"),
+        help="how episodes are rolled out (default batch)",
+    )
+    p.add_argument("--backend", default=None, choices=("single", "batch", "vector"), help="deprecated: --rollout")
+    p.add_argument(
+        "--no-optimal",
+        action="store_true",
+        help="skip the optimal policy's dynamic programs (no optimal times; 'optimal' left out of the policies)",
+    )
     p.add_argument("--no-progress", action="store_true")
     p.add_argument(
         "--jobs",
@@ -780,19 +815,26 @@ def main(argv: Sequence[str] | None = None) -> int:
 def run(args: argparse.Namespace, argv: Sequence[str]) -> int:
     """Run the benchmark described by ``args`` and write its outputs; prints the tables."""
     t0 = time.perf_counter()
-    scenario_file = Path(args.scenarios) if args.scenarios else (QUICK_SCENARIOS if args.quick else DEFAULT_SCENARIOS)
+    scenario_file = args.scenarios or (QUICK_SCENARIOS if args.quick else DEFAULT_SCENARIOS)
+    rollout = resolve_rollout(args.rollout, args.backend)
+    out_dir = check_output_dir(
+        args.out_dir or ("out/benchmark-quick" if args.quick else "benchmarks/results"), "--out-dir"
+    )
     scenarios = load_scenarios(scenario_file)
     policies = args.policies or list(QUICK_POLICIES if args.quick else POLICIES)
+    if args.no_optimal:
+        if args.policies and "optimal" in args.policies:
+            raise ValueError("--no-optimal skips the dynamic programs; remove 'optimal' from --policies")
+        policies = [p for p in policies if p != "optimal"]
+        if args.precompute_only:
+            raise ValueError("--precompute-only solves the dynamic programs; it contradicts --no-optimal")
     variants = args.variants or (list(QUICK_VARIANTS) if args.quick else [v[0] for v in VARIANTS])
     if "nominal" not in variants:
         variants = ["nominal", *variants]
-    out_dir = (
-        Path(args.out_dir) if args.out_dir else (ROOT / ("out/benchmark-quick" if args.quick else "benchmarks/results"))
-    )
     var = {v[0]: v for v in VARIANTS}
     dts = sorted({var[v][3] for v in variants})
     dp: dict[str, Any] | None = None
-    if "optimal" in policies or args.precompute_only:
+    if ("optimal" in policies or args.precompute_only) and not args.no_optimal:
         import os
 
         jobs = args.jobs or os.cpu_count() or 1
@@ -804,7 +846,13 @@ def run(args: argparse.Namespace, argv: Sequence[str]) -> int:
         if args.precompute_only:
             return 0
     result = run_benchmark(
-        scenarios, policies, args.action_types, variants, backend=args.backend, progress=not args.no_progress
+        scenarios,
+        policies,
+        args.action_types,
+        variants,
+        rollout=rollout,
+        progress=not args.no_progress,
+        optimal=not args.no_optimal,
     )
     if dp is not None:
         result["timings"]["dp_precompute_wall"] = dp["wall_s"]

@@ -6,7 +6,8 @@ through the registered env, ``gym.make("LorentzPendulum-v0", **env_kwargs)``, st
 ``reset(seed=seed + i, options=scenario)`` (the seed only matters for observation noise), for the
 env's ``max_episode_steps`` (400 by default) or until it terminates.
 
-Backends, all giving identical episodes, bit for bit (the tests check it):
+Rollout modes (``rollout=``; ``backend=`` is its deprecated spelling), all giving identical
+episodes, bit for bit (the tests check it), and all driven by one lockstep loop:
 
 * ``"single"``: one env, one episode at a time, one observation per ``predict`` call (the reference);
 * ``"batch"`` (default): up to ``batch_size`` single envs stepped in lockstep, one batched
@@ -20,7 +21,13 @@ Success (:func:`capture_step`): let ``d_k`` be the distance to the target after 
 episode is a success when it has a capture step and did not terminate (tumble). A state that comes
 within the tolerance and leaves it again is not captured at that time: only the last entry into
 the tolerance ball that lasts to the episode's end counts. ``capture_time_s`` is ``c * dt`` (the
-env's ``info["time"]`` at step ``c``).
+env's ``info["time"]`` at step ``c``). :func:`capture_step` is the project's only implementation of
+this rule: :mod:`agents.policies.measure` and the training evaluation call it too.
+
+Streaming: :func:`evaluate` with ``partial=PATH`` appends each episode to the JSON-lines file PATH
+as it ends (after a header line with the run's settings), so an interrupted run loses only the
+episodes in flight; run again with the same settings, it skips the episodes already there (with
+other settings it refuses: ``ValueError``).
 """
 
 from __future__ import annotations
@@ -28,31 +35,41 @@ from __future__ import annotations
 import math
 import sys
 import time as _time
+import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from agents.policies import make_policy
 from agents.scenarios import Scenario
 
 __all__ = [
     "BACKENDS",
+    "MAX_DP_TARGETS_QUIET",
+    "ROLLOUTS",
     "EpisodeResult",
     "batch_matches_rows",
     "capture_step",
     "compute_optimal_times",
     "episode_from_trajectory",
     "evaluate",
-    "make_policy",
     "observed_target",
+    "resolve_rollout",
     "results_document",
     "run_episodes",
     "summarize",
 ]
 
-BACKENDS = ("single", "batch", "vector")
+ROLLOUTS = ("single", "batch", "vector")
+#: deprecated name of :data:`ROLLOUTS`
+BACKENDS = ROLLOUTS
 ENV_ID = "LorentzPendulum-v0"
+#: above this many distinct targets, :func:`compute_optimal_times` warns (each is one DP solve,
+#: ~3-6 s and ~0.8 MB of disk cache)
+MAX_DP_TARGETS_QUIET = 64
 
 
 @dataclass
@@ -92,6 +109,26 @@ class EpisodeResult:
             "terminated": bool(self.terminated),
             "steps": int(self.steps),
         }
+
+    @classmethod
+    def from_json(cls, entry: Mapping[str, Any]) -> EpisodeResult:
+        """The inverse of :meth:`to_json` (no trajectory); ``ValueError`` on a malformed entry."""
+        try:
+            return cls(
+                name=str(entry["name"]),
+                success=bool(entry["success"]),
+                capture_time_s=None if entry["capture_time_s"] is None else float(entry["capture_time_s"]),
+                optimal_time_s=None if entry["optimal_time_s"] is None else float(entry["optimal_time_s"]),
+                final_distance=float(entry["final_distance"]),
+                mean_abs_alpha=float(entry["mean_abs_alpha"]),
+                mean_abs_q_over_m=float(entry["mean_abs_q_over_m"]),
+                switches=int(entry["switches"]),
+                return_=float(entry["return"]),
+                terminated=bool(entry["terminated"]),
+                steps=int(entry["steps"]),
+            )
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ValueError(f"malformed episode entry {entry!r}: {exc!r}") from exc
 
 
 # -- scoring ------------------------------------------------------------------------------------
@@ -230,6 +267,26 @@ def _config_kwargs(env_kwargs: Mapping[str, Any] | None) -> dict[str, Any]:
     return {k: v for k, v in dict(env_kwargs or {}).items() if k not in _IMPLEMENTATION_KWARGS}
 
 
+def resolve_rollout(rollout: str | None, backend: str | None = None, default: str = "batch") -> str:
+    """The rollout mode from ``rollout=`` and the deprecated ``backend=`` spelling (``DeprecationWarning``).
+
+    ``ValueError`` for an unknown mode or for both given with different values.
+    """
+    if backend is not None:
+        warnings.warn(
+            "the evaluator's backend= is deprecated (backend names the env's compute path); use rollout=",
+            DeprecationWarning,
+            stacklevel=3,
+        )
+        if rollout is not None and rollout != backend:
+            raise ValueError(f"rollout={rollout!r} contradicts the deprecated backend={backend!r}; give rollout only")
+        rollout = backend
+    rollout = default if rollout is None else rollout
+    if not isinstance(rollout, str) or rollout not in ROLLOUTS:
+        raise ValueError(f"rollout (formerly backend) must be one of {ROLLOUTS}, got {rollout!r}")
+    return rollout
+
+
 def _single_action(action: Any) -> Any:
     """A single-env action from what ``predict`` returned for one observation."""
     a = np.asarray(action)
@@ -244,28 +301,6 @@ def _progress(total: int, enabled: bool, desc: str) -> Any:
     from tqdm.auto import tqdm
 
     return tqdm(total=total, desc=desc, unit="step", file=sys.stderr, dynamic_ncols=True, leave=False)
-
-
-def _run_single(
-    policy: Any, scenarios: Sequence[Scenario], env: Any, seed: int, bar: Any, horizon: int
-) -> list[_Recorder]:
-    recs = []
-    for i, sc in enumerate(scenarios):
-        obs, info = env.reset(seed=seed + i, options=sc.reset_options())
-        rec = _Recorder(sc.name, info)
-        state = None
-        start = True
-        n = 0
-        while not rec.done:
-            action, state = policy.predict(obs, state=state, episode_start=np.array([start]), deterministic=True)
-            start = False
-            obs, r, term, trunc, info = env.step(_single_action(action))
-            rec.add(r, term, trunc, info)
-            n += 1
-        if bar is not None:
-            bar.update(horizon)
-        recs.append(rec)
-    return recs
 
 
 def batch_matches_rows(policy: Any, obs: np.ndarray) -> bool:
@@ -307,27 +342,86 @@ class _Caller:
         return out
 
 
-def _run_batch(
+_INFO_KEYS = ("time", "theta", "theta_dot", "alpha", "q_over_m", "distance")
+
+#: what a stepper returns for env j after a step: (observation, reward, terminated, truncated, info)
+_Transition = tuple[Any, float, bool, bool, Mapping[str, Any]]
+
+
+class _SingleEnvs:
+    """Lockstep over independent single envs ("single": one env; "batch": up to ``batch_size``)."""
+
+    def __init__(self, envs: Sequence[Any]) -> None:
+        self.envs = envs
+
+    def reset(self, scenarios: Sequence[Scenario], seeds: Sequence[int]) -> tuple[np.ndarray, list[Mapping[str, Any]]]:
+        obs, infos = [], []
+        for env, sc, seed in zip(self.envs, scenarios, seeds, strict=False):
+            o, info = env.reset(seed=int(seed), options=sc.reset_options())
+            obs.append(o)
+            infos.append(info)
+        return np.stack(obs), infos
+
+    def step(self, actions: Mapping[int, Any], active: Sequence[int]) -> dict[int, _Transition]:
+        out = {}
+        for j in active:
+            o, r, term, trunc, info = self.envs[j].step(_single_action(actions[j]))
+            out[j] = (o, float(r), bool(term), bool(trunc), info)
+        return out
+
+
+class _VectorEnv:
+    """Lockstep over the native vector env (one ``step`` for the whole batch; finished envs get a filler action)."""
+
+    def __init__(self, venv: Any) -> None:
+        self.venv = venv
+
+    def reset(self, scenarios: Sequence[Scenario], seeds: Sequence[int]) -> tuple[np.ndarray, list[Mapping[str, Any]]]:
+        options = {
+            "theta": np.array([s.theta for s in scenarios]),
+            "theta_dot": np.array([s.theta_dot for s in scenarios]),
+            "target": np.array([s.target for s in scenarios]),
+        }
+        obs, infos = self.venv.reset(seed=[int(s) for s in seeds], options=options)
+        return np.array(obs), [self._info(infos, j) for j in range(len(scenarios))]
+
+    @staticmethod
+    def _info(infos: Mapping[str, Any], j: int) -> dict[str, float]:
+        return {k: float(np.asarray(infos[k])[j]) for k in _INFO_KEYS}
+
+    def step(self, actions: Mapping[int, Any], active: Sequence[int]) -> dict[int, _Transition]:
+        filler = actions[active[0]]  # finished envs get any valid action (their step is ignored)
+        n = self.venv.num_envs
+        batch = np.stack([np.asarray(actions.get(j, filler)) for j in range(n)])
+        obs, rewards, terms, truncs, infos = self.venv.step(batch)
+        # NEXT_STEP autoreset: a finished env's step is its reset; only the active envs' steps count
+        return {j: (obs[j], float(rewards[j]), bool(terms[j]), bool(truncs[j]), self._info(infos, j)) for j in active}
+
+
+def _lockstep(
     policy: Any,
     scenarios: Sequence[Scenario],
-    envs: list[Any],
-    seed: int,
+    seeds: Sequence[int],
+    stepper: _SingleEnvs | _VectorEnv,
+    batch_predict: bool | None,
+    stats: dict[str, Any] | None,
     bar: Any,
     horizon: int,
-    offset: int,
-    batch_predict: bool | None,
-    stats: dict[str, Any],
-) -> list[_Recorder]:
+    finished: Callable[[int, _Recorder], None],
+) -> None:
+    """The one rollout loop: the envs of ``stepper`` in lockstep, one ``predict`` round per step.
+
+    ``batch_predict`` False calls ``predict`` per env (each with its own state); None decides once on
+    the first observations (:func:`batch_matches_rows`); ``stats`` (when not None) records the choice.
+    ``finished(j, recorder)`` is called as each episode ends.
+    """
     b = len(scenarios)
-    obs_list, recs = [], []
-    for j, sc in enumerate(scenarios):
-        o, info = envs[j].reset(seed=seed + offset + j, options=sc.reset_options())
-        obs_list.append(o)
-        recs.append(_Recorder(sc.name, info))
-    obs = np.stack(obs_list)
+    obs, infos = stepper.reset(scenarios, seeds)
+    recs = [_Recorder(sc.name, info) for sc, info in zip(scenarios, infos, strict=True)]
     if batch_predict is None:
         batch_predict = batch_matches_rows(policy, obs)
-    stats["batch_predict"] = bool(batch_predict) and stats.get("batch_predict", True)
+    if stats is not None:
+        stats["batch_predict"] = bool(batch_predict) and stats.get("batch_predict", True)
     call = _Caller(policy, b, bool(batch_predict))
     start = np.ones(b, dtype=bool)
     while True:
@@ -336,69 +430,15 @@ def _run_batch(
             break
         actions = call(obs, start, active)
         start = np.zeros(b, dtype=bool)
-        for j in active:
-            o, r, term, trunc, info = envs[j].step(_single_action(actions[j]))
+        for j, (o, r, term, trunc, info) in stepper.step(actions, active).items():
             obs[j] = o
             recs[j].add(r, term, trunc, info)
+            if recs[j].done:
+                finished(j, recs[j])
         if bar is not None:
             bar.update(len(active))
     if bar is not None:  # episodes that terminated early
-        bar.update(sum(horizon - (len(rec.reward)) for rec in recs))
-    return recs
-
-
-def _run_vector(
-    policy: Any,
-    scenarios: Sequence[Scenario],
-    venv: Any,
-    seed: int,
-    bar: Any,
-    horizon: int,
-    offset: int,
-    batch_predict: bool | None,
-    stats: dict[str, Any],
-) -> list[_Recorder]:
-    b = len(scenarios)
-    options = {
-        "theta": np.array([s.theta for s in scenarios]),
-        "theta_dot": np.array([s.theta_dot for s in scenarios]),
-        "target": np.array([s.target for s in scenarios]),
-    }
-    obs, infos = venv.reset(seed=[seed + offset + j for j in range(b)], options=options)
-    recs = [_Recorder(sc.name, {k: _vec_info(infos, k, j) for k in _INFO_KEYS}) for j, sc in enumerate(scenarios)]
-    obs = np.array(obs)
-    if batch_predict is None:
-        batch_predict = batch_matches_rows(policy, obs)
-    stats["batch_predict"] = bool(batch_predict) and stats.get("batch_predict", True)
-    call = _Caller(policy, b, bool(batch_predict))
-    start = np.ones(b, dtype=bool)
-    while not all(rec.done for rec in recs):
-        active = [j for j in range(b) if not recs[j].done]
-        acts = call(obs, start, active)
-        start = np.zeros(b, dtype=bool)
-        filler = acts[active[0]]  # finished envs get any valid action (their step is ignored)
-        actions = np.stack([np.asarray(acts.get(j, filler)) for j in range(b)])
-        new_obs, rewards, terms, truncs, infos = venv.step(actions)
-        n_active = 0
-        for j in range(b):
-            if recs[j].done:  # NEXT_STEP autoreset: this step reset env j; ignore it
-                continue
-            n_active += 1
-            info = {k: _vec_info(infos, k, j) for k in _INFO_KEYS}
-            recs[j].add(float(rewards[j]), bool(terms[j]), bool(truncs[j]), info)
-            obs[j] = new_obs[j]
-        if bar is not None:
-            bar.update(n_active)
-    if bar is not None:
         bar.update(sum(horizon - len(rec.reward) for rec in recs))
-    return recs
-
-
-_INFO_KEYS = ("time", "theta", "theta_dot", "alpha", "q_over_m", "distance")
-
-
-def _vec_info(infos: Mapping[str, Any], key: str, j: int) -> float:
-    return float(np.asarray(infos[key])[j])
 
 
 def run_episodes(
@@ -406,7 +446,7 @@ def run_episodes(
     scenarios: Sequence[Scenario],
     env_kwargs: Mapping[str, Any] | None = None,
     *,
-    backend: str = "batch",
+    rollout: str | None = None,
     batch_size: int = 128,
     max_episode_steps: int | None = None,
     seed: int = 0,
@@ -415,6 +455,9 @@ def run_episodes(
     batch_predict: bool | None = None,
     stats: dict[str, Any] | None = None,
     vector_backend: str = "numpy",
+    seeds: Sequence[int] | None = None,
+    on_episode: Callable[[int, EpisodeResult], None] | None = None,
+    backend: str | None = None,
 ) -> list[EpisodeResult]:
     """Roll ``policy`` out on every scenario; the results are in the scenarios' order.
 
@@ -423,78 +466,85 @@ def run_episodes(
             returned ``state`` fed back and ``episode_start`` True on each episode's first step.
         scenarios: the starts and targets.
         env_kwargs: keyword arguments of ``LorentzPendulum-v0`` (the same for every episode).
-        backend: "single", "batch" or "vector" (see the module docstring; identical results).
+        rollout: "single", "batch" (default) or "vector" (see the module docstring; identical results).
         batch_size: envs stepped together ("batch" and "vector").
         max_episode_steps: episode length in steps (default: the registration's 400).
         seed: episode ``i`` resets with ``seed + i`` (matters only with ``obs_noise``).
         progress: show a progress bar (stderr).
         keep_trajectories: True, or a predicate on the scenario, to keep per-step arrays.
-        batch_predict: "batch"/"vector" backends: call ``predict`` once per step on the whole batch
-            (True), once per env (False), or (None, default) batched only when that gives bit for bit
-            the single-observation actions (:func:`batch_matches_rows` on the first observations), so
-            that every backend reproduces the single-env rollouts exactly.
-        stats: if given, filled with ``{"batch_predict": bool}`` (what was used).
-        vector_backend: the vector env's physics backend ("vector" backend only). "numpy" (default)
+        batch_predict: "batch"/"vector": call ``predict`` once per step on the whole batch (True), once
+            per env (False), or (None, default) batched only when that gives bit for bit the
+            single-observation actions (:func:`batch_matches_rows` on the first observations), so
+            that every rollout mode reproduces the single-env rollouts exactly. "single" calls
+            ``predict`` per observation.
+        stats: if given, filled with ``{"batch_predict": bool}`` (what was used; "batch"/"vector").
+        vector_backend: the vector env's physics backend ("vector" only). "numpy" (default)
             reproduces the single env bit for bit; "numba" is faster and agrees to ~1e-15 per step
             (measured on the standard suite with energy-switching: final distances within 1e-6,
             identical successes and capture times).
+        seeds: the reset seed of each scenario (default ``seed + i``); overrides ``seed``.
+        on_episode: called ``on_episode(i, result)`` as episode ``i`` (index into ``scenarios``) ends,
+            so that results can be streamed (``optimal_time_s`` is not set yet).
+        backend: deprecated spelling of ``rollout`` (``DeprecationWarning``).
     """
-    stats = {} if stats is None else stats
-    if backend not in BACKENDS:
-        raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
+    rollout = resolve_rollout(rollout, backend)
     if isinstance(batch_size, bool) or not isinstance(batch_size, int) or batch_size < 1:
         raise ValueError(f"batch_size must be an integer >= 1, got {batch_size!r}")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
+    if seeds is None:
+        seeds = [int(seed) + i for i in range(len(scenarios))]
+    elif len(seeds) != len(scenarios):
+        raise ValueError(f"seeds must hold one seed per scenario ({len(scenarios)}), got {len(seeds)}")
     kwargs = dict(env_kwargs or {})
     env = _make_env(kwargs, max_episode_steps)
     horizon = int(env.spec.max_episode_steps)
     tol = env.unwrapped.config.success_tolerance
-    bar = _progress(horizon * len(scenarios), progress, f"{backend} rollouts")
+    out: list[EpisodeResult | None] = [None] * len(scenarios)
+
+    def keep(sc: Scenario) -> bool:
+        return keep_trajectories(sc) if callable(keep_trajectories) else bool(keep_trajectories)
+
+    def finished_in(idx: range) -> Callable[[int, _Recorder], None]:
+        def done(j: int, rec: _Recorder) -> None:
+            i = idx[j]
+            out[i] = rec.result(tol, keep(scenarios[i]))
+            if on_episode is not None:
+                on_episode(i, out[i])
+
+        return done
+
+    n = 1 if rollout == "single" else min(batch_size, max(len(scenarios), 1))
+    chunks = [range(k, min(k + n, len(scenarios))) for k in range(0, len(scenarios), n)]
+    bar = _progress(horizon * len(scenarios), progress, f"{rollout} rollouts")
+    envs = [env]
     try:
-        if backend == "single":
-            recs = _run_single(policy, scenarios, env, int(seed), bar, horizon)
-        elif backend == "batch":
-            n = min(batch_size, len(scenarios))
-            envs = [env] + [_make_env(kwargs, max_episode_steps) for _ in range(n - 1)]
-            recs = []
-            for k in range(0, len(scenarios), n):
-                chunk = scenarios[k : k + n]
-                recs += _run_batch(policy, chunk, envs[: len(chunk)], int(seed), bar, horizon, k, batch_predict, stats)
-            for e in envs[1:]:
-                e.close()
-        else:
+        if rollout == "vector":
             import gymnasium as gym
 
-            n = min(batch_size, len(scenarios))
-            recs = []
-            for k in range(0, len(scenarios), n):
-                chunk = scenarios[k : k + n]
-                vkw = {"backend": vector_backend, **kwargs}  # an explicit env kwarg "backend" wins
-                venv = gym.make_vec(ENV_ID, num_envs=len(chunk), max_episode_steps=horizon, **vkw)
+            vkw = {"backend": vector_backend, **kwargs}  # an explicit env kwarg "backend" wins
+            for idx in chunks:
+                venv = gym.make_vec(ENV_ID, num_envs=len(idx), max_episode_steps=horizon, **vkw)
                 try:
-                    recs += _run_vector(policy, chunk, venv, int(seed), bar, horizon, k, batch_predict, stats)
+                    sub, sub_seeds = [scenarios[i] for i in idx], [seeds[i] for i in idx]
+                    stepper = _VectorEnv(venv)
+                    _lockstep(policy, sub, sub_seeds, stepper, batch_predict, stats, bar, horizon, finished_in(idx))
                 finally:
                     venv.close()
+        else:
+            envs += [_make_env(kwargs, max_episode_steps) for _ in range(n - 1)]
+            single = rollout == "single"  # one env, predict per observation, no batch decision
+            for idx in chunks:
+                sub, sub_seeds = [scenarios[i] for i in idx], [seeds[i] for i in idx]
+                stepper = _SingleEnvs(envs[: len(idx)])
+                bp, st = (False, None) if single else (batch_predict, stats)
+                _lockstep(policy, sub, sub_seeds, stepper, bp, st, bar, horizon, finished_in(idx))
     finally:
-        env.close()
+        for e in envs:
+            e.close()
         if bar is not None:
             bar.close()
-    out = []
-    for sc, rec in zip(scenarios, recs, strict=True):
-        keep = keep_trajectories(sc) if callable(keep_trajectories) else bool(keep_trajectories)
-        out.append(rec.result(tol, keep))
-    return out
-
-
-def make_policy(name: str, env: Any) -> Any:
-    """``agents.make_policy(name, env)`` (imported lazily: the policies pull in SB3 only for "ppo")."""
-    import agents
-
-    factory = getattr(agents, "make_policy", None)
-    if factory is None:
-        from agents.policies import make_policy as factory
-    return factory(name, env)
+    return [e for e in out if e is not None]
 
 
 # -- the yardstick --------------------------------------------------------------------------------
@@ -530,6 +580,14 @@ def compute_optimal_times(
         env = _make_env(dict(env_kwargs or {}), None)
         optimal_policy = make_policy("optimal", env)
     seen = {s.target: observed_target(s.target, env_kwargs) for s in scenarios}
+    distinct = len(set(seen.values()))
+    if distinct > MAX_DP_TARGETS_QUIET:
+        warnings.warn(
+            f"optimal times for {distinct} distinct targets: one dynamic program each (~3-6 s and ~0.8 MB of "
+            f"disk cache per target, ~{distinct * 0.8:.0f} MB in all); pass optimal=False (--no-optimal) to skip them",
+            RuntimeWarning,
+            stacklevel=2,
+        )
     order = sorted(range(len(scenarios)), key=lambda i: (seen[scenarios[i].target], i))
     out: list[float | None] = [None] * len(scenarios)
     it: Any = order
@@ -613,6 +671,33 @@ def results_document(
     return doc
 
 
+def _settings(
+    policy_name: str,
+    scenarios: Sequence[Scenario],
+    kwargs: Mapping[str, Any],
+    seed: int,
+    max_episode_steps: int | None,
+) -> dict[str, Any]:
+    """What the episodes of a run depend on (the header of its stream; resuming needs it equal)."""
+    import hashlib
+    import json
+
+    import lorentz_gym
+    from agents.scenarios import scenarios_to_json
+
+    rows = json.dumps(scenarios_to_json(scenarios)["scenarios"], sort_keys=True, allow_nan=False)
+    return {
+        "format": 1,
+        "policy": policy_name,
+        "env_kwargs": dict(kwargs),
+        "seed": int(seed),
+        "max_episode_steps": max_episode_steps,
+        "scenarios": len(scenarios),
+        "scenarios_sha256": hashlib.sha256(rows.encode()).hexdigest(),
+        "lorentz_gym_version": lorentz_gym.__version__,
+    }
+
+
 def evaluate(
     policy: Any,
     scenarios: Sequence[Scenario],
@@ -620,11 +705,13 @@ def evaluate(
     *,
     policy_name: str | None = None,
     optimal: bool | Sequence[float | None] = True,
-    backend: str = "batch",
+    rollout: str | None = None,
     max_episode_steps: int | None = None,
     seed: int = 0,
     progress: bool = False,
     keep_trajectories: bool | Callable[[Scenario], bool] = False,
+    partial: str | Path | None = None,
+    backend: str | None = None,
 ) -> tuple[dict[str, Any], list[EpisodeResult]]:
     """Evaluate a policy on scenarios: returns (results JSON document, episodes).
 
@@ -632,9 +719,15 @@ def evaluate(
     ``optimal``: True to compute the optimal times (the optimal policy's value function), False to
     leave them null, or a precomputed list (one per scenario, e.g. shared across policies).
     ``env_kwargs`` must include the action type if it is not the default ("continuous").
+    ``rollout``: "single", "batch" (default) or "vector" (identical results; ``backend`` is its
+    deprecated spelling). ``partial``: a JSON-lines file that receives each episode as it ends and
+    from which a rerun with the same settings resumes (:class:`agents.outputs.EpisodeStream`; its
+    episodes carry no trajectories); the caller deletes it once the results are written.
     """
+    from agents.outputs import EpisodeStream
     from lorentz_gym.config import EnvConfig
 
+    rollout = resolve_rollout(rollout, backend)
     kwargs = dict(env_kwargs or {})
     cfg = EnvConfig.from_kwargs(**_config_kwargs(kwargs))
     t0 = _time.perf_counter()
@@ -642,20 +735,51 @@ def evaluate(
     obj = policy
     if isinstance(policy, str):
         policy_name = policy_name or policy
-        obj = make_policy(policy, _make_env(kwargs, max_episode_steps))
     if policy_name is None:
         policy_name = type(policy).__name__
-    episodes = run_episodes(
-        obj,
-        scenarios,
-        kwargs,
-        backend=backend,
-        max_episode_steps=max_episode_steps,
-        seed=seed,
-        progress=progress,
-        keep_trajectories=keep_trajectories,
-        stats=stats,
-    )
+    stream = None
+    done: dict[int, EpisodeResult] = {}
+    if partial is not None:
+        settings = _settings(policy_name, scenarios, kwargs, seed, max_episode_steps)
+        stream = EpisodeStream(partial, settings, len(scenarios))
+        for i, entry in stream.done.items():
+            ep = EpisodeResult.from_json(entry)
+            if ep.name != scenarios[i].name:
+                stream.close()
+                raise ValueError(f"{stream.path}: episode {i} is {ep.name!r}, expected {scenarios[i].name!r}")
+            done[i] = ep
+    try:
+        todo = [i for i in range(len(scenarios)) if i not in done]
+        if done and progress:
+            print(f"resuming from {stream.path}: {len(done)} of {len(scenarios)} episodes done", file=sys.stderr)
+        if isinstance(policy, str) and (todo or optimal is True):
+            obj = make_policy(policy, _make_env(kwargs, max_episode_steps))
+
+        def streamed(j: int, ep: EpisodeResult) -> None:
+            if stream is not None:
+                stream.append(todo[j], ep.to_json())
+
+        fresh = (
+            run_episodes(
+                obj,
+                [scenarios[i] for i in todo],
+                kwargs,
+                rollout=rollout,
+                max_episode_steps=max_episode_steps,
+                seeds=[int(seed) + i for i in todo],
+                progress=progress,
+                keep_trajectories=keep_trajectories,
+                stats=stats,
+                on_episode=streamed,
+            )
+            if todo
+            else []
+        )
+    finally:
+        if stream is not None:
+            stream.close()
+    done.update(zip(todo, fresh, strict=True))
+    episodes = [done[i] for i in range(len(scenarios))]
     t_roll = _time.perf_counter() - t0
     if optimal is True:
         opt_obj = obj if policy_name == "optimal" and hasattr(obj, "min_time") else None
@@ -671,10 +795,13 @@ def evaluate(
     wall = _time.perf_counter() - t0
     extra = {
         "rollout_wall_time_s": t_roll,
-        "backend": backend,
+        "rollout": rollout,
+        "backend": rollout,  # deprecated key (same value as "rollout"), kept for one release
         "batch_predict": stats.get("batch_predict"),
         "seed": seed,
         "max_episode_steps": max_episode_steps,
     }
+    if done and len(todo) < len(scenarios):
+        extra["resumed_episodes"] = len(scenarios) - len(todo)
     doc = results_document(policy_name, cfg.action_type, kwargs, episodes, cfg.params.orbital_period, wall, extra)
     return doc, episodes

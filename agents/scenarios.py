@@ -10,13 +10,24 @@ in each scenario, e.g. ``"kind"`` or ``"rate"`` = theta_dot / omega0) are allowe
 :func:`load_scenarios` / :func:`validate_scenarios` reject anything else with a ``ValueError`` that
 names the file, the scenario and the key.
 
+Bounds (:func:`validate_scenarios`): ``|theta| <= 1e6`` and ``|target| <= 1e6`` rad (the env reduces
+angles mod 2 pi; beyond 1e6 rad a float64 angle has lost ~1e-10 rad, and absurd values such as 1e154
+would reach the results as non-JSON numbers), and ``|theta_dot| <= max_rate * omega0`` of the env the
+scenarios run in (default ``6 * omega0 = 8.1e-3`` rad/s: a faster start is a tumble before the first
+step).
+
 Suites (see :func:`standard_suite`) are built here and written by the generator verb
 ``lorentz-gym scenarios``; the random draws come from the env's own ``reset`` (its default start
 and target distribution), so ``env.reset(seed=S)`` followed by ``env.reset()`` reproduces them.
+The shipped suites are package data, ``agents/scenarios_data/<name>.json``, read through
+:mod:`importlib.resources` (so an installed wheel finds them): wherever a scenario file is taken,
+the bare name ``"standard"`` or ``"quick"`` means the shipped suite (write ``./standard`` for a file
+of that name in the working directory).
 """
 
 from __future__ import annotations
 
+import importlib.resources
 import json
 import math
 from collections.abc import Mapping, Sequence
@@ -28,14 +39,18 @@ import numpy as np
 
 __all__ = [
     "PAPER_SCENARIO",
+    "MAX_ABS_ANGLE",
     "REQUIRED_KEYS",
     "STANDARD_SEED",
     "SUITES",
+    "SUITE_NAMES",
     "Scenario",
     "draw_scenarios",
     "hard_scenarios",
     "load_scenarios",
+    "max_abs_theta_dot",
     "quick_suite",
+    "scenario_source",
     "save_scenarios",
     "scenarios_to_json",
     "standard_suite",
@@ -47,6 +62,13 @@ REQUIRED_KEYS = ("name", "theta", "theta_dot", "target")
 
 #: The published seed of the standard suite's random draws (the paper's year).
 STANDARD_SEED = 2012
+
+#: Bound on ``|theta|`` and ``|target|`` in a scenario, rad.
+MAX_ABS_ANGLE = 1e6
+
+#: The shipped suites (package data under ``agents/scenarios_data/``), by name.
+SUITE_NAMES = ("standard", "quick")
+_SUITE_PACKAGE, _SUITE_DIR = "agents", "scenarios_data"
 
 
 @dataclass(frozen=True)
@@ -78,6 +100,15 @@ def _omega0(env_kwargs: Mapping[str, Any] | None = None) -> float:
     return EnvConfig.from_kwargs(**dict(env_kwargs or {})).omega0
 
 
+def max_abs_theta_dot(env_kwargs: Mapping[str, Any] | None = None) -> float:
+    """The bound on a scenario's ``|theta_dot|`` (rad/s): ``max_rate * omega0`` of the env of ``env_kwargs``."""
+    from lorentz_gym.config import EnvConfig
+
+    kw = {k: v for k, v in dict(env_kwargs or {}).items() if k not in ("backend", "render_mode")}
+    cfg = EnvConfig.from_kwargs(**kw)
+    return float(cfg.max_rate * cfg.omega0)
+
+
 #: The paper's manoeuvre (section 5.4): from (pi, 0.0015 rad/s) to the attitude 5 pi / 3.
 PAPER_SCENARIO = Scenario("paper", math.pi, 0.0015, 5.0 * math.pi / 3.0, "paper")
 
@@ -88,14 +119,19 @@ def _label(i: int, entry: Any) -> str:
     return f"scenario #{i} ({name!r})" if isinstance(name, str) and name else f"scenario #{i}"
 
 
-def validate_scenarios(data: Any, source: str = "<scenarios>") -> list[Scenario]:
+def validate_scenarios(data: Any, source: str = "<scenarios>", max_theta_dot: float | None = None) -> list[Scenario]:
     """Check a parsed scenario document and return its scenarios, in order.
 
     ``data`` is ``{"scenarios": [...]}`` (or the bare list). Raises ``ValueError`` naming ``source``,
     the scenario (index and name) and the offending key for: a missing key, a non-finite or
-    non-numeric ``theta``/``theta_dot``/``target``, an empty or non-string ``name``, a duplicate
-    name, or an empty list.
+    non-numeric ``theta``/``theta_dot``/``target``, a value out of bounds (``|theta|``, ``|target|``
+    above :data:`MAX_ABS_ANGLE` rad, ``|theta_dot|`` above ``max_theta_dot`` rad/s, default
+    :func:`max_abs_theta_dot` of the default env), an empty or non-string ``name``, a duplicate name,
+    or an empty list.
     """
+    if max_theta_dot is None:
+        max_theta_dot = max_abs_theta_dot()
+    bounds = {"theta": MAX_ABS_ANGLE, "theta_dot": float(max_theta_dot), "target": MAX_ABS_ANGLE}
     if isinstance(data, Mapping):
         if "scenarios" not in data:
             raise ValueError(f"{source}: missing top-level key 'scenarios' (expected {{'scenarios': [...]}})")
@@ -126,26 +162,62 @@ def validate_scenarios(data: Any, source: str = "<scenarios>") -> list[Scenario]
             v = entry[key]
             if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
                 raise ValueError(f"{source}: {label}: key {key!r} must be a real number ({unit}), got {v!r}")
-            if not math.isfinite(float(v)):
+            try:
+                x = float(v)
+            except OverflowError:  # a JSON integer beyond float range
+                x = math.inf
+            if not math.isfinite(x):
                 raise ValueError(f"{source}: {label}: key {key!r} must be finite ({unit}), got {v!r}")
-            values[key] = float(v)
+            if abs(x) > bounds[key]:
+                what = "max_rate * omega0 of the env" if key == "theta_dot" else "the angle bound"
+                raise ValueError(
+                    f"{source}: {label}: key {key!r} = {x!r} is out of range: |{key}| <= {bounds[key]:.6g} {unit} "
+                    f"({what})"
+                )
+            values[key] = x
         kind = entry.get("kind", "")
         out.append(Scenario(name, values["theta"], values["theta_dot"], values["target"], str(kind)))
     return out
 
 
-def load_scenarios(path: str | Path) -> list[Scenario]:
-    """Read and validate a scenario file (JSON; ``NaN``/``Infinity`` literals parse and are then rejected)."""
-    path = Path(path)
+def _is_suite_name(spec: str | Path) -> bool:
+    return isinstance(spec, str) and spec in SUITE_NAMES
+
+
+def scenario_source(spec: str | Path) -> str:
+    """How results name the scenarios of ``spec``: the path as given, or ``agents/scenarios_data/<name>.json``."""
+    return f"{_SUITE_PACKAGE}/{_SUITE_DIR}/{spec}.json" if _is_suite_name(spec) else str(spec)
+
+
+def _read_bytes(spec: str | Path) -> bytes:
+    if _is_suite_name(spec):
+        return importlib.resources.files(_SUITE_PACKAGE).joinpath(_SUITE_DIR, f"{spec}.json").read_bytes()
+    return Path(spec).read_bytes()
+
+
+def load_scenarios(path: str | Path, max_theta_dot: float | None = None) -> list[Scenario]:
+    """Read and validate a scenario file, or a shipped suite by name (:data:`SUITE_NAMES`).
+
+    JSON in UTF-8; ``NaN``/``Infinity`` literals parse and are then rejected. Every failure (missing,
+    unreadable, not UTF-8, not JSON, invalid) is a ``ValueError`` naming the file. ``max_theta_dot``
+    (rad/s): see :func:`validate_scenarios`.
+    """
+    source = scenario_source(path)
     try:
-        text = path.read_text()
+        raw = _read_bytes(path)
     except OSError as exc:
-        raise ValueError(f"scenario file {str(path)!r} cannot be read: {exc}") from exc
+        raise ValueError(f"scenario file {source!r} cannot be read: {exc}") from exc
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"scenario file {source!r} is not UTF-8 text: {exc}") from exc
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
-        raise ValueError(f"scenario file {str(path)!r} is not valid JSON: {exc}") from exc
-    return validate_scenarios(data, source=str(path))
+        raise ValueError(f"scenario file {source!r} is not valid JSON: {exc}") from exc
+    except RecursionError as exc:
+        raise ValueError(f"scenario file {source!r} is nested too deeply to parse") from exc
+    return validate_scenarios(data, source=source, max_theta_dot=max_theta_dot)
 
 
 def scenarios_to_json(
@@ -178,7 +250,7 @@ def save_scenarios(
 ) -> Path:
     """Write a scenario file (validated first, so a written file always loads)."""
     doc = scenarios_to_json(scenarios, meta, omega0)
-    validate_scenarios(doc, source=str(path))
+    validate_scenarios(doc, source=str(path), max_theta_dot=math.inf)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(doc, indent=1, allow_nan=False) + "\n")

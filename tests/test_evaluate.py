@@ -149,9 +149,9 @@ def test_single_batch_and_vector_backends_agree():
         (CountingStatePolicy(), {"obs_noise": 0.02}),
         (ConstantPolicy(5, discrete=True), {"action_type": "discrete"}),
     ):
-        ref = run_episodes(policy, scs, kw, backend="single", max_episode_steps=150)
+        ref = run_episodes(policy, scs, kw, rollout="single", max_episode_steps=150)
         for backend, bs in (("batch", 128), ("batch", 3)):
-            got = run_episodes(policy, scs, kw, backend=backend, batch_size=bs, max_episode_steps=150)
+            got = run_episodes(policy, scs, kw, rollout=backend, batch_size=bs, max_episode_steps=150)
             assert [e.to_json() for e in got] == [e.to_json() for e in ref], (backend, bs, kw)
     # a terminated episode (tumbling) ends early
     eps = run_episodes(ConstantPolicy(1.0), [Scenario("tumble", math.pi, 0.0079, 1.0)], max_episode_steps=150)
@@ -161,7 +161,7 @@ def test_single_batch_and_vector_backends_agree():
 def test_state_is_threaded_and_reset_per_episode():
     scs = [Scenario("a", 1.0, 0.0, 2.0), Scenario("b", 2.0, 0.0, 3.0)]
     for backend in ("single", "batch"):
-        eps = run_episodes(CountingStatePolicy(), scs, backend=backend, max_episode_steps=30, keep_trajectories=True)
+        eps = run_episodes(CountingStatePolicy(), scs, rollout=backend, max_episode_steps=30, keep_trajectories=True)
         for ep in eps:
             a = ep.trajectory["alpha"][1:]
             assert np.all(a[:10] == pytest.approx(3.0)) and np.all(a[10:] == pytest.approx(-1.0))
@@ -242,15 +242,15 @@ class BatchRoundingPolicy(BangPolicy):
 
 def test_batch_backend_falls_back_to_rows_when_batching_changes_actions():
     scs = SCEN + [Scenario(f"s{i}", 0.7 * i, 0.0003 * i, 0.9 * i + 0.2) for i in range(5)]
-    ref = run_episodes(BatchRoundingPolicy(), scs, backend="single", max_episode_steps=100)
+    ref = run_episodes(BatchRoundingPolicy(), scs, rollout="single", max_episode_steps=100)
     stats: dict = {}
-    auto = run_episodes(BatchRoundingPolicy(), scs, backend="batch", max_episode_steps=100, stats=stats)
+    auto = run_episodes(BatchRoundingPolicy(), scs, rollout="batch", max_episode_steps=100, stats=stats)
     assert stats == {"batch_predict": False}
     assert [e.to_json() for e in auto] == [e.to_json() for e in ref]
-    forced = run_episodes(BatchRoundingPolicy(), scs, backend="batch", max_episode_steps=100, batch_predict=True)
+    forced = run_episodes(BatchRoundingPolicy(), scs, rollout="batch", max_episode_steps=100, batch_predict=True)
     assert [e.final_distance for e in forced] != [e.final_distance for e in ref]
     stats = {}
-    run_episodes(BangPolicy(), scs, backend="batch", max_episode_steps=10, stats=stats)
+    run_episodes(BangPolicy(), scs, rollout="batch", max_episode_steps=10, stats=stats)
     assert stats == {"batch_predict": True}
 
 
@@ -322,9 +322,9 @@ def test_vector_backend_reproduces_the_single_env():
     scs = SCEN + [Scenario(f"s{i}", 0.7 * i, (-1) ** i * 0.0004 * i, 0.9 * i + 0.2) for i in range(6)]
     scs.append(Scenario("tumble", math.pi, 0.0079, 1.0))  # terminates early; its env then autoresets
     for policy, kw in ((BangPolicy(), {"obs_noise": 0.02}), (CountingStatePolicy(), {"R_scale": 1.1})):
-        ref = run_episodes(policy, scs, kw, backend="single", max_episode_steps=150, keep_trajectories=True)
+        ref = run_episodes(policy, scs, kw, rollout="single", max_episode_steps=150, keep_trajectories=True)
         got = run_episodes(
-            policy, scs, kw, backend="vector", batch_size=4, max_episode_steps=150, keep_trajectories=True
+            policy, scs, kw, rollout="vector", batch_size=4, max_episode_steps=150, keep_trajectories=True
         )
         for a, b in zip(ref, got, strict=True):
             ja, jb = a.to_json(), b.to_json()
@@ -360,7 +360,7 @@ def test_analytic_policy_on_a_scenario_file_exact_and_independent(tmp_path, name
     f = save_scenarios(tmp_path / "three.json", scs)
     kw = {"action_type": action_type}
     doc1, _ = evaluate(name, load_scenarios(f), kw, optimal=False)
-    doc2, _ = evaluate(name, load_scenarios(f), kw, optimal=False, backend="single")
+    doc2, _ = evaluate(name, load_scenarios(f), kw, optimal=False, rollout="single")
     assert doc1["episodes"] == doc2["episodes"]
     # an independent measurement: a plain loop over gym.make with SB3-style predict, and its own capture rule
     env = gym.make("LorentzPendulum-v0", **kw)

@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 import pytest
 
+import agents.scenarios
 import lorentz_gym  # noqa: F401
 from agents.cli import main
 from agents.scenarios import (
@@ -135,7 +137,7 @@ def test_standard_suite_contents():
 
 def test_shipped_suites_are_what_the_generator_writes(tmp_path):
     for suite in ("standard", "quick"):
-        shipped = json.loads(open(f"benchmarks/scenarios/{suite}.json").read())
+        shipped = json.loads((Path(agents.scenarios.__file__).parent / "scenarios_data" / f"{suite}.json").read_text())
         cmd = shipped["generator"]["command"].split()
         assert cmd[:2] == ["lorentz-gym", "scenarios"]
         out = tmp_path / f"{suite}.json"
