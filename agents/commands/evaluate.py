@@ -3,23 +3,15 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
-from pathlib import Path
+import warnings
 from typing import Any
 
+from agents.commands._common import MAX_EPISODES, check_count, parse_env_kwargs
+
+__all__ = ["HELP", "add_arguments", "parse_env_kwargs", "run"]
+
 HELP = "evaluate a policy on scenarios (a file, or N seeded draws) and write per-episode results and a summary"
-
-
-def parse_env_kwargs(text: str, flag: str = "--env-kwargs") -> dict[str, Any]:
-    """A JSON object of env kwargs from the command line; ``ValueError`` otherwise."""
-    try:
-        value = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"{flag} must be a JSON object, got {text!r}: {exc}") from exc
-    if not isinstance(value, dict):
-        raise ValueError(f"{flag} must be a JSON object, got {text!r}")
-    return value
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -33,8 +25,16 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="the env's action type (default: from --env-kwargs, else continuous)",
     )
     src = p.add_mutually_exclusive_group(required=True)
-    src.add_argument("--scenarios", metavar="FILE", help="scenario file (JSON, see agents/scenarios.py)")
-    src.add_argument("--n", type=int, help="evaluate on N draws from the env's default distribution (with --seed)")
+    src.add_argument(
+        "--scenarios",
+        metavar="FILE",
+        help="scenario file (JSON, see agents/scenarios.py) or a shipped suite by name ('standard', 'quick')",
+    )
+    src.add_argument(
+        "--n",
+        type=int,
+        help=f"evaluate on N draws from the env's default distribution (with --seed; at most {MAX_EPISODES:,})",
+    )
     p.add_argument(
         "--seed",
         type=int,
@@ -47,21 +47,40 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--max-episode-steps", type=int, default=None, help="episode length (default: 400)")
     p.add_argument(
-        "--backend",
+        "--rollout",
         choices=("single", "batch", "vector"),
-        default="batch",
-        help="rollout backend (identical results; default batch)",
+        default=None,
+        help="how episodes are rolled out (identical results; default batch)",
     )
+    p.add_argument("--backend", choices=("single", "batch", "vector"), default=None, help="deprecated: --rollout")
     p.add_argument("--no-optimal", action="store_true", help="skip the optimal times (optimal_time_s = null)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.add_argument("--out", required=True, help="results JSON file")
+    p.add_argument(
+        "--out",
+        required=True,
+        help="results JSON file (checked before the run; episodes stream to OUT.partial.jsonl as they end, "
+        "and rerunning the same command resumes from it)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
-    from agents.evaluate import evaluate
-    from agents.scenarios import draw_scenarios, load_scenarios
+    from agents.evaluate import evaluate, resolve_rollout
+    from agents.outputs import check_output_file, partial_path, write_json
+    from agents.scenarios import draw_scenarios, load_scenarios, max_abs_theta_dot
 
+    # everything the user gave is checked before any work
+    out = check_output_file(args.out, "--out")
+    check_count(args.n, "--n")
     env_kwargs = parse_env_kwargs(args.env_kwargs)
+    if args.max_episode_steps is not None and args.max_episode_steps < 1:
+        raise ValueError(f"--max-episode-steps must be an integer >= 1, got {args.max_episode_steps}")
+    if args.seed < 0:
+        raise ValueError(f"--seed must be an integer >= 0, got {args.seed}")
+    if args.backend is not None:
+        print("lorentz-gym evaluate: warning: --backend is deprecated; use --rollout", file=sys.stderr)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)  # said above, once
+        rollout = resolve_rollout(args.rollout, args.backend)
     if args.action_type is not None:
         if env_kwargs.get("action_type", args.action_type) != args.action_type:
             raise ValueError(
@@ -70,7 +89,7 @@ def run(args: argparse.Namespace) -> int:
         env_kwargs["action_type"] = args.action_type
     env_kwargs.setdefault("action_type", "continuous")
     if args.scenarios:
-        scenarios = load_scenarios(args.scenarios)
+        scenarios = load_scenarios(args.scenarios, max_theta_dot=max_abs_theta_dot(env_kwargs))
         source: dict[str, Any] = {"file": args.scenarios}
     else:
         # the draws depend on the target and the parameters (omega0) only, so that robustness
@@ -78,20 +97,27 @@ def run(args: argparse.Namespace) -> int:
         draw_kwargs = {k: v for k, v in env_kwargs.items() if k in ("target", "params")}
         scenarios = draw_scenarios(args.n, args.seed, draw_kwargs)
         source = {"draws": args.n, "seed": args.seed}
-    doc, _ = evaluate(
-        args.policy,
-        scenarios,
-        env_kwargs,
-        optimal=not args.no_optimal,
-        backend=args.backend,
-        max_episode_steps=args.max_episode_steps,
-        seed=args.seed,
-        progress=not args.no_progress,
-    )
+    stream = partial_path(out)
+    try:
+        doc, _ = evaluate(
+            args.policy,
+            scenarios,
+            env_kwargs,
+            optimal=not args.no_optimal,
+            rollout=rollout,
+            max_episode_steps=args.max_episode_steps,
+            seed=args.seed,
+            progress=not args.no_progress,
+            partial=stream,
+        )
+    except KeyboardInterrupt:
+        if stream.exists():
+            msg = f"interrupted: finished episodes are kept in {stream}; rerun the same command to resume"
+            print(msg, file=sys.stderr)
+        raise
     doc["scenarios"] = source
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(doc, indent=1, allow_nan=False) + "\n")
+    write_json(out, doc)
+    stream.unlink(missing_ok=True)
     s = doc["summary"]
 
     def fmt(x: Any, spec: str) -> str:

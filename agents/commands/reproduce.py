@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import argparse
 import time
-from pathlib import Path
 
 HELP = "reproduce Yamakawa et al. (2012): Table 1, Figs. 6-13 and the section 5.4 manoeuvre (report.md/.json + PNGs)"
 
@@ -18,9 +17,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from agents.outputs import check_output_dir
     from lorentz_gym.analysis import reproduce
 
-    out = Path(args.out)
+    out = check_output_dir(args.out, "--out")
     t0 = time.perf_counter()
     print(f"reproducing Yamakawa, Hachiyama & Bando (2012) sections 5.2-5.4 into {out}/")
     report = reproduce(out, progress=print)

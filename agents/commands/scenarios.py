@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import json
 import shlex
-import sys
+
+from agents.commands._common import MAX_EPISODES, check_count, parse_env_kwargs
 
 HELP = "generate a scenario file (a named suite or N draws from the env's default distribution), or --check one"
 
@@ -17,11 +17,19 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         choices=("standard", "quick"),
         help="a named suite: 'standard' (paper's case + hard cases + 100 draws) or 'quick' (a subset of it)",
     )
-    what.add_argument("--n", type=int, help="N draws from the env's default start and target distribution")
-    what.add_argument("--check", metavar="FILE", help="validate FILE and print a one-line summary")
+    what.add_argument(
+        "--n", type=int, help=f"N draws from the env's default start and target distribution (at most {MAX_EPISODES:,})"
+    )
+    what.add_argument(
+        "--check",
+        metavar="FILE",
+        help="validate FILE (or a shipped suite by name) against the env of --env-kwargs; print a one-line summary",
+    )
     p.add_argument("--seed", type=int, default=None, help="seed of the random draws (default: 2012 for suites)")
     p.add_argument("--n-draws", type=int, default=None, help="number of draws in a suite (default 100 / 10)")
-    p.add_argument("--env-kwargs", default="{}", help="JSON env kwargs for the draws (e.g. a fixed target)")
+    p.add_argument(
+        "--env-kwargs", default="{}", help="JSON env kwargs for the draws (e.g. a fixed target), or of --check's env"
+    )
     p.add_argument("--prefix", default="draw", help="name prefix of the drawn scenarios (default 'draw')")
     p.add_argument("--out", help="output JSON file (required unless --check)")
 
@@ -47,22 +55,19 @@ def _command(args: argparse.Namespace) -> str:
 def run(args: argparse.Namespace) -> int:
     import lorentz_gym
     from agents import scenarios as sc_mod
+    from agents.outputs import check_output_file
     from lorentz_gym.config import EnvConfig
 
+    env_kwargs = parse_env_kwargs(args.env_kwargs)
     if args.check:
-        scs = sc_mod.load_scenarios(args.check)
+        scs = sc_mod.load_scenarios(args.check, max_theta_dot=sc_mod.max_abs_theta_dot(env_kwargs))
         kinds = sorted({s.kind for s in scs if s.kind})
         print(f"{args.check}: {len(scs)} valid scenarios" + (f" (kinds: {', '.join(kinds)})" if kinds else ""))
         return 0
     if not args.out:
-        print("lorentz-gym scenarios: --out FILE is required", file=sys.stderr)
-        return 2
-    try:
-        env_kwargs = json.loads(args.env_kwargs)
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"--env-kwargs must be a JSON object, got {args.env_kwargs!r}: {exc}") from exc
-    if not isinstance(env_kwargs, dict):
-        raise ValueError(f"--env-kwargs must be a JSON object, got {args.env_kwargs!r}")
+        raise ValueError("--out FILE is required (unless --check)")
+    check_output_file(args.out, "--out")
+    check_count(args.n, "--n")
     omega0 = EnvConfig.from_kwargs(**env_kwargs).omega0
     if args.suite:
         if env_kwargs:

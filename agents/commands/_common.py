@@ -1,0 +1,54 @@
+"""Helpers shared by the verbs: env kwargs from the command line, bounded counts."""
+
+from __future__ import annotations
+
+import inspect
+import json
+from typing import Any
+
+__all__ = ["MAX_EPISODES", "check_count", "parse_env_kwargs", "valid_env_kwargs"]
+
+#: the most episodes one ``evaluate --n`` (or ``scenarios --n``) runs: 1e5 episodes of 400 steps are
+#: 4e7 env steps (about an hour with the analytic policies) and ~25 MB of results JSON; split larger
+#: studies into several seeded runs
+MAX_EPISODES = 100_000
+
+
+def valid_env_kwargs() -> tuple[str, ...]:
+    """The keyword arguments ``LorentzPendulum-v0`` accepts (its config's, plus ``backend``, ``render_mode``)."""
+    from lorentz_gym.config import EnvConfig
+
+    names = [
+        name
+        for name, p in inspect.signature(EnvConfig.from_kwargs).parameters.items()
+        if p.kind not in (p.VAR_KEYWORD, p.VAR_POSITIONAL) and name != "cls"
+    ]
+    if not names:  # a config that takes **kwargs: its dataclass fields
+        import dataclasses
+
+        names = [f.name for f in dataclasses.fields(EnvConfig)]
+    return (*names, "backend", "render_mode")
+
+
+def parse_env_kwargs(text: str, flag: str = "--env-kwargs") -> dict[str, Any]:
+    """A JSON object of env kwargs from the command line; ``ValueError`` naming ``flag`` otherwise.
+
+    Unknown keys are rejected with the list of valid ones (before any work is done).
+    """
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{flag} must be a JSON object, got {text!r}: {exc}") from exc
+    if not isinstance(value, dict):
+        raise ValueError(f"{flag} must be a JSON object, got {text!r}")
+    valid = valid_env_kwargs()
+    unknown = sorted(k for k in value if k not in valid)
+    if unknown:
+        raise ValueError(f"{flag}: unknown key(s) {unknown}; valid keys: {list(valid)}")
+    return value
+
+
+def check_count(n: int | None, flag: str, limit: int = MAX_EPISODES) -> None:
+    """``ValueError`` naming ``flag`` unless ``1 <= n <= limit`` (None passes)."""
+    if n is not None and not 1 <= n <= limit:
+        raise ValueError(f"{flag} must be between 1 and {limit:,} (got {n:,}); split larger studies into seeded runs")
