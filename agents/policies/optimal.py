@@ -41,16 +41,28 @@ targets near 0 and pi).
 Cache. Solutions are saved as ``.npz`` under ``$LORENTZ_GYM_CACHE`` (default
 ``~/.cache/lorentz_gym``), keyed by a SHA-256 hash of everything they depend
 on (target, parameters, dt, substeps, alphas, tolerance, max_rate, grid,
-horizon, format version).
+horizon, format version). Each file also stores those settings as JSON and is
+checked on every read (a readable zip, no pickles, the expected keys, the
+settings equal to the ones asked for, ``steps`` of the grid's shape, float32,
+finite and within ``[0, horizon]``); a bad entry is logged with its path,
+renamed to ``*.npz.bad`` and solved again. A cache folder that cannot be used
+(not creatable, a file in the way, not writable) is replaced by a folder under
+the system temp dir, with a warning. Writes are atomic (a temp file unique per
+process and thread, then ``os.replace``). At most
+``$LORENTZ_GYM_CACHE_MAX_ENTRIES`` (default 2000, ~1.6 GB) solutions are kept:
+beyond that the least recently written are deleted.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import math
 import os
+import tempfile
 import time
+import warnings
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -73,13 +85,53 @@ __all__ = [
 ]
 
 TWO_PI = 2.0 * math.pi
-_FORMAT = 1
+_FORMAT = 2  # 2: the settings are stored in the file and checked on read
+_LOG = logging.getLogger(__name__)
+#: default bound on the number of cached solutions (override: $LORENTZ_GYM_CACHE_MAX_ENTRIES)
+CACHE_MAX_ENTRIES = 2000
+#: configured cache folder -> the folder actually used (itself, or the temp fallback)
+_USABLE: dict[str, Path] = {}
+
+
+def _configured_cache_dir() -> Path:
+    root = os.environ.get("LORENTZ_GYM_CACHE") or os.path.join(os.path.expanduser("~"), ".cache", "lorentz_gym")
+    return Path(root) / "dp"
+
+
+def _usable(folder: Path) -> str | None:
+    """None when ``folder`` can hold cache files (created if missing), else why not."""
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=folder, prefix=".probe-", suffix=".tmp"):
+            pass
+    except OSError as exc:
+        return f"{type(exc).__name__}: {exc}"
+    return None
 
 
 def cache_dir() -> Path:
-    """Where solutions are cached: ``$LORENTZ_GYM_CACHE`` or ``~/.cache/lorentz_gym`` (``dp/`` inside)."""
-    root = os.environ.get("LORENTZ_GYM_CACHE") or os.path.join(os.path.expanduser("~"), ".cache", "lorentz_gym")
-    return Path(root) / "dp"
+    """Where solutions are cached: ``$LORENTZ_GYM_CACHE`` or ``~/.cache/lorentz_gym`` (``dp/`` inside).
+
+    When that folder cannot be used (not creatable, a file in the way, not writable), a folder
+    ``lorentz_gym-<uid>/dp`` under the system temp dir is used instead, with a warning (once per
+    configured folder and process).
+    """
+    want = _configured_cache_dir()
+    got = _USABLE.get(str(want))
+    if got is not None and got.is_dir():
+        return got
+    why = _usable(want)
+    got = want
+    if why is not None:
+        uid = os.getuid() if hasattr(os, "getuid") else "user"
+        got = Path(tempfile.gettempdir()) / f"lorentz_gym-{uid}" / "dp"
+        msg = f"DP cache folder {str(want)!r} is not usable ({why}); caching in {str(got)!r} instead"
+        warnings.warn(msg, RuntimeWarning, stacklevel=2)
+        _LOG.warning(msg)
+        if _usable(got) is not None:  # no usable folder at all: solutions are not cached
+            got = Path(tempfile.mkdtemp(prefix="lorentz_gym-dp-"))
+    _USABLE[str(want)] = got
+    return got
 
 
 def dp_alphas(config: EnvConfig, target: float) -> np.ndarray:
@@ -178,7 +230,8 @@ class DPSolution:
         return k * self.dt
 
 
-def _cache_key(config: EnvConfig, target: float, alphas: np.ndarray, grid: Grid, horizon: int) -> str:
+def _cache_settings(config: EnvConfig, target: float, alphas: np.ndarray, grid: Grid, horizon: int) -> str:
+    """Everything a solution depends on, as canonical JSON (hashed into the file name, stored in the file)."""
     payload = {
         "format": _FORMAT,
         "target": round(float(target) % TWO_PI, 12),
@@ -191,7 +244,94 @@ def _cache_key(config: EnvConfig, target: float, alphas: np.ndarray, grid: Grid,
         "grid": [grid.n_theta, grid.n_v, grid.v_max],
         "horizon": horizon,
     }
-    return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()[:24]
+    return json.dumps(payload, sort_keys=True)
+
+
+def _cache_key(config: EnvConfig, target: float, alphas: np.ndarray, grid: Grid, horizon: int) -> str:
+    settings = _cache_settings(config, target, alphas, grid, horizon)
+    return hashlib.sha256(settings.encode()).hexdigest()[:24]
+
+
+def _check_entry(f: Any, settings: str, grid: Grid, horizon: int) -> tuple[np.ndarray, int, float]:
+    """The (steps, iterations, solve_seconds) of an opened cache file; ``ValueError`` saying what is wrong."""
+    missing = {"steps", "iterations", "solve_seconds", "settings"} - set(f.files)
+    if missing:
+        raise ValueError(f"missing arrays {sorted(missing)}")
+    stored = f["settings"]
+    if stored.shape != () or stored.dtype.kind != "U" or str(stored) != settings:
+        raise ValueError("solved for other settings than the ones asked for")
+    steps = f["steps"]
+    if steps.shape != (grid.n_theta, grid.n_v):
+        raise ValueError(f"steps has shape {steps.shape}, expected {(grid.n_theta, grid.n_v)}")
+    if steps.dtype != np.float32:
+        raise ValueError(f"steps has dtype {steps.dtype}, expected float32")
+    if not np.all(np.isfinite(steps)) or steps.min() < 0 or steps.max() > horizon:
+        raise ValueError(f"steps holds values outside [0, {horizon}] (or non-finite)")
+    iterations, seconds = f["iterations"], f["solve_seconds"]
+    if iterations.shape != () or iterations.dtype.kind not in "iu" or not 1 <= int(iterations) <= horizon:
+        raise ValueError(f"iterations {iterations!r} is not an integer in [1, {horizon}]")
+    if seconds.shape != () or seconds.dtype.kind != "f" or not (math.isfinite(float(seconds)) and seconds >= 0):
+        raise ValueError(f"solve_seconds {seconds!r} is not a finite number >= 0")
+    return steps, int(iterations), float(seconds)
+
+
+def _read_cache(path: Path, settings: str, grid: Grid, horizon: int) -> tuple[np.ndarray, int, float] | None:
+    """A checked cache entry, or None (absent; or bad: then logged, moved aside to ``*.npz.bad``)."""
+    if not path.exists():
+        return None
+    try:
+        with np.load(path, allow_pickle=False) as f:
+            return _check_entry(f, settings, grid, horizon)
+    except Exception as exc:  # noqa: BLE001 - any unreadable entry (BadZipFile, EOFError, zlib.error, ...) is bad
+        bad = path.with_name(path.name + ".bad")
+        try:
+            os.replace(path, bad)
+            where = f"moved to {bad}"
+        except OSError:
+            path.unlink(missing_ok=True)
+            where = "deleted"
+        msg = f"bad DP cache entry {path} ({type(exc).__name__}: {exc}); {where}, solving again"
+        _LOG.warning(msg)
+        warnings.warn(msg, RuntimeWarning, stacklevel=3)
+        return None
+
+
+def _write_cache(path: Path, settings: str, steps: np.ndarray, iterations: int, seconds: float) -> None:
+    """Write an entry atomically (temp file unique per process and thread, then ``os.replace``); prune old ones."""
+    tmp = None
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".tmp.npz")
+        with os.fdopen(fd, "wb") as fh:
+            np.savez_compressed(
+                fh,
+                steps=np.asarray(steps, dtype=np.float32),
+                iterations=np.int64(iterations),
+                solve_seconds=np.float64(seconds),
+                settings=np.array(settings),
+            )
+        os.replace(tmp, path)
+        tmp = None
+        _prune(path.parent)
+    except OSError as exc:  # a read-only cache is not an error
+        _LOG.warning("could not write DP cache entry %s: %s", path, exc)
+    finally:
+        if tmp is not None:
+            Path(tmp).unlink(missing_ok=True)
+
+
+def _prune(folder: Path) -> None:
+    """Delete the least recently written entries beyond ``$LORENTZ_GYM_CACHE_MAX_ENTRIES``."""
+    try:
+        limit = int(os.environ.get("LORENTZ_GYM_CACHE_MAX_ENTRIES", CACHE_MAX_ENTRIES))
+    except ValueError:
+        limit = CACHE_MAX_ENTRIES
+    entries = list(folder.glob("*.npz"))
+    if limit < 1 or len(entries) <= limit:
+        return
+    entries.sort(key=lambda p: p.stat().st_mtime)
+    for old in entries[: len(entries) - limit]:
+        old.unlink(missing_ok=True)
 
 
 def solve(
@@ -219,35 +359,18 @@ def solve(
     target = float(target) % TWO_PI
     alphas = dp_alphas(config, target) if alphas is None else np.asarray(alphas, dtype=np.float64).reshape(-1)
     grid = Grid(int(n_theta), int(n_v), float(config.max_rate))
-    key = _cache_key(config, target, alphas, grid, horizon)
-    path = cache_dir() / f"{key}.npz"
-    if use_cache and path.exists():
-        try:
-            with np.load(path) as f:
-                return DPSolution(
-                    target,
-                    alphas,
-                    grid,
-                    f["steps"],
-                    config.dt,
-                    horizon,
-                    int(f["iterations"]),
-                    float(f["solve_seconds"]),
-                )
-        except (OSError, KeyError, ValueError):
-            pass  # unreadable cache entry: solve again
+    settings = _cache_settings(config, target, alphas, grid, horizon)
+    path = cache_dir() / f"{_cache_key(config, target, alphas, grid, horizon)}.npz" if use_cache else None
+    if path is not None:
+        hit = _read_cache(path, settings, grid, horizon)
+        if hit is not None:
+            return DPSolution(target, alphas, grid, hit[0], config.dt, horizon, hit[1], hit[2])
     t0 = time.perf_counter()
     steps, iterations = _value_iteration(config, target, alphas, grid, horizon)
     seconds = time.perf_counter() - t0
     sol = DPSolution(target, alphas, grid, steps, config.dt, horizon, iterations, seconds)
-    if use_cache:
-        try:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            tmp = path.with_suffix(f".{os.getpid()}.tmp.npz")
-            np.savez_compressed(tmp, steps=steps, iterations=iterations, solve_seconds=seconds)
-            os.replace(tmp, path)
-        except OSError:
-            pass  # a read-only cache is not an error
+    if path is not None:
+        _write_cache(path, settings, steps, iterations, seconds)
     return sol
 
 
@@ -334,6 +457,9 @@ class OptimalPolicy(Policy):
     """
 
     name = "optimal"
+    #: solutions kept in memory (each ~1 MB on the default grid); beyond it the oldest is dropped
+    #: (it stays in the disk cache). Above the 128 distinct targets a default evaluation batch can hold.
+    max_solutions_in_memory = 256
 
     def __init__(self, config: EnvConfig, n_theta: int = 600, n_v: int = 400, horizon: int = 600) -> None:
         super().__init__(config)
@@ -348,6 +474,8 @@ class OptimalPolicy(Policy):
         if sol is None:
             sol = solve(self.config, key, self.n_theta, self.n_v, self.horizon)
             self._solutions[key] = sol
+            while len(self._solutions) > self.max_solutions_in_memory:
+                self._solutions.pop(next(iter(self._solutions)))
         return sol
 
     def min_time(self, theta: float, theta_dot: float, target: float) -> float | None:
