@@ -56,6 +56,7 @@ __all__ = [
     "compute_optimal_times",
     "episode_from_trajectory",
     "evaluate",
+    "is_success",
     "observed_target",
     "resolve_rollout",
     "results_document",
@@ -148,6 +149,11 @@ def capture_step(distances: Sequence[float] | np.ndarray, tolerance: float) -> i
     return 0 if outside.size == 0 else int(outside[-1]) + 1
 
 
+def is_success(distances: Sequence[float] | np.ndarray, terminated: bool, tolerance: float) -> bool:
+    """The success rule: captured and held (:func:`capture_step` is not None) and not terminated (tumbled)."""
+    return capture_step(distances, tolerance) is not None and not bool(terminated)
+
+
 def episode_from_trajectory(
     name: str,
     times: Sequence[float],
@@ -179,7 +185,7 @@ def episode_from_trajectory(
             f"got {t.size}, {d.size}, {a.size}, {q.size}, {r.size}"
         )
     c = capture_step(d, tolerance)
-    success = c is not None and not terminated
+    success = is_success(d, terminated, tolerance)
     return EpisodeResult(
         name=name,
         success=bool(success),

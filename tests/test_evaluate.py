@@ -386,3 +386,94 @@ def test_analytic_policy_on_a_scenario_file_exact_and_independent(tmp_path, name
         assert ep["final_distance"] == ds[-1] and ep["return"] == pytest.approx(ret, rel=1e-12)
         assert ep["switches"] == sum(a != b for a, b in zip(alphas[1:], alphas[:-1], strict=True))
         assert ep["mean_abs_alpha"] == pytest.approx(np.mean(np.abs(alphas)), rel=1e-12)
+
+
+# -- issue 10: one rollout loop, one success rule, rollout= vocabulary -------------------------------
+def test_rollout_keyword_and_deprecated_backend():
+    import agents.evaluate as ev
+
+    scs = SCEN[:2]
+    ref = run_episodes(BangPolicy(), scs, rollout="single", max_episode_steps=40)
+    for mode in ev.ROLLOUTS:
+        with pytest.warns(DeprecationWarning, match="rollout="):
+            old = run_episodes(BangPolicy(), scs, backend=mode, max_episode_steps=40)
+        assert [e.to_json() for e in old] == [e.to_json() for e in ref]
+    with pytest.warns(DeprecationWarning):
+        doc, _ = evaluate(BangPolicy(), scs, optimal=False, backend="vector", max_episode_steps=40)
+    assert doc["rollout"] == "vector" and doc["backend"] == "vector"  # the old key stays for one release
+    doc, _ = evaluate(BangPolicy(), scs, optimal=False, rollout="single", max_episode_steps=40)
+    assert doc["rollout"] == "single"
+    with pytest.raises(ValueError, match="contradicts"), pytest.warns(DeprecationWarning):
+        run_episodes(BangPolicy(), scs, rollout="single", backend="batch")
+    with pytest.raises(ValueError, match="rollout"):
+        run_episodes(BangPolicy(), scs, rollout="gpu")
+
+
+def test_one_lockstep_loop_serves_every_rollout(monkeypatch):
+    import agents.evaluate as ev
+
+    calls: list[str] = []
+    real = ev._lockstep
+
+    def counting(policy, scenarios, seeds, stepper, *args, **kwargs):
+        calls.append(type(stepper).__name__)
+        return real(policy, scenarios, seeds, stepper, *args, **kwargs)
+
+    monkeypatch.setattr(ev, "_lockstep", counting)
+    for mode in ev.ROLLOUTS:
+        run_episodes(BangPolicy(), SCEN[:2], rollout=mode, max_episode_steps=10)
+    assert calls == ["_SingleEnvs", "_SingleEnvs", "_SingleEnvs", "_VectorEnv"]
+
+
+def test_make_policy_is_the_package_one():
+    import agents
+    import agents.evaluate as ev
+
+    assert ev.make_policy is agents.make_policy  # no pass-through wrapper
+
+
+def test_cli_rollout_and_deprecated_backend_flag(tmp_path, capsys):
+    from agents.cli import main
+
+    out = tmp_path / "r.json"
+    base = ["evaluate", "--policy", "energy-switching", "--n", "2", "--no-optimal", "--no-progress"]
+    base += ["--max-episode-steps", "20", "--out", str(out)]
+    assert main([*base, "--rollout", "vector"]) == 0
+    new = json.loads(out.read_text())
+    assert new["rollout"] == "vector"
+    assert main([*base, "--backend", "vector"]) == 0
+    assert "--backend is deprecated" in capsys.readouterr().err
+    old = json.loads(out.read_text())
+    assert old["episodes"] == new["episodes"] and old["rollout"] == "vector"
+
+
+@pytest.mark.parametrize(("name", "action_type"), [("energy-switching", "continuous"), ("paper-switching", "discrete")])
+def test_measure_success_rate_is_the_evaluate_rule(monkeypatch, name, action_type):
+    """measure.success_rate and lorentz-gym evaluate give the same success flag on the same episodes."""
+    import agents.evaluate as ev
+    from agents.policies import measure
+
+    calls = []
+    real = ev.capture_step
+
+    def counting(d, tol):
+        calls.append(len(d))
+        return real(d, tol)
+
+    monkeypatch.setattr(ev, "capture_step", counting)
+    steps = 170  # about the energy-switching median capture step: both outcomes occur
+    m = measure.success_rate(name, action_type, 16, 11, steps=steps, per_episode=True)
+    assert calls and all(n == steps + 1 for n in calls)  # the one rule, on d_0..d_T
+    per = m["per_episode"]
+    scs = [
+        Scenario(f"m{i}", th, thd, tg)
+        for i, (th, thd, tg) in enumerate(zip(per["theta"], per["theta_dot"], per["target"], strict=True))
+    ]
+    doc, eps = evaluate(name, scs, {"action_type": action_type}, optimal=False, max_episode_steps=steps)
+    assert [e.success for e in eps] == per["success"]
+    assert [None if e.capture_time_s is None or not e.success else round(e.capture_time_s / 30.0) for e in eps] == [
+        c for c in per["capture_step"]
+    ]
+    assert doc["summary"]["success_rate"] == m["success_rate"]
+    if name == "energy-switching":
+        assert 0 < sum(per["success"]) < len(scs)  # the comparison covers both outcomes

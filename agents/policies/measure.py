@@ -3,7 +3,8 @@
 Prints JSON: for each action type the energy-switching (and paper-switching)
 success rate over N seeded episodes (vector env, env i seeded S + i) of the
 env's default start/target distribution (captured and held ``d <= success_tolerance`` from some step to
-the end of the 400-step episode, no tumbling), the median capture step
+the end of the 400-step episode, no tumbling: :func:`agents.evaluate.is_success`, the rule of
+``lorentz-gym evaluate``), the median capture step
 (first step of the final in-tolerance run) and first-entry step, the DP
 solve time of K targets on the default grid (uncached; wall seconds on this
 machine), optionally the DP policy's own success (``--optimal-episodes M``,
@@ -28,15 +29,31 @@ from agents.policies.optimal import bang_bang_check, solve
 
 
 def success_rate(
-    name: str, action_type: str, episodes: int, seed: int, steps: int = 400, **policy_kwargs: Any
-) -> dict[str, float]:
-    """Run ``episodes`` envs of the vector env (``gym.make_vec``, seeded ``seed + i``) with batch predicts."""
+    name: str,
+    action_type: str,
+    episodes: int,
+    seed: int,
+    steps: int = 400,
+    per_episode: bool = False,
+    **policy_kwargs: Any,
+) -> dict[str, Any]:
+    """Run ``episodes`` envs of the vector env (``gym.make_vec``, seeded ``seed + i``) with batch predicts.
+
+    Success and capture step are :func:`agents.evaluate.is_success` / :func:`agents.evaluate.capture_step`
+    on each episode's distances ``d_0..d_T`` (the reset state first), the rule of ``lorentz-gym
+    evaluate``. ``per_episode``: also return each episode's start (``theta`` rad, ``theta_dot`` rad/s,
+    ``target`` rad), ``success`` and ``capture_step`` under ``"per_episode"``.
+    """
+    from agents.evaluate import capture_step, is_success
+
     envs = gym.make_vec("LorentzPendulum-v0", num_envs=episodes, action_type=action_type)
     policy = make_policy(name, envs, **policy_kwargs)
-    obs, _ = envs.reset(seed=seed)
+    obs, info = envs.reset(seed=seed)
+    starts = {k: np.asarray(info[k], dtype=np.float64).copy() for k in ("theta", "theta_dot", "target")}
     tol = envs.unwrapped.config.success_tolerance
+    dist = np.empty((steps + 1, episodes))
+    dist[0] = info["distance"]
     alive = np.ones(episodes, bool)
-    last_out = np.zeros(episodes, int)
     first_in = np.zeros(episodes, int)
     state, start = None, np.ones(episodes, bool)
     t0 = time.perf_counter()
@@ -44,39 +61,51 @@ def success_rate(
         actions, state = policy.predict(obs, state=state, episode_start=start)
         start[:] = False
         obs, _, terminated, _, info = envs.step(actions)
-        inside = info["distance"] <= tol
+        dist[k] = info["distance"]
+        inside = dist[k] <= tol
         first_in = np.where(alive & inside & (first_in == 0), k, first_in)
-        last_out = np.where(alive & ~inside, k, last_out)
         alive &= ~terminated
-    ok = alive & (last_out < steps)
-    return {
+    envs.close()
+    # after a termination the vector env resets: that episode's later distances are not its own
+    ok = np.array([is_success(dist[:, j], not alive[j], tol) for j in range(episodes)])
+    capture = [capture_step(dist[:, j], tol) if ok[j] else None for j in range(episodes)]
+    out: dict[str, Any] = {
         "episodes": episodes,
         "success_rate": float(ok.mean()),
-        "median_capture_step": float(np.median(last_out[ok] + 1)) if ok.any() else math.nan,
+        "median_capture_step": float(np.median([c for c in capture if c is not None])) if ok.any() else math.nan,
         "median_first_entry_step": float(np.median(first_in[ok])) if ok.any() else math.nan,
         "tumbled": int((~alive).sum()),
         "wall_seconds": time.perf_counter() - t0,
     }
+    if per_episode:
+        out["per_episode"] = {
+            **{k: v.tolist() for k, v in starts.items()},
+            "success": ok.tolist(),
+            "capture_step": capture,
+        }
+    return out
 
 
 def paper_scenario(action_type: str) -> dict[str, float | None]:
     """The paper's start (pi, 0.0015 rad/s) and target 5pi/3: each switching policy's closest approach and capture."""
+    from agents.evaluate import capture_step, is_success
+
     env = gym.make("LorentzPendulum-v0", action_type=action_type)
+    tol = env.unwrapped.config.success_tolerance
     out: dict[str, float | None] = {}
     for name in ("paper-switching", "energy-switching"):
         policy = make_policy(name, env)
-        obs, _ = env.reset(options={"theta": math.pi, "theta_dot": 0.0015, "target": 5 * math.pi / 3})
-        state, dist = None, []
+        obs, info = env.reset(options={"theta": math.pi, "theta_dot": 0.0015, "target": 5 * math.pi / 3})
+        state, dist, terminated = None, [info["distance"]], False
         for _ in range(400):
             action, state = policy.predict(obs, state=state)
             obs, _, terminated, truncated, info = env.step(action)
             dist.append(info["distance"])
             if terminated or truncated:
                 break
-        d = np.array(dist)
-        out[f"{name}/min_distance"] = float(d.min())
-        held = len(d) == 400 and d[-1] <= 0.05
-        out[f"{name}/capture_step"] = float(np.nonzero(d > 0.05)[0][-1] + 2) if held else None
+        out[f"{name}/min_distance"] = float(np.min(dist[1:]))
+        held = is_success(dist, terminated, tol)
+        out[f"{name}/capture_step"] = float(capture_step(dist, tol)) if held else None
     opt = make_policy("optimal", env)
     out["optimal/min_time_periods"] = opt.min_time(math.pi, 0.0015, 5 * math.pi / 3) / env.unwrapped.config.dt
     return out
