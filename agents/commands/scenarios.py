@@ -62,7 +62,10 @@ def run(args: argparse.Namespace) -> int:
     if args.check:
         scs = sc_mod.load_scenarios(args.check, max_theta_dot=sc_mod.max_abs_theta_dot(env_kwargs))
         kinds = sorted({s.kind for s in scs if s.kind})
-        print(f"{args.check}: {len(scs)} valid scenarios" + (f" (kinds: {', '.join(kinds)})" if kinds else ""))
+        print(
+            f"{sc_mod.scenario_source(args.check)}: {len(scs)} valid scenarios"
+            + (f" (kinds: {', '.join(kinds)})" if kinds else "")
+        )
         return 0
     if not args.out:
         raise ValueError("--out FILE is required (unless --check)")
