@@ -31,6 +31,7 @@ import argparse
 import math
 import platform
 import shlex
+import shutil
 import subprocess
 import sys
 import time
@@ -197,6 +198,7 @@ def run_benchmark(
     progress: bool = True,
     optimal: bool = True,
     backend: str | None = None,
+    partial_dir: str | Path | None = None,
 ) -> dict[str, Any]:
     """Evaluate every (policy, action type, variant); returns summaries, episodes and timings.
 
@@ -205,6 +207,8 @@ def run_benchmark(
     obs_noise / R_scale / alpha_gain are unknown to the policies, so the nominal yardstick applies).
     ``optimal=False`` skips them (no DP solved; the "optimal" policy must not be among ``policies``).
     ``rollout``: see :func:`agents.evaluate.run_episodes` (``backend`` is its deprecated spelling).
+    ``partial_dir``: each run streams its episodes to ``<partial_dir>/<policy>-<action>-<variant>.jsonl``
+    as they end, and a rerun resumes from there (:func:`agents.evaluate.evaluate`'s ``partial``).
     """
     rollout = resolve_rollout(rollout, backend)
     if not optimal and "optimal" in policies:
@@ -270,6 +274,7 @@ def run_benchmark(
                         max_episode_steps=_steps(dt),
                         progress=progress,
                         keep_trajectories=(lambda s: s.name == PAPER_SCENARIO.name) if key == "nominal" else False,
+                        partial=None if partial_dir is None else Path(partial_dir) / f"{name}-{at}-{key}.jsonl",
                     )
                     wall = time.perf_counter() - t1
                     doc["summary"]["wall_time_s"] = wall
@@ -845,15 +850,21 @@ def run(args: argparse.Namespace, argv: Sequence[str]) -> int:
         )
         if args.precompute_only:
             return 0
-    result = run_benchmark(
-        scenarios,
-        policies,
-        args.action_types,
-        variants,
-        rollout=rollout,
-        progress=not args.no_progress,
-        optimal=not args.no_optimal,
-    )
+    partial_dir = out_dir / ".partial"  # finished episodes, kept until the outputs are written
+    try:
+        result = run_benchmark(
+            scenarios,
+            policies,
+            args.action_types,
+            variants,
+            rollout=rollout,
+            progress=not args.no_progress,
+            optimal=not args.no_optimal,
+            partial_dir=partial_dir,
+        )
+    except KeyboardInterrupt:
+        _log(f"interrupted: finished episodes are kept in {partial_dir}/; rerun the same command to resume")
+        raise
     if dp is not None:
         result["timings"]["dp_precompute_wall"] = dp["wall_s"]
         result["dp"] = dp
@@ -870,6 +881,7 @@ def run(args: argparse.Namespace, argv: Sequence[str]) -> int:
         )
         result["timings"]["figures"] = time.perf_counter() - t1
     md = write_outputs(result, scenarios, scenario_file, out_dir, argv, time.perf_counter() - t0, figures)
+    shutil.rmtree(partial_dir, ignore_errors=True)
     print(headline_table(result))
     print()
     print(robustness_table(result))

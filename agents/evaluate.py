@@ -749,6 +749,8 @@ def evaluate(
         settings = _settings(policy_name, scenarios, kwargs, seed, max_episode_steps)
         stream = EpisodeStream(partial, settings, len(scenarios))
         for i, entry in stream.done.items():
+            if keep_trajectories is True or (callable(keep_trajectories) and keep_trajectories(scenarios[i])):
+                continue  # the stream holds no trajectories: run this episode again
             ep = EpisodeResult.from_json(entry)
             if ep.name != scenarios[i].name:
                 stream.close()

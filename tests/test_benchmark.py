@@ -127,3 +127,38 @@ def test_cli_wrapper_lists_the_benchmark_options(capsys):
         main(["benchmark", "--help"])
     text = capsys.readouterr().out
     assert "--quick" in text and "--variants" in text
+
+
+def test_interrupted_benchmark_resumes_from_its_partial_episodes(tmp_path, monkeypatch):
+    ctl = _load_control()
+    calls = {"n": 0}
+
+    class Flaky(Feedback):
+        def predict(self, observation, state=None, episode_start=None, deterministic=True):
+            calls["n"] += 1
+            if calls["n"] == 700:  # a Ctrl-C in mid-benchmark, after some runs finished
+                raise KeyboardInterrupt
+            return super().predict(observation, state, episode_start, deterministic)
+
+    monkeypatch.setattr(ctl, "make_policy", lambda name, env: Flaky(env))
+    f = save_scenarios(tmp_path / "s.json", SCEN)
+    argv = ["--scenarios", str(f), "--variants", "R_1.1", "--no-progress", "--no-figures", "--no-optimal"]
+    argv += ["--policies", "energy-switching", "paper-switching"]
+    out = tmp_path / "res"
+    with pytest.raises(KeyboardInterrupt):
+        ctl.main([*argv, "--out-dir", str(out)])
+    kept = list((out / ".partial").glob("*.jsonl"))
+    assert kept and not (out / "control.json").exists()
+    monkeypatch.setattr(ctl, "make_policy", lambda name, env: Feedback(env))
+    assert ctl.main([*argv, "--out-dir", str(out)]) == 0
+    assert not (out / ".partial").exists()
+    fresh = tmp_path / "fresh"
+    assert ctl.main([*argv, "--out-dir", str(fresh)]) == 0
+    for name in ("energy-switching", "paper-switching"):
+        for at in ("continuous", "discrete"):
+            a = json.loads((out / f"control-{name}-{at}.json").read_text())
+            b = json.loads((fresh / f"control-{name}-{at}.json").read_text())
+            assert a["episodes"] == b["episodes"]
+    ra = json.loads((out / "control-robustness.json").read_text())
+    rb = json.loads((fresh / "control-robustness.json").read_text())
+    assert ra == rb
