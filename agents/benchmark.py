@@ -35,6 +35,7 @@ import shutil
 import subprocess
 import sys
 import time
+import warnings
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -821,7 +822,11 @@ def run(args: argparse.Namespace, argv: Sequence[str]) -> int:
     """Run the benchmark described by ``args`` and write its outputs; prints the tables."""
     t0 = time.perf_counter()
     scenario_file = args.scenarios or (QUICK_SCENARIOS if args.quick else DEFAULT_SCENARIOS)
-    rollout = resolve_rollout(args.rollout, args.backend)
+    if args.backend is not None:
+        _log("lorentz-gym benchmark: warning: --backend is deprecated; use --rollout")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)  # said above, once
+        rollout = resolve_rollout(args.rollout, args.backend)
     out_dir = check_output_dir(
         args.out_dir or ("out/benchmark-quick" if args.quick else "benchmarks/results"), "--out-dir"
     )

@@ -9,7 +9,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 import agents.evaluate as ev
@@ -253,4 +252,14 @@ def test_stream_drops_a_torn_last_line(tmp_path):
     assert len(lines) == 3 and json.loads(lines[2])["i"] == 1
     with pytest.raises(ValueError, match="other settings"):
         EpisodeStream(p, {"a": 2}, 3)
-    assert np.isfinite(1.0)
+
+
+def test_train_outputs_are_checked_before_training(tmp_path, capsys, monkeypatch):
+    pytest.importorskip("stable_baselines3")
+    import agents.train
+
+    monkeypatch.setattr(agents.train, "run", lambda *a, **k: pytest.fail("training started"))
+    plain = tmp_path / "plain"
+    plain.write_text("x")
+    assert console(["train", "--action-type", "discrete", "--out", str(plain / "ppo")]) == 2
+    assert _err(capsys).startswith("lorentz-gym train: error: --out")

@@ -16,6 +16,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from agents.outputs import check_output_dir
     from agents.train import run as _run
+
+    # the output folders are checked before the (long) training starts
+    for flag in ("out", "log_dir"):
+        if getattr(args, flag, None):
+            check_output_dir(getattr(args, flag), "--" + flag.replace("_", "-"))
 
     return _run(args, command="lorentz-gym " + shlex.join(sys.argv[1:]))
