@@ -411,15 +411,16 @@ def test_rollout_keyword_and_deprecated_backend():
 
 def test_one_lockstep_loop_serves_every_rollout(monkeypatch):
     import agents.evaluate as ev
+    import agents.rollouts as ro
 
     calls: list[str] = []
-    real = ev._lockstep
+    real = ro._lockstep
 
     def counting(policy, scenarios, seeds, stepper, *args, **kwargs):
         calls.append(type(stepper).__name__)
         return real(policy, scenarios, seeds, stepper, *args, **kwargs)
 
-    monkeypatch.setattr(ev, "_lockstep", counting)
+    monkeypatch.setattr(ro, "_lockstep", counting)
     for mode in ev.ROLLOUTS:
         run_episodes(BangPolicy(), SCEN[:2], rollout=mode, max_episode_steps=10)
     assert calls == ["_SingleEnvs", "_SingleEnvs", "_SingleEnvs", "_VectorEnv"]
@@ -450,17 +451,17 @@ def test_cli_rollout_and_deprecated_backend_flag(tmp_path, capsys):
 @pytest.mark.parametrize(("name", "action_type"), [("energy-switching", "continuous"), ("paper-switching", "discrete")])
 def test_measure_success_rate_is_the_evaluate_rule(monkeypatch, name, action_type):
     """measure.success_rate and lorentz-gym evaluate give the same success flag on the same episodes."""
-    import agents.evaluate as ev
+    import agents.scoring as scoring
     from agents.policies import measure
 
     calls = []
-    real = ev.capture_step
+    real = scoring.capture_step
 
     def counting(d, tol):
         calls.append(len(d))
         return real(d, tol)
 
-    monkeypatch.setattr(ev, "capture_step", counting)
+    monkeypatch.setattr(scoring, "capture_step", counting)
     steps = 170  # about the energy-switching median capture step: both outcomes occur
     m = measure.success_rate(name, action_type, 16, 11, steps=steps, per_episode=True)
     assert calls and all(n == steps + 1 for n in calls)  # the one rule, on d_0..d_T

@@ -3,7 +3,7 @@
 Prints JSON: for each action type the energy-switching (and paper-switching)
 success rate over N seeded episodes (vector env, env i seeded S + i) of the
 env's default start/target distribution (captured and held ``d <= success_tolerance`` from some step to
-the end of the 400-step episode, no tumbling: :func:`agents.evaluate.is_success`, the rule of
+the end of the 400-step episode, no tumbling: :func:`agents.scoring.is_success`, the rule of
 ``lorentz-gym evaluate``), the median capture step
 (first step of the final in-tolerance run) and first-entry step, the DP
 solve time of K targets on the default grid (uncached; wall seconds on this
@@ -39,12 +39,12 @@ def success_rate(
 ) -> dict[str, Any]:
     """Run ``episodes`` envs of the vector env (``gym.make_vec``, seeded ``seed + i``) with batch predicts.
 
-    Success and capture step are :func:`agents.evaluate.is_success` / :func:`agents.evaluate.capture_step`
+    Success and capture step are :func:`agents.scoring.is_success` / :func:`agents.scoring.capture_step`
     on each episode's distances ``d_0..d_T`` (the reset state first), the rule of ``lorentz-gym
     evaluate``. ``per_episode``: also return each episode's start (``theta`` rad, ``theta_dot`` rad/s,
     ``target`` rad), ``success`` and ``capture_step`` under ``"per_episode"``.
     """
-    from agents.evaluate import capture_step, is_success
+    from agents.scoring import capture_step, is_success
 
     envs = gym.make_vec("LorentzPendulum-v0", num_envs=episodes, action_type=action_type)
     policy = make_policy(name, envs, **policy_kwargs)
@@ -88,7 +88,7 @@ def success_rate(
 
 def paper_scenario(action_type: str) -> dict[str, float | None]:
     """The paper's start (pi, 0.0015 rad/s) and target 5pi/3: each switching policy's closest approach and capture."""
-    from agents.evaluate import capture_step, is_success
+    from agents.scoring import capture_step, is_success
 
     env = gym.make("LorentzPendulum-v0", action_type=action_type)
     tol = env.unwrapped.config.success_tolerance
