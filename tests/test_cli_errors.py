@@ -155,6 +155,9 @@ def test_huge_n_is_bounded(tmp_path, capsys, no_work):
     assert "--n must be between 1 and 100,000" in line
     assert console(["scenarios", "--n", "0", "--out", str(tmp_path / "s.json")]) == 2
     assert "--n must be between" in _err(capsys)
+    argv = [*EVAL, "--n", "2", "--max-episode-steps", str(10**9), "--out", str(tmp_path / "r.json")]
+    assert console(argv) == 2
+    assert "--max-episode-steps must be between 1 and 20,000" in _err(capsys)
 
 
 def test_missing_scenario_file_is_one_line(tmp_path, capsys):

@@ -6,12 +6,17 @@ import inspect
 import json
 from typing import Any
 
-__all__ = ["MAX_EPISODES", "check_count", "parse_env_kwargs", "valid_env_kwargs"]
+__all__ = ["MAX_EPISODES", "MAX_EPISODE_STEPS", "check_count", "parse_env_kwargs", "valid_env_kwargs"]
 
 #: the most episodes one ``evaluate --n`` (or ``scenarios --n``) runs: 1e5 episodes of 400 steps are
 #: 4e7 env steps (about an hour with the analytic policies) and ~25 MB of results JSON; split larger
 #: studies into several seeded runs
 MAX_EPISODES = 100_000
+
+#: the longest episode ``evaluate --max-episode-steps`` runs: 20 000 steps (a week of simulated time at
+#: dt = 30 s, 50x the registered 400); the per-step record of a batch of 128 episodes then stays
+#: under ~0.6 GB
+MAX_EPISODE_STEPS = 20_000
 
 
 def valid_env_kwargs() -> tuple[str, ...]:
@@ -51,4 +56,4 @@ def parse_env_kwargs(text: str, flag: str = "--env-kwargs") -> dict[str, Any]:
 def check_count(n: int | None, flag: str, limit: int = MAX_EPISODES) -> None:
     """``ValueError`` naming ``flag`` unless ``1 <= n <= limit`` (None passes)."""
     if n is not None and not 1 <= n <= limit:
-        raise ValueError(f"{flag} must be between 1 and {limit:,} (got {n:,}); split larger studies into seeded runs")
+        raise ValueError(f"{flag} must be between 1 and {limit:,} (got {n:,})")

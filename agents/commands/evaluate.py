@@ -7,7 +7,7 @@ import sys
 import warnings
 from typing import Any
 
-from agents.commands._common import MAX_EPISODES, check_count, parse_env_kwargs
+from agents.commands._common import MAX_EPISODE_STEPS, MAX_EPISODES, check_count, parse_env_kwargs
 
 __all__ = ["HELP", "add_arguments", "parse_env_kwargs", "run"]
 
@@ -45,7 +45,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--env-kwargs", default="{}", help="JSON object of LorentzPendulum-v0 kwargs, e.g. '{\"obs_noise\": 0.01}'"
     )
-    p.add_argument("--max-episode-steps", type=int, default=None, help="episode length (default: 400)")
+    p.add_argument(
+        "--max-episode-steps",
+        type=int,
+        default=None,
+        help=f"episode length (default: 400; at most {MAX_EPISODE_STEPS:,})",
+    )
     p.add_argument(
         "--rollout",
         choices=("single", "batch", "vector"),
@@ -72,8 +77,7 @@ def run(args: argparse.Namespace) -> int:
     out = check_output_file(args.out, "--out")
     check_count(args.n, "--n")
     env_kwargs = parse_env_kwargs(args.env_kwargs)
-    if args.max_episode_steps is not None and args.max_episode_steps < 1:
-        raise ValueError(f"--max-episode-steps must be an integer >= 1, got {args.max_episode_steps}")
+    check_count(args.max_episode_steps, "--max-episode-steps", MAX_EPISODE_STEPS)
     if args.seed < 0:
         raise ValueError(f"--seed must be an integer >= 0, got {args.seed}")
     if args.backend is not None:
@@ -90,6 +94,8 @@ def run(args: argparse.Namespace) -> int:
     env_kwargs.setdefault("action_type", "continuous")
     if args.scenarios:
         scenarios = load_scenarios(args.scenarios, max_theta_dot=max_abs_theta_dot(env_kwargs))
+        if len(scenarios) > MAX_EPISODES:
+            raise ValueError(f"--scenarios {args.scenarios}: {len(scenarios):,} scenarios, at most {MAX_EPISODES:,}")
         source: dict[str, Any] = {"file": args.scenarios}
     else:
         # the draws depend on the target and the parameters (omega0) only, so that robustness
