@@ -149,9 +149,9 @@ def test_single_batch_and_vector_backends_agree():
         (CountingStatePolicy(), {"obs_noise": 0.02}),
         (ConstantPolicy(5, discrete=True), {"action_type": "discrete"}),
     ):
-        ref = run_episodes(policy, scs, kw, backend="single", max_episode_steps=150)
+        ref = run_episodes(policy, scs, kw, rollout="single", max_episode_steps=150)
         for backend, bs in (("batch", 128), ("batch", 3)):
-            got = run_episodes(policy, scs, kw, backend=backend, batch_size=bs, max_episode_steps=150)
+            got = run_episodes(policy, scs, kw, rollout=backend, batch_size=bs, max_episode_steps=150)
             assert [e.to_json() for e in got] == [e.to_json() for e in ref], (backend, bs, kw)
     # a terminated episode (tumbling) ends early
     eps = run_episodes(ConstantPolicy(1.0), [Scenario("tumble", math.pi, 0.0079, 1.0)], max_episode_steps=150)
@@ -161,7 +161,7 @@ def test_single_batch_and_vector_backends_agree():
 def test_state_is_threaded_and_reset_per_episode():
     scs = [Scenario("a", 1.0, 0.0, 2.0), Scenario("b", 2.0, 0.0, 3.0)]
     for backend in ("single", "batch"):
-        eps = run_episodes(CountingStatePolicy(), scs, backend=backend, max_episode_steps=30, keep_trajectories=True)
+        eps = run_episodes(CountingStatePolicy(), scs, rollout=backend, max_episode_steps=30, keep_trajectories=True)
         for ep in eps:
             a = ep.trajectory["alpha"][1:]
             assert np.all(a[:10] == pytest.approx(3.0)) and np.all(a[10:] == pytest.approx(-1.0))
@@ -242,15 +242,15 @@ class BatchRoundingPolicy(BangPolicy):
 
 def test_batch_backend_falls_back_to_rows_when_batching_changes_actions():
     scs = SCEN + [Scenario(f"s{i}", 0.7 * i, 0.0003 * i, 0.9 * i + 0.2) for i in range(5)]
-    ref = run_episodes(BatchRoundingPolicy(), scs, backend="single", max_episode_steps=100)
+    ref = run_episodes(BatchRoundingPolicy(), scs, rollout="single", max_episode_steps=100)
     stats: dict = {}
-    auto = run_episodes(BatchRoundingPolicy(), scs, backend="batch", max_episode_steps=100, stats=stats)
+    auto = run_episodes(BatchRoundingPolicy(), scs, rollout="batch", max_episode_steps=100, stats=stats)
     assert stats == {"batch_predict": False}
     assert [e.to_json() for e in auto] == [e.to_json() for e in ref]
-    forced = run_episodes(BatchRoundingPolicy(), scs, backend="batch", max_episode_steps=100, batch_predict=True)
+    forced = run_episodes(BatchRoundingPolicy(), scs, rollout="batch", max_episode_steps=100, batch_predict=True)
     assert [e.final_distance for e in forced] != [e.final_distance for e in ref]
     stats = {}
-    run_episodes(BangPolicy(), scs, backend="batch", max_episode_steps=10, stats=stats)
+    run_episodes(BangPolicy(), scs, rollout="batch", max_episode_steps=10, stats=stats)
     assert stats == {"batch_predict": True}
 
 
@@ -322,9 +322,9 @@ def test_vector_backend_reproduces_the_single_env():
     scs = SCEN + [Scenario(f"s{i}", 0.7 * i, (-1) ** i * 0.0004 * i, 0.9 * i + 0.2) for i in range(6)]
     scs.append(Scenario("tumble", math.pi, 0.0079, 1.0))  # terminates early; its env then autoresets
     for policy, kw in ((BangPolicy(), {"obs_noise": 0.02}), (CountingStatePolicy(), {"R_scale": 1.1})):
-        ref = run_episodes(policy, scs, kw, backend="single", max_episode_steps=150, keep_trajectories=True)
+        ref = run_episodes(policy, scs, kw, rollout="single", max_episode_steps=150, keep_trajectories=True)
         got = run_episodes(
-            policy, scs, kw, backend="vector", batch_size=4, max_episode_steps=150, keep_trajectories=True
+            policy, scs, kw, rollout="vector", batch_size=4, max_episode_steps=150, keep_trajectories=True
         )
         for a, b in zip(ref, got, strict=True):
             ja, jb = a.to_json(), b.to_json()
@@ -360,7 +360,7 @@ def test_analytic_policy_on_a_scenario_file_exact_and_independent(tmp_path, name
     f = save_scenarios(tmp_path / "three.json", scs)
     kw = {"action_type": action_type}
     doc1, _ = evaluate(name, load_scenarios(f), kw, optimal=False)
-    doc2, _ = evaluate(name, load_scenarios(f), kw, optimal=False, backend="single")
+    doc2, _ = evaluate(name, load_scenarios(f), kw, optimal=False, rollout="single")
     assert doc1["episodes"] == doc2["episodes"]
     # an independent measurement: a plain loop over gym.make with SB3-style predict, and its own capture rule
     env = gym.make("LorentzPendulum-v0", **kw)
@@ -386,3 +386,95 @@ def test_analytic_policy_on_a_scenario_file_exact_and_independent(tmp_path, name
         assert ep["final_distance"] == ds[-1] and ep["return"] == pytest.approx(ret, rel=1e-12)
         assert ep["switches"] == sum(a != b for a, b in zip(alphas[1:], alphas[:-1], strict=True))
         assert ep["mean_abs_alpha"] == pytest.approx(np.mean(np.abs(alphas)), rel=1e-12)
+
+
+# -- issue 10: one rollout loop, one success rule, rollout= vocabulary -------------------------------
+def test_rollout_keyword_and_deprecated_backend():
+    import agents.evaluate as ev
+
+    scs = SCEN[:2]
+    ref = run_episodes(BangPolicy(), scs, rollout="single", max_episode_steps=40)
+    for mode in ev.ROLLOUTS:
+        with pytest.warns(DeprecationWarning, match="rollout="):
+            old = run_episodes(BangPolicy(), scs, backend=mode, max_episode_steps=40)
+        assert [e.to_json() for e in old] == [e.to_json() for e in ref]
+    with pytest.warns(DeprecationWarning):
+        doc, _ = evaluate(BangPolicy(), scs, optimal=False, backend="vector", max_episode_steps=40)
+    assert doc["rollout"] == "vector" and doc["backend"] == "vector"  # the old key stays for one release
+    doc, _ = evaluate(BangPolicy(), scs, optimal=False, rollout="single", max_episode_steps=40)
+    assert doc["rollout"] == "single"
+    with pytest.raises(ValueError, match="contradicts"), pytest.warns(DeprecationWarning):
+        run_episodes(BangPolicy(), scs, rollout="single", backend="batch")
+    with pytest.raises(ValueError, match="rollout"):
+        run_episodes(BangPolicy(), scs, rollout="gpu")
+
+
+def test_one_lockstep_loop_serves_every_rollout(monkeypatch):
+    import agents.evaluate as ev
+    import agents.rollouts as ro
+
+    calls: list[str] = []
+    real = ro._lockstep
+
+    def counting(policy, scenarios, seeds, stepper, *args, **kwargs):
+        calls.append(type(stepper).__name__)
+        return real(policy, scenarios, seeds, stepper, *args, **kwargs)
+
+    monkeypatch.setattr(ro, "_lockstep", counting)
+    for mode in ev.ROLLOUTS:
+        run_episodes(BangPolicy(), SCEN[:2], rollout=mode, max_episode_steps=10)
+    assert calls == ["_SingleEnvs", "_SingleEnvs", "_SingleEnvs", "_VectorEnv"]
+
+
+def test_make_policy_is_the_package_one():
+    import agents
+    import agents.evaluate as ev
+
+    assert ev.make_policy is agents.make_policy  # no pass-through wrapper
+
+
+def test_cli_rollout_and_deprecated_backend_flag(tmp_path, capsys):
+    from agents.cli import main
+
+    out = tmp_path / "r.json"
+    base = ["evaluate", "--policy", "energy-switching", "--n", "2", "--no-optimal", "--no-progress"]
+    base += ["--max-episode-steps", "20", "--out", str(out)]
+    assert main([*base, "--rollout", "vector"]) == 0
+    new = json.loads(out.read_text())
+    assert new["rollout"] == "vector"
+    assert main([*base, "--backend", "vector"]) == 0
+    assert "--backend is deprecated" in capsys.readouterr().err
+    old = json.loads(out.read_text())
+    assert old["episodes"] == new["episodes"] and old["rollout"] == "vector"
+
+
+@pytest.mark.parametrize(("name", "action_type"), [("energy-switching", "continuous"), ("paper-switching", "discrete")])
+def test_measure_success_rate_is_the_evaluate_rule(monkeypatch, name, action_type):
+    """measure.success_rate and lorentz-gym evaluate give the same success flag on the same episodes."""
+    import agents.scoring as scoring
+    from agents.policies import measure
+
+    calls = []
+    real = scoring.capture_step
+
+    def counting(d, tol):
+        calls.append(len(d))
+        return real(d, tol)
+
+    monkeypatch.setattr(scoring, "capture_step", counting)
+    steps = 170  # about the energy-switching median capture step: both outcomes occur
+    m = measure.success_rate(name, action_type, 16, 11, steps=steps, per_episode=True)
+    assert calls and all(n == steps + 1 for n in calls)  # the one rule, on d_0..d_T
+    per = m["per_episode"]
+    scs = [
+        Scenario(f"m{i}", th, thd, tg)
+        for i, (th, thd, tg) in enumerate(zip(per["theta"], per["theta_dot"], per["target"], strict=True))
+    ]
+    doc, eps = evaluate(name, scs, {"action_type": action_type}, optimal=False, max_episode_steps=steps)
+    assert [e.success for e in eps] == per["success"]
+    assert [None if e.capture_time_s is None or not e.success else round(e.capture_time_s / 30.0) for e in eps] == [
+        c for c in per["capture_step"]
+    ]
+    assert doc["summary"]["success_rate"] == m["success_rate"]
+    if name == "energy-switching":
+        assert 0 < sum(per["success"]) < len(scs)  # the comparison covers both outcomes
