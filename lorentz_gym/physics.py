@@ -78,18 +78,51 @@ SCALAR = SimpleNamespace(
 class SatelliteParams:
     """Physical parameters of the charged dumbbell satellite (SI units).
 
-    Defaults are the values of the paper, section 5.3.
+    Defaults are the values of the paper, section 5.3, plus the Earth's
+    rotation rate (which the paper uses only through ``v_rel``).
 
     Attributes:
         mu: Earth's gravitational parameter, m^3/s^2.
-        r0: radius of the circular equatorial orbit, m.
+        r0: radius of the circular equatorial orbit, m (the perigee radius
+            of an eccentric orbit).
         v_rel: speed of the satellite relative to the co-rotating magnetic
-            field, m/s.
+            field, m/s, as it enters eq. (19). The default is the paper's
+            7112 m/s; the physical value on the circular orbit of radius
+            ``r0`` is :attr:`physical_v_rel` = sqrt(mu / r0) - omega_earth r0
+            (7097.4 m/s at the defaults: 7112 m/s is the physical value at
+            r0 = 6876.6 km, not 6900 km). Use :meth:`physical` for it.
         a: half-length of the dumbbell rod, m (the end masses sit at +-a).
-        B0: dipole strength of the geomagnetic field, Wb*m (the field at the
-            orbit is B0 / r0^3; negative for the Earth's dipole in the paper's
-            convention).
+        B0: dipole strength of the geomagnetic field, Wb*m: mu_0 M / (4 pi)
+            with M the Earth's dipole moment, negative because the moment
+            points to geographic south (paper, eq. 1). The field in the
+            equatorial plane is B = -(B0 / r^3) z_hat (z_hat = north = orbit
+            normal): northward, |B0| / r0^3 = 2.43e-5 T at the default orbit.
+            This is the field eq. (19) assumes (eqs. 4 and 14-16).
         mass: total mass of the satellite, kg; each end mass is mass / 2.
+        omega_earth: rotation rate of the Earth and of its magnetic field,
+            rad/s (>= 0; default 7.2921159e-5, the sidereal rate). It enters only
+            through :attr:`physical_v_rel` (and the truth models and orbit
+            equations built on it); eq. (20) with the default ``v_rel`` does
+            not use it.
+
+    Sign convention (derived, and checked numerically against the rigid
+    dumbbell of ``agents.truth_planar``, ``tests/test_truth.py``): the orbit
+    is prograde and equatorial; the pitch angle theta is the angle from the
+    local vertical (up) to the rod direction ``u`` pointing at end A,
+    positive in the direction of orbital motion; end A is the upper end at
+    theta = 0 (paper, Fig. 4: r_A^2 = r0^2 (1 + 2 a/r0 cos theta + ...)).
+    Moving east through the northward field, a positive charge feels
+    q v_rel x B pointing up. So with end A positive, A is pulled up and B
+    down: the Lorentz torque pulls the rod to theta = 0, which is eq. (20)
+    with alpha > 0. Hence::
+
+        alpha > 0  <=>  end A (the end theta points at) carries q_A > 0
+        q_A / m = +|alpha| * 3 mu a / (2 v_rel |B0|) * sign(alpha)
+
+    Eq. (19) read with signed q and B0 < 0 gives alpha of the right sign when
+    q is the charge of end B (q_B = -q_A): that is the signed value
+    :meth:`alpha_to_q_over_m` returns (negative for alpha > 0). The paper
+    leaves this sign open (the +- of eqs. 17-18).
     """
 
     mu: float = 3.986004418e14
@@ -98,6 +131,7 @@ class SatelliteParams:
     a: float = 3.0
     B0: float = -8.0e15
     mass: float = 50.0
+    omega_earth: float = 7.2921159e-5
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -110,6 +144,8 @@ class SatelliteParams:
         for name in ("mu", "r0", "v_rel", "a", "mass"):
             if getattr(self, name) <= 0.0:
                 raise ValueError(f"SatelliteParams.{name} must be > 0, got {getattr(self, name)!r}")
+        if self.omega_earth < 0.0:
+            raise ValueError(f"SatelliteParams.omega_earth must be >= 0 rad/s, got {self.omega_earth!r}")
         if self.B0 == 0.0:
             raise ValueError("SatelliteParams.B0 must be non-zero (alpha <-> q/m needs a field), got 0.0")
         if self.a > 1e-3 * self.r0:
@@ -118,7 +154,31 @@ class SatelliteParams:
                 f"{1e-3 * self.r0:g} m), got a = {self.a!r} m"
             )
 
+    @classmethod
+    def physical(cls, **overrides: float) -> SatelliteParams:
+        """Parameters with ``v_rel`` set to the physical relative speed sqrt(mu/r0) - omega_earth r0, m/s.
+
+        ``overrides`` are any fields except ``v_rel`` (e.g. ``r0=7.0e6``); the
+        relative speed is computed from the resulting ``mu``, ``r0`` and
+        ``omega_earth``. At the defaults: 7097.38 m/s instead of the paper's
+        7112 m/s. Use it where the plant is the real circular orbit (the truth
+        models, the eccentric and 3-D envs at e = 0 / zero tilt).
+        """
+        if "v_rel" in overrides:
+            raise ValueError("SatelliteParams.physical() computes v_rel; pass the other fields only")
+        base = cls(**overrides)
+        return cls(**{**{f.name: getattr(base, f.name) for f in fields(base)}, "v_rel": base.physical_v_rel})
+
     # -- derived quantities -------------------------------------------------
+    @property
+    def physical_v_rel(self) -> float:
+        """Physical speed relative to the co-rotating field on the circular orbit r0, m/s.
+
+        sqrt(mu / r0) - omega_earth r0 (prograde equatorial orbit; 7097.38 m/s
+        at the defaults). Compare with :attr:`v_rel`, the value eq. (19) uses.
+        """
+        return math.sqrt(self.mu / self.r0) - self.omega_earth * self.r0
+
     @property
     def R(self) -> float:
         """Gravity-gradient coefficient R = 3 mu / (2 r0^3), s^-2 (paper: 1.82e-6)."""
@@ -151,22 +211,25 @@ class SatelliteParams:
 
     # -- conversions (scalars or arrays) -------------------------------------
     def alpha_to_q_over_m(self, alpha: Any) -> Any:
-        """Specific charge q/m (C/kg) of the end masses that gives ``alpha`` (eq. 19).
+        """Specific charge q/m (C/kg) that gives ``alpha`` by eq. (19), signed.
 
-        Signed: with the paper's B0 < 0, a positive alpha needs q < 0 on end A.
+        The sign is eq. (19)'s with signed q: with the paper's B0 < 0 a
+        positive alpha gives q/m < 0. This is the charge of end B (the lower
+        end at theta = 0); end A, the end the pitch angle points at, carries
+        the opposite charge, q_A > 0 for alpha > 0 (see the class docstring).
         """
         return alpha / self._alpha_per_q_over_m
 
     def q_over_m_to_alpha(self, q_over_m: Any) -> Any:
-        """Charge ratio alpha for a specific charge q/m (C/kg) of the end masses (eq. 19)."""
+        """Charge ratio alpha for a specific charge q/m (C/kg) of end B by eq. (19) (signed as there)."""
         return q_over_m * self._alpha_per_q_over_m
 
     def alpha_to_charge(self, alpha: Any) -> Any:
-        """Charge q (C) on one end mass (the other carries -q) that gives ``alpha``."""
+        """Charge q (C) on end B that gives ``alpha`` (signed as :meth:`alpha_to_q_over_m`; end A carries -q)."""
         return self.alpha_to_q_over_m(alpha) * self.end_mass
 
     def charge_to_alpha(self, charge: Any) -> Any:
-        """Charge ratio alpha for a charge q (C) on one end mass."""
+        """Charge ratio alpha for a charge q (C) on end B (signed as :meth:`alpha_to_q_over_m`)."""
         return self.q_over_m_to_alpha(charge / self.end_mass)
 
 
