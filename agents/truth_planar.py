@@ -46,6 +46,7 @@ from typing import Any
 
 import numpy as np
 
+from lorentz_gym.orbit import check_eccentricity
 from lorentz_gym.physics import SatelliteParams
 
 __all__ = [
@@ -54,20 +55,9 @@ __all__ = [
     "planar_rhs",
     "planar_invariants",
     "simulate_planar",
-    "check_eccentricity",
     "alpha_schedule_segments",
     "end_a_specific_charge",
 ]
-
-
-def check_eccentricity(eccentricity: float) -> float:
-    """``eccentricity`` as a float in [0, 1); ``ValueError`` naming it otherwise."""
-    if isinstance(eccentricity, bool) or not isinstance(eccentricity, (int, float, np.floating, np.integer)):
-        raise ValueError(f"eccentricity must be a real number in [0, 1), got {eccentricity!r}")
-    e = float(eccentricity)
-    if not (math.isfinite(e) and 0.0 <= e < 1.0):
-        raise ValueError(f"eccentricity must be in [0, 1), got {eccentricity!r}")
-    return e
 
 
 def _check_real(name: str, value: Any) -> float:

@@ -1,0 +1,153 @@
+"""Pitch dynamics of the charged dumbbell on an eccentric equatorial orbit (pure numpy/math).
+
+The generalisation of eq. (20) of Yamakawa et al. (2012) to a Kepler orbit of
+eccentricity ``e`` with perigee radius ``params.r0``, the physical velocity
+relative to the co-rotating field and an aligned dipole. Derivation:
+``docs/eccentric.md``. With time ``t`` (s) as the independent variable and the
+true anomaly ``nu`` (rad) carried as a state::
+
+    r      = p / (1 + e cos nu),      p = r0 (1 + e),   h = sqrt(mu p)
+    nu'    = h / r^2
+    theta'' = (mu / r^3) [ 2 e sin nu                               (-nu'', the rotating vertical)
+                           - 3/2 sin 2 theta                       (gravity gradient)
+                           - k alpha ((h/r - w_E r) sin theta       (Lorentz, along-track v_rel)
+                                      + (mu e / h) sin nu cos theta) ] (Lorentz, radial velocity)
+
+with ``k = 3 / (2 params.v_rel)``: ``alpha`` means the same charge as in
+``LorentzPendulum-v0`` (eq. 19 evaluated with ``params.v_rel``, the paper's
+7112 m/s by default), so on the circle (e = 0) this is eq. (20) with alpha
+scaled by physical_v_rel / v_rel, and exactly eq. (20) with
+``SatelliteParams.physical()``. theta is measured from the local vertical,
+positive in the direction of orbital motion (the last term is odd in that
+sign); theta' is relative to the rotating local vertical.
+
+Like :mod:`lorentz_gym.physics`, every function works on floats (``xp=SCALAR``)
+and on numpy arrays (``xp=np``, broadcasting).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from lorentz_gym.physics import SatelliteParams
+
+__all__ = [
+    "OrbitConstants",
+    "check_eccentricity",
+    "orbit_constants",
+    "orbit_radius",
+    "true_anomaly_rate",
+    "radial_velocity",
+    "relative_velocity",
+    "eccentric_pitch_accel",
+    "eccentric_pitch_rhs",
+]
+
+
+class OrbitConstants(NamedTuple):
+    """Constants of the eccentric pitch equation (SI), from :func:`orbit_constants`.
+
+    Attributes:
+        mu: gravitational parameter, m^3/s^2.
+        e: eccentricity.
+        p: semi-latus rectum r0 (1 + e), m.
+        h: specific angular momentum sqrt(mu p), m^2/s.
+        mu_over_h: mu / h, m/s (the radial velocity is mu/h e sin nu).
+        omega_earth: Earth's rotation rate, rad/s.
+        k_alpha: 3 / (2 v_rel), s/m: Lorentz coefficient per unit alpha (v0's charge mapping).
+    """
+
+    mu: float
+    e: float
+    p: float
+    h: float
+    mu_over_h: float
+    omega_earth: float
+    k_alpha: float
+
+
+def check_eccentricity(eccentricity: Any) -> float:
+    """``eccentricity`` as a float in [0, 1); ``ValueError`` naming it and the range otherwise."""
+    if isinstance(eccentricity, bool) or not isinstance(eccentricity, (int, float, np.floating, np.integer)):
+        raise ValueError(f"eccentricity must be a real number in [0, 1), got {eccentricity!r}")
+    e = float(eccentricity)
+    if not (math.isfinite(e) and 0.0 <= e < 1.0):
+        raise ValueError(f"eccentricity must be in [0, 1), got {eccentricity!r}")
+    return e
+
+
+def orbit_constants(params: SatelliteParams, eccentricity: float) -> OrbitConstants:
+    """:class:`OrbitConstants` of the orbit with perigee radius ``params.r0`` and ``eccentricity``."""
+    e = check_eccentricity(eccentricity)
+    p = params.r0 * (1.0 + e)
+    h = math.sqrt(params.mu * p)
+    return OrbitConstants(
+        mu=params.mu,
+        e=e,
+        p=p,
+        h=h,
+        mu_over_h=params.mu / h,
+        omega_earth=params.omega_earth,
+        k_alpha=1.5 / params.v_rel,
+    )
+
+
+def orbit_radius(nu: Any, c: OrbitConstants, xp: Any = np) -> Any:
+    """Orbit radius r(nu) = p / (1 + e cos nu), m."""
+    return c.p / (1.0 + c.e * xp.cos(nu))
+
+
+def true_anomaly_rate(nu: Any, c: OrbitConstants, xp: Any = np) -> Any:
+    """nu' = h / r^2, rad/s."""
+    r = orbit_radius(nu, c, xp)
+    return c.h / (r * r)
+
+
+def radial_velocity(nu: Any, c: OrbitConstants, xp: Any = np) -> Any:
+    """r' = (mu / h) e sin nu, m/s."""
+    return c.mu_over_h * c.e * xp.sin(nu)
+
+
+def relative_velocity(nu: Any, c: OrbitConstants, xp: Any = np) -> tuple[Any, Any]:
+    """(radial, along-track) velocity relative to the co-rotating field, m/s: (r', h/r - omega_earth r)."""
+    r = orbit_radius(nu, c, xp)
+    return radial_velocity(nu, c, xp), c.h / r - c.omega_earth * r
+
+
+def eccentric_pitch_accel(theta: Any, nu: Any, alpha: Any, c: OrbitConstants, xp: Any = np) -> Any:
+    """theta'' (rad/s^2) on the eccentric orbit (module docstring), with theta relative to the rotating vertical."""
+    cos_nu = xp.cos(nu)
+    sin_nu = xp.sin(nu)
+    one_e = 1.0 + c.e * cos_nu
+    r = c.p / one_e
+    mu_r3 = c.mu / (r * r * r)
+    s = xp.sin(theta)
+    co = xp.cos(theta)
+    v_t = c.h / r - c.omega_earth * r
+    v_r = c.mu_over_h * c.e * sin_nu
+    return mu_r3 * (2.0 * c.e * sin_nu - 3.0 * s * co - c.k_alpha * alpha * (v_t * s + v_r * co))
+
+
+def eccentric_pitch_rhs(
+    theta: Any,
+    theta_dot: Any,
+    nu: Any,
+    alpha: Any,
+    params: SatelliteParams,
+    eccentricity: float,
+    xp: Any = np,
+) -> tuple[Any, Any, Any]:
+    """Right-hand side (theta', theta'', nu') of the eccentric pitch equation, (rad/s, rad/s^2, rad/s).
+
+    ``theta`` (rad) from the local vertical, ``theta_dot`` (rad/s) relative to
+    the rotating local vertical, ``nu`` the true anomaly (rad), ``alpha`` the
+    charge ratio in v0's mapping (eq. 19 with ``params.v_rel``). Orbit: perigee
+    radius ``params.r0``, ``eccentricity`` in [0, 1). For repeated calls build
+    the constants once with :func:`orbit_constants` and call
+    :func:`eccentric_pitch_accel` and :func:`true_anomaly_rate`.
+    """
+    c = orbit_constants(params, eccentricity)
+    return theta_dot, eccentric_pitch_accel(theta, nu, alpha, c, xp), true_anomaly_rate(nu, c, xp)
