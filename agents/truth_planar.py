@@ -230,7 +230,7 @@ def integrate_segments(
 ) -> tuple[np.ndarray, int]:
     """DOP853 over piecewise-constant segments of the scaled system; SI states at ``t_eval`` (shape (n, N)).
 
-    ``rhs(y_si, alpha) -> dy/dt`` in SI; the integrator sees y / scale against
+    ``rhs(t_si, y_si, alpha) -> dy/dt`` in SI; the integrator sees y / scale against
     t / time_unit (both O(1)). Returns the states and the number of rhs calls.
     """
     from scipy.integrate import solve_ivp
@@ -240,8 +240,8 @@ def integrate_segments(
     nfev = 0
     for j, (t0, t1, a) in enumerate(segments):
 
-        def f(_tau: float, ys: np.ndarray, a: float = a) -> np.ndarray:
-            return np.asarray(rhs(ys * scale, a)) * (time_unit / scale)
+        def f(tau: float, ys: np.ndarray, a: float = a) -> np.ndarray:
+            return np.asarray(rhs(tau * time_unit, ys * scale, a)) * (time_unit / scale)
 
         last = j == len(segments) - 1
         mask = (t_eval >= t0) & ((t_eval <= t1) if last else (t_eval < t1))
@@ -344,13 +344,13 @@ def simulate_planar(
         qm_fixed = _check_real("specific_charge", specific_charge)
         segments = [(0.0, float(t[-1]), 0.0)]
 
-        def rhs(y: np.ndarray, _a: float) -> list[float]:
+        def rhs(_t: float, y: np.ndarray, _a: float) -> list[float]:
             return planar_rhs(y, qm_fixed, params)
 
     else:
         segments = alpha_schedule_segments(alpha, dt, float(t[-1]))
 
-        def rhs(y: np.ndarray, a: float) -> list[float]:
+        def rhs(_t: float, y: np.ndarray, a: float) -> list[float]:
             return planar_rhs(y, end_a_specific_charge(a, params), params)
 
     n = params.mean_motion
