@@ -79,9 +79,9 @@ def test_invariants_at_zero_charge():
     np.testing.assert_allclose(np.linalg.norm(s.state[6:9], axis=0), 1.0, atol=1e-11)
     # a static tilted field (omega_earth = 0) does no work on the charges either
     still = SatelliteParams(omega_earth=0.0)
-    s = simulate_spatial(still, 2.0, 0.002, t, 3.0, dipole_tilt=9.5, **kw)
-    assert np.max(np.abs(s.energy / s.energy[0] - 1.0)) < 1e-11
-    assert s.max_abs_out_of_plane > 0.3  # the field did act
+    charged = simulate_spatial(still, 2.0, 0.002, t, 3.0, dipole_tilt=9.5, **kw)
+    assert np.max(np.abs(charged.energy / charged.energy[0] - 1.0)) < 1e-11
+    assert np.max(np.abs(charged.out_of_plane - s.out_of_plane)) > 0.1  # the field did act
 
 
 def test_out_of_plane_growth_from_the_paper_start_at_tilt():
