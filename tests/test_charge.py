@@ -1,0 +1,70 @@
+"""Charge realism (lorentz_gym.charge): alpha <-> q/m <-> charge <-> sphere potential <-> current."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from lorentz_gym import charge
+from lorentz_gym.physics import SatelliteParams
+
+P = SatelliteParams()
+
+
+def test_alpha_one_is_the_papers_specific_charge():
+    assert charge.specific_charge(1.0) == pytest.approx(3.15e-5, abs=0.005e-5)  # section 5.3
+    assert charge.specific_charge(-2.0) == pytest.approx(2.0 * charge.specific_charge(1.0))
+    assert charge.charge_per_end(1.0) == pytest.approx(25.0 * charge.specific_charge(1.0))
+    assert charge.alpha_for_specific_charge(charge.specific_charge(0.3)) == pytest.approx(0.3)
+    # the same mapping as the env's info["q_over_m"]
+    assert charge.specific_charge(1.7, P) == pytest.approx(abs(P.alpha_to_q_over_m(1.7)), rel=1e-15)
+
+
+def test_sphere_potential():
+    # an isolated sphere: V = q / (4 pi eps0 r); 1 C on 1 m is 8.988e9 V (Coulomb's constant)
+    assert charge.sphere_potential(1.0, 1.0) == pytest.approx(8.9875517923e9, rel=1e-10)
+    assert charge.sphere_capacitance(0.5) == pytest.approx(4 * math.pi * charge.EPSILON_0 * 0.5)
+    # the issue's figures: alpha = 1 about 14 MV, alpha = 3 about 43 MV on a 0.5 m sphere
+    assert charge.sphere_potential(charge.charge_per_end(1.0), 0.5) == pytest.approx(14.2e6, rel=0.01)
+    assert charge.sphere_potential(charge.charge_per_end(3.0), 0.5) == pytest.approx(42.5e6, rel=0.01)
+
+
+def test_switching_current():
+    q1 = charge.charge_per_end(1.0)
+    assert charge.switching_current(0.0, 1.0, 30.0) == pytest.approx(q1 / 30.0)
+    assert charge.switching_current(-1.0, 1.0, 30.0) == pytest.approx(2 * q1 / 30.0)
+    assert charge.switching_current(3.0, -1.0, 10.0) == pytest.approx(4 * q1 / 10.0)
+
+
+def test_table_and_markdown():
+    rows = charge.charge_table((0.3, 1.0), radius=0.5, switch_time=30.0)
+    assert [r["alpha"] for r in rows] == [0.3, 1.0]
+    assert rows[1]["charge_per_end_C"] == pytest.approx(7.88e-4, rel=1e-3)
+    text = charge.format_charge_table(rows)
+    assert text.count("\n| ") == 3 and "0.788" in text and "14.2" in text
+    # the paper's feasible 1e-6 C/kg is alpha ~ 0.03
+    assert "0.032" in text
+
+
+def test_cli(capsys):
+    assert charge.main(["--alphas", "1,3", "--radius", "0.5"]) == 0
+    assert "42.5" in capsys.readouterr().out
+    assert charge.main(["--radius", "0"]) == 2
+    err = capsys.readouterr().err
+    assert "radius" in err and err.count("\n") == 1
+
+
+@pytest.mark.parametrize(
+    "call,match",
+    [
+        (lambda: charge.sphere_potential(1.0, -1.0), "radius"),
+        (lambda: charge.switching_current(0.0, 1.0, 0.0), "switch_time"),
+        (lambda: charge.specific_charge(float("nan")), "alpha"),
+        (lambda: charge.specific_charge(True), "alpha"),
+        (lambda: charge.charge_table((1.0,), radius=float("inf")), "radius"),
+    ],
+)
+def test_bad_input(call, match):
+    with pytest.raises(ValueError, match=match):
+        call()
