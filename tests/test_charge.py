@@ -42,7 +42,7 @@ def test_table_and_markdown():
     assert [r["alpha"] for r in rows] == [0.3, 1.0]
     assert rows[1]["charge_per_end_C"] == pytest.approx(7.88e-4, rel=1e-3)
     text = charge.format_charge_table(rows)
-    assert text.count("\n| ") == 3 and "0.788" in text and "14.2" in text
+    assert text.count("\n| ") == 2 and "0.788" in text and "14.2" in text
     # the paper's feasible 1e-6 C/kg is alpha ~ 0.03
     assert "0.032" in text
 
