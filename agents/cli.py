@@ -19,6 +19,7 @@ VERBS: dict[str, str] = {
     "evaluate": "agents.commands.evaluate",
     "scenarios": "agents.commands.scenarios",
     "benchmark": "agents.commands.benchmark",
+    "truth": "agents.commands.truth",
 }
 
 
