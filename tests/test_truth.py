@@ -169,3 +169,38 @@ def test_bad_input_raises(kwargs, match):
     args = {"theta0": 0.1, "theta_dot0": 0.0, "t_eval": [0.0, 100.0], "alpha": 1.0, **kwargs}
     with pytest.raises(ValueError, match=match):
         simulate_planar(P, **args)
+
+
+def test_lorentz_gym_does_not_import_the_truth_models_or_scipy():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, lorentz_gym, lorentz_gym.orbit, lorentz_gym.charge; "
+        "bad = [m for m in sys.modules if m.split('.')[0] in ('scipy', 'agents')]; "
+        "assert not bad, bad"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_cli_truth(tmp_path, capsys):
+    import json
+
+    from agents.cli import main
+
+    out = tmp_path / "p.json"
+    assert main(["truth", "planar", "--alpha", "2", "--t-end", "600", "--n-points", "3", "--out", str(out)]) == 0
+    data = json.loads(out.read_text())
+    direct = simulate_planar(P, math.pi, 0.0015, [0.0, 300.0, 600.0], 2.0)
+    np.testing.assert_allclose(data["result"]["theta"], direct.theta, atol=1e-12)
+    assert data["command"].startswith("lorentz-gym truth planar")
+    out3 = tmp_path / "s.json"
+    args = ["truth", "spatial", "--dipole-tilt", "0", "--t-end", "600", "--n-points", "3", "--out", str(out3)]
+    assert main(args) == 0
+    assert max(abs(x) for x in json.loads(out3.read_text())["result"]["out_of_plane"]) < 1e-12
+    capsys.readouterr()
+    assert main(["truth", "planar", "--eccentricity", "1.5", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "eccentricity" in err and err.count("\n") == 1
+    assert main(["truth", "spatial", "--params", '{"r0": -1}', "--out", str(out)]) == 2
+    assert main(["truth", "charges", "--radius", "-1"]) == 2
