@@ -297,7 +297,7 @@ def run_episodes(
     keep_trajectories: bool | Callable[[Scenario], bool] = False,
     batch_predict: bool | None = None,
     stats: dict[str, Any] | None = None,
-    vector_backend: str = "numpy",
+    vector_backend: str = "reference",
     seeds: Sequence[int] | None = None,
     on_episode: Callable[[int, EpisodeResult], None] | None = None,
     backend: str | None = None,
@@ -321,7 +321,7 @@ def run_episodes(
             that every rollout mode reproduces the single-env rollouts exactly. "single" calls
             ``predict`` per observation.
         stats: if given, filled with ``{"batch_predict": bool}`` (what was used; "batch"/"vector").
-        vector_backend: the vector env's physics backend ("vector" only). "numpy" (default)
+        vector_backend: the vector env's compute path ("vector" only). "reference" (default)
             reproduces the single env bit for bit; "numba" is faster and agrees to ~1e-15 per step
             (measured on the standard suite with energy-switching: final distances within 1e-6,
             identical successes and capture times).
