@@ -460,9 +460,7 @@ def single_step_flat(
     res = task.transition(
         task.TaskState(theta, theta_dot, target, energy_error), alpha, consts, xp, noise_theta, noise_rate
     )
-    obs = res.obs
-    for k in range(len(obs)):
-        obs_out[k] = obs[k]
+    obs_out[:] = res.obs
     state = res.state
     return (
         state.theta,

@@ -107,10 +107,11 @@ class PhaseRenderer:
         # pitch theta measured from the local vertical (up = away from Earth)
         x, y = math.sin(theta), math.cos(theta)
         self._rod.set_data([-x, x], [-y, y])
-        q = self.config.params.alpha_to_q_over_m(alpha)
-        # end A at +(x, y): charge +q with q/m = alpha_to_q_over_m(alpha); sign shown
-        sign_a = "0" if q == 0 else ("+" if q > 0 else "-")
-        sign_b = "0" if q == 0 else ("-" if q > 0 else "+")
+        # end A at +(x, y), the end theta points at: its charge is minus eq. (19)'s signed q/m
+        # (that is end B's; SatelliteParams' sign convention), so q_A > 0 for alpha > 0
+        q_a = -self.config.params.alpha_to_q_over_m(alpha)
+        sign_a = "0" if q_a == 0 else ("+" if q_a > 0 else "-")
+        sign_b = "0" if q_a == 0 else ("-" if q_a > 0 else "+")
         col = {"+": "tab:red", "-": "tab:blue", "0": "0.5"}
         self._mass_a.set_offsets([[x, y]])
         self._mass_a.set_color(col[sign_a])
@@ -123,7 +124,7 @@ class PhaseRenderer:
         orbits = time / self.config.params.orbital_period
         self._title.set_text(
             f"t = {time:7.0f} s ({orbits:.2f} orbits)\n"
-            rf"$\alpha$ = {alpha:+.2f}, q/m = {q:+.2e} C/kg"
+            rf"$\alpha$ = {alpha:+.2f}, q/m (end A) = {q_a:+.2e} C/kg"
         )
         self._draw_contours(alpha)
         w0 = self.config.omega0

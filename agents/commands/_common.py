@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import inspect
 import json
 from typing import Any
 
@@ -21,18 +20,11 @@ MAX_EPISODE_STEPS = 20_000
 
 def valid_env_kwargs() -> tuple[str, ...]:
     """The keyword arguments ``LorentzPendulum-v0`` accepts (its config's, plus ``backend``, ``render_mode``)."""
+    import dataclasses
+
     from lorentz_gym.config import EnvConfig
 
-    names = [
-        name
-        for name, p in inspect.signature(EnvConfig.from_kwargs).parameters.items()
-        if p.kind not in (p.VAR_KEYWORD, p.VAR_POSITIONAL) and name != "cls"
-    ]
-    if not names:  # a config that takes **kwargs: its dataclass fields
-        import dataclasses
-
-        names = [f.name for f in dataclasses.fields(EnvConfig)]
-    return (*names, "backend", "render_mode")
+    return (*(f.name for f in dataclasses.fields(EnvConfig)), "backend", "render_mode")
 
 
 def parse_env_kwargs(text: str, flag: str = "--env-kwargs") -> dict[str, Any]:

@@ -66,6 +66,7 @@ def findings(r: dict[str, Any]) -> list[str]:
         f"{r['q_over_m_alpha1']:.3e} C/kg (paper: 3.15e-5), alpha = 3 needs {r['q_over_m_alpha3']:.3e} C/kg, i.e. "
         f"{r['charge_per_end_mass_alpha1_C'] * 1e3:.3f} mC and {r['charge_per_end_mass_alpha3_C'] * 1e3:.3f} mC on "
         f"each {r['params']['mass'] / 2:g} kg end mass (m in eq. 18 is one end mass, I_y = 2 m a^2). "
-        "With the paper's B0 < 0, a positive alpha needs a negative "
-        "charge on end A (the paper quotes the magnitude).",
+        "With the paper's B0 < 0, eq. (19)'s signed q/m of a positive alpha is negative: that is the charge "
+        "of end B; end A, the end the pitch angle points at, carries the positive charge (derived in "
+        "SatelliteParams and checked with the rigid-dumbbell truth model; the paper quotes the magnitude).",
     ]
