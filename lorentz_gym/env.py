@@ -298,6 +298,8 @@ class LorentzPendulumEnv(gym.Env[np.ndarray, Any]):
             from lorentz_gym.render import PhaseRenderer
 
             self._renderer = PhaseRenderer(self.config, human=self.render_mode == "human")
+        if not self._renderer.can_show:  # "human" without a display: warned once, nothing to draw
+            return None
         frame = self._renderer.draw(self.theta, self.theta_dot, self.target, self.alpha, self.time)
         return frame if self.render_mode == "rgb_array" else None
 

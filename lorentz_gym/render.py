@@ -36,6 +36,18 @@ def import_pyplot(human: bool = False) -> Any:
     return plt
 
 
+def _interactive_backend(name: str) -> bool:
+    """Whether the matplotlib backend ``name`` can show windows."""
+    try:
+        from matplotlib.backends import BackendFilter, backend_registry
+
+        return name.lower() in {b.lower() for b in backend_registry.list_builtin(BackendFilter.INTERACTIVE)}
+    except ImportError:  # matplotlib < 3.9
+        from matplotlib import rcsetup
+
+        return name.lower() in {b.lower() for b in rcsetup.interactive_bk}
+
+
 class PhaseRenderer:
     """Draws frames of the env: the satellite (left) and the phase plane (right)."""
 
@@ -45,6 +57,16 @@ class PhaseRenderer:
         self._plt = import_pyplot(human)
         self._fig = None
         self._contour_alpha: float | None = None
+        #: False when "human" frames cannot be shown (no interactive matplotlib backend, e.g. headless)
+        self.can_show = not human or _interactive_backend(self._plt.get_backend())
+        if not self.can_show:
+            import gymnasium as gym
+
+            gym.logger.warn(
+                f"render_mode='human' needs an interactive matplotlib backend, but the backend is "
+                f"{self._plt.get_backend()!r} (no display?): frames are not drawn. Use render_mode='rgb_array' "
+                "to get frames, or set MPLBACKEND to an interactive backend (e.g. TkAgg, QtAgg)."
+            )
 
     def _setup(self) -> None:
         plt = self._plt

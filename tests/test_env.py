@@ -409,3 +409,49 @@ def test_render_without_mode_warns():
     env.reset(seed=0)
     with pytest.warns(UserWarning):
         assert env.render() is None
+
+
+def test_human_render_without_a_display_warns_once_and_stays_fast(monkeypatch):
+    import time
+    import warnings
+
+    monkeypatch.setenv("MPLBACKEND", "Agg")
+    import matplotlib
+
+    monkeypatch.setattr(matplotlib, "get_backend", lambda: "agg")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        env = LorentzPendulumEnv(render_mode="human")
+        env.reset(seed=0)
+        t0 = time.perf_counter()
+        for _ in range(50):
+            env.step(env.action_space.sample())
+        elapsed = time.perf_counter() - t0
+    messages = [str(w.message) for w in caught if "interactive matplotlib backend" in str(w.message)]
+    assert len(messages) == 1 and "rgb_array" in messages[0]
+    assert elapsed < 5.0  # no drawing, no plt.pause per frame (it used to take ~55 s for 400 steps)
+    env.close()
+
+
+def test_reset_option_target_is_reduced_mod_two_pi():
+    env = LorentzPendulumEnv()
+    _, info = env.reset(options={"target": 1e15, "theta": -1.0})
+    assert 0.0 <= info["target"] < 2 * np.pi and info["target"] == pytest.approx(1e15 % (2 * np.pi))
+    assert info["theta"] == pytest.approx(2 * np.pi - 1.0)
+    assert 0.0 <= info["distance"] <= np.pi * 1.5
+
+
+@pytest.mark.parametrize("value", [np.array(1.25), np.float32(1.25)])
+def test_zero_d_array_reset_options_are_accepted(value):
+    _, info = LorentzPendulumEnv().reset(options={"theta": value})
+    assert info["theta"] == pytest.approx(1.25)
+
+
+@pytest.mark.parametrize(
+    "action_type,bad", [("continuous", "0.5"), ("continuous", np.array(["0.5"])), ("discrete", "3")]
+)
+def test_string_actions_are_rejected(action_type, bad):
+    env = LorentzPendulumEnv(action_type=action_type)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="action"):
+        env.step(bad)
