@@ -36,6 +36,21 @@ def _check_numeric(name: str, value: Any) -> None:
         raise ValueError(f"{name} must be numbers, got {value!r}")
 
 
+def _settings(name: str, value: Any, cls: type) -> Any:
+    """``value`` as a ``cls`` (a settings dataclass): itself, None (the defaults) or a mapping of its fields."""
+    if value is None:
+        return cls()
+    if isinstance(value, Mapping):
+        allowed = [f.name for f in fields(cls)]
+        unknown = sorted(set(value) - set(allowed))
+        if unknown:
+            raise ValueError(f"{name} has unknown keys {unknown}; allowed: {allowed}")
+        return cls(**value)
+    if not isinstance(value, cls):
+        raise ValueError(f"{name} must be a {cls.__name__} or a mapping of its fields, got {value!r}")
+    return value
+
+
 @dataclass(frozen=True)
 class EnvConfig:
     """All settings of a LorentzPendulum env, validated (see the env's docstring for meanings).
@@ -79,34 +94,13 @@ class EnvConfig:
         put("substeps", integer_in_range("substeps", self.substeps, 1, MAX_SUBSTEPS))
         if self.target is not None:
             put("target", finite_real("target", self.target, unit="rad") % TWO_PI)
-        params = SatelliteParams() if self.params is None else self.params
-        if isinstance(params, Mapping):
-            unknown = set(params) - {f.name for f in fields(SatelliteParams)}
-            if unknown:
-                raise ValueError(
-                    f"params has unknown keys {sorted(unknown)}; allowed: {[f.name for f in fields(SatelliteParams)]}"
-                )
-            params = SatelliteParams(**params)
-        elif not isinstance(params, SatelliteParams):
-            raise ValueError(f"params must be a SatelliteParams or a mapping of its fields, got {params!r}")
-        put("params", params)
-        weights = RewardWeights() if self.reward_weights is None else self.reward_weights
-        if isinstance(weights, Mapping):
-            unknown = set(weights) - {f.name for f in fields(RewardWeights)}
-            if unknown:
-                raise ValueError(
-                    f"reward_weights has unknown keys {sorted(unknown)}; allowed: "
-                    f"{sorted(f.name for f in fields(RewardWeights))}"
-                )
-            weights = RewardWeights(**weights)
-        elif not isinstance(weights, RewardWeights):
-            raise ValueError(f"reward_weights must be a RewardWeights or a mapping, got {weights!r}")
-        put("reward_weights", weights)
+        put("params", _settings("params", self.params, SatelliteParams))
+        put("reward_weights", _settings("reward_weights", self.reward_weights, RewardWeights))
         put("success_tolerance", finite_real("success_tolerance", self.success_tolerance, low=0.0, low_open=True))
         put("max_rate", finite_real("max_rate", self.max_rate, low=0.0, low_open=True))
         # RK4 stability/accuracy: the fastest linear rate is sqrt(2 + |alpha|) omega0
         h = self.dt / self.substeps
-        h_omega = h * params.omega0 * math.sqrt(2.0 + max(self.alpha_max, *map(abs, levels)))
+        h_omega = h * self.params.omega0 * math.sqrt(2.0 + max(self.alpha_max, *map(abs, levels)))
         if h_omega > 1.0:
             raise ValueError(
                 f"dt / substeps = {h:g} s is too long for RK4 on this system "

@@ -60,9 +60,11 @@ class PhaseRenderer:
         #: False when "human" frames cannot be shown (no interactive matplotlib backend, e.g. headless)
         self.can_show = not human or _interactive_backend(self._plt.get_backend())
         if not self.can_show:
-            import gymnasium as gym
+            # logged, not a Python warning: env checkers that turn warnings into errors create a
+            # "human" env of every registered env to check it
+            import logging
 
-            gym.logger.warn(
+            logging.getLogger("lorentz_gym").warning(
                 f"render_mode='human' needs an interactive matplotlib backend, but the backend is "
                 f"{self._plt.get_backend()!r} (no display?): frames are not drawn. Use render_mode='rgb_array' "
                 "to get frames, or set MPLBACKEND to an interactive backend (e.g. TkAgg, QtAgg)."

@@ -411,23 +411,21 @@ def test_render_without_mode_warns():
         assert env.render() is None
 
 
-def test_human_render_without_a_display_warns_once_and_stays_fast(monkeypatch):
+def test_human_render_without_a_display_says_so_once_and_stays_fast(monkeypatch, caplog):
+    import logging
     import time
-    import warnings
 
-    monkeypatch.setenv("MPLBACKEND", "Agg")
     import matplotlib
 
     monkeypatch.setattr(matplotlib, "get_backend", lambda: "agg")
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
+    with caplog.at_level(logging.WARNING, logger="lorentz_gym"):
         env = LorentzPendulumEnv(render_mode="human")
         env.reset(seed=0)
         t0 = time.perf_counter()
         for _ in range(50):
             env.step(env.action_space.sample())
         elapsed = time.perf_counter() - t0
-    messages = [str(w.message) for w in caught if "interactive matplotlib backend" in str(w.message)]
+    messages = [r.getMessage() for r in caplog.records if "interactive matplotlib backend" in r.getMessage()]
     assert len(messages) == 1 and "rgb_array" in messages[0]
     assert elapsed < 5.0  # no drawing, no plt.pause per frame (it used to take ~55 s for 400 steps)
     env.close()
