@@ -22,21 +22,27 @@ ENV_ID = "LorentzPendulum-v0"
 #: the same env with ``action_type="discrete"`` (its own id, so RL Zoo's YAML can key it)
 DISCRETE_ENV_ID = "LorentzPendulumDiscrete-v0"
 MAX_EPISODE_STEPS = 400
+#: the pitch task on an eccentric orbit (``eccentricity`` kwarg, default 0.05; lorentz_gym.eccentric)
+ECCENTRIC_ENV_ID = "LorentzPendulumEccentric-v0"
+ECCENTRIC_DISCRETE_ENV_ID = "LorentzPendulumEccentricDiscrete-v0"
 
 __all__ = [
     "DISCRETE_ENV_ID",
+    "ECCENTRIC_DISCRETE_ENV_ID",
+    "ECCENTRIC_ENV_ID",
     "ENV_ID",
     "MAX_EPISODE_STEPS",
     "EnvConfig",
     "LorentzPendulumEnv",
     "RewardWeights",
     "SatelliteParams",
+    "make_sb3_eccentric_vec_env",
     "make_sb3_vec_env",
 ]
 
 
 def _register() -> None:
-    """Register ``LorentzPendulum-v0`` and ``LorentzPendulumDiscrete-v0``; idempotent."""
+    """Register ``LorentzPendulum-v0``, ``LorentzPendulumDiscrete-v0`` and their eccentric ids; idempotent."""
     for env_id, kwargs in ((ENV_ID, {}), (DISCRETE_ENV_ID, {"action_type": "discrete"})):
         if env_id in registry:
             continue
@@ -44,6 +50,16 @@ def _register() -> None:
             id=env_id,
             entry_point="lorentz_gym.env:LorentzPendulumEnv",
             vector_entry_point="lorentz_gym.vector:LorentzPendulumVectorEnv",
+            max_episode_steps=MAX_EPISODE_STEPS,
+            kwargs=kwargs,
+        )
+    for env_id, kwargs in ((ECCENTRIC_ENV_ID, {}), (ECCENTRIC_DISCRETE_ENV_ID, {"action_type": "discrete"})):
+        if env_id in registry:
+            continue
+        register(
+            id=env_id,
+            entry_point="lorentz_gym.eccentric_env:LorentzPendulumEccentricEnv",
+            vector_entry_point="lorentz_gym.eccentric_vector:LorentzPendulumEccentricVectorEnv",
             max_episode_steps=MAX_EPISODE_STEPS,
             kwargs=kwargs,
         )
@@ -55,5 +71,12 @@ _register()
 def make_sb3_vec_env(n_envs: int, seed: int | None = None, **env_kwargs: Any) -> Any:
     """A Stable-Baselines3 ``VecEnv`` over the native vector env (SB3 is imported lazily)."""
     from lorentz_gym.sb3 import make_sb3_vec_env as _make
+
+    return _make(n_envs, seed=seed, **env_kwargs)
+
+
+def make_sb3_eccentric_vec_env(n_envs: int, seed: int | None = None, **env_kwargs: Any) -> Any:
+    """A Stable-Baselines3 ``VecEnv`` over the native ``LorentzPendulumEccentric-v0`` vector env (SB3 lazily)."""
+    from lorentz_gym.eccentric_sb3 import make_sb3_eccentric_vec_env as _make
 
     return _make(n_envs, seed=seed, **env_kwargs)

@@ -1,0 +1,313 @@
+"""The pitch task on an eccentric equatorial orbit: its configuration and its one transition.
+
+``LorentzPendulumEccentric-v0`` (:mod:`lorentz_gym.eccentric_env`, :mod:`lorentz_gym.eccentric_vector`)
+is ``LorentzPendulum-v0`` with the circular-orbit dynamics of eq. (20) replaced by the eccentric pitch
+equation of :mod:`lorentz_gym.orbit` (derivation: ``docs/eccentric.md``). Only the dynamics are new:
+
+* :func:`advance_eccentric` is the new ``advance``: classic RK4 of the state (theta, theta', nu) with
+  :func:`lorentz_gym.orbit.eccentric_pitch_accel` and :func:`lorentz_gym.orbit.true_anomaly_rate` as
+  the right-hand side, the true anomaly nu integrated with the pitch inside the RK4, dt in seconds;
+* :func:`eccentric_transition` is :func:`advance_eccentric` then :func:`lorentz_gym.task.outcome`,
+  v0's energy error, distance, tumbling test, reward, observation (with its noise) and info
+  quantities, unchanged, with cos nu, sin nu appended to the observation and the orbit radius added.
+
+Like :mod:`lorentz_gym.task`, every function is written once with an ``xp`` namespace and runs on
+Python floats (``xp=SCALAR``: the single env) and numpy arrays (``xp=ARRAY``: the vector env).
+
+The orbit: perigee radius ``params.r0``, eccentricity ``eccentricity`` (default 0.05), prograde and
+equatorial, aligned dipole, velocity relative to the co-rotating field ``v - omega_E x r`` (radial and
+along-track parts). ``alpha`` means the same charge as in ``LorentzPendulum-v0`` with the same
+``params`` (eq. 19 with ``params.v_rel``: with the default, paper, params ``alpha = 1`` is
+``|q/m| = 3.15e-5 C/kg``); ``info["q_over_m"]`` is that charge. theta' is relative to the rotating
+local vertical. The nominal ``R = 3 mu / (2 r0^3)`` (observation rate unit, energy shaping, tumbling
+limit) is the perigee's.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import namedtuple
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields
+from typing import Any, NamedTuple
+
+import numpy as np
+from gymnasium import spaces
+
+from lorentz_gym.config import EnvConfig
+from lorentz_gym.orbit import (
+    OrbitConstants,
+    check_eccentricity,
+    eccentric_pitch_accel,
+    orbit_constants,
+    orbit_radius,
+    true_anomaly_rate,
+)
+from lorentz_gym.physics import ARRAY, TWO_PI
+from lorentz_gym.task import (
+    OBS_NAMES,
+    StepConsts,
+    StepResult,
+    TaskState,
+    initial_state,
+    observation_bounds,
+    outcome,
+    reset_result,
+)
+from lorentz_gym.validate import finite_real
+
+__all__ = [
+    "DEFAULT_ECCENTRICITY",
+    "EARTH_EQUATORIAL_RADIUS",
+    "ECC_OBS_DIM",
+    "ECC_OBS_NAMES",
+    "ECC_RESET_OPTION_KEYS",
+    "MIN_PERIGEE_ALTITUDE",
+    "MIN_PERIGEE_RADIUS",
+    "EccentricConfig",
+    "EccentricConsts",
+    "EccentricObservation",
+    "EccentricState",
+    "EccentricStepResult",
+    "advance_eccentric",
+    "check_eccentric_reset_options",
+    "eccentric_accel",
+    "eccentric_initial_state",
+    "eccentric_observation_space",
+    "eccentric_reset_result",
+    "eccentric_transition",
+]
+
+#: Default eccentricity of ``LorentzPendulumEccentric-v0``.
+DEFAULT_ECCENTRICITY = 0.05
+#: Earth's equatorial radius (WGS 84), m.
+EARTH_EQUATORIAL_RADIUS = 6.378137e6
+#: Lowest perigee altitude accepted, m (the Karman line; drag is not modelled).
+MIN_PERIGEE_ALTITUDE = 100.0e3
+#: Lowest perigee radius accepted (``params.r0``), m.
+MIN_PERIGEE_RADIUS = EARTH_EQUATORIAL_RADIUS + MIN_PERIGEE_ALTITUDE
+
+#: Observation entries: v0's 8 (:data:`lorentz_gym.task.OBS_NAMES`), then the orbit phase.
+ECC_OBS_NAMES = (*OBS_NAMES, "cos_true_anomaly", "sin_true_anomaly")
+ECC_OBS_DIM = len(ECC_OBS_NAMES)
+#: The observation entries as a NamedTuple (fields :data:`ECC_OBS_NAMES`), float or array each.
+EccentricObservation = namedtuple("EccentricObservation", ECC_OBS_NAMES)
+#: ``reset(options=...)`` keys: v0's and the true anomaly (rad).
+ECC_RESET_OPTION_KEYS = ("theta", "theta_dot", "target", "true_anomaly")
+_OPTION_UNITS = {"theta": "rad", "theta_dot": "rad/s", "target": "rad", "true_anomaly": "rad"}
+
+
+class EccentricState(NamedTuple):
+    """The state of one env (floats) or of a batch (arrays of one shape): :class:`TaskState` + nu."""
+
+    theta: Any  #: pitch angle from the local vertical, rad (in [0, 2pi] after a step or a reset)
+    theta_dot: Any  #: pitch rate relative to the rotating local vertical, rad/s
+    target: Any  #: target attitude theta*, rad, in [0, 2pi)
+    energy_error: Any  #: (J* - J*(theta*, 0)) / R at this state (the shaping potential's argument)
+    true_anomaly: Any  #: true anomaly nu of the centre of mass, rad, in [0, 2pi)
+
+
+class EccentricConsts(NamedTuple):
+    """The constants of an eccentric step, from :meth:`EccentricConfig.consts`."""
+
+    step: StepConsts  #: v0's step constants (nominal R at the perigee, dt, substeps, reward, ...)
+    orbit: OrbitConstants  #: the orbit (:func:`lorentz_gym.orbit.orbit_constants`)
+    R_scale: float  #: the plant's gravity-gradient and Lorentz torques are scaled by this (model error)
+
+
+class EccentricStepResult(NamedTuple):
+    """What one eccentric step gives: :class:`~lorentz_gym.task.StepResult`'s fields, nu in the state, the radius."""
+
+    state: EccentricState  #: the state after the step
+    reward: Any  #: the step's reward (v0's, tumbling penalty included)
+    terminated: Any  #: tumbled: |theta_dot| / omega0 > max_rate after the step
+    distance: Any  #: distance d to (theta*, 0) after the step
+    is_success: Any  #: d <= success_tolerance
+    theta_wrapped: Any  #: theta in [0, 2pi) (``info["theta"]``)
+    energy: Any  #: J of eq. 26 at the applied alpha with the plant's perigee R, s^-2 (not conserved for e > 0)
+    q_over_m: Any  #: specific charge of the applied alpha, C/kg (v0's mapping)
+    radius: Any  #: orbit radius of the centre of mass after the step, m (``info["radius"]``)
+    obs: EccentricObservation  #: the observation of the new state (with the observation noise)
+
+
+# -- configuration --------------------------------------------------------------------
+@dataclass(frozen=True)
+class EccentricConfig:
+    """The settings of ``LorentzPendulumEccentric-v0``: v0's :class:`EnvConfig` plus the eccentricity.
+
+    Validation (``ValueError`` naming the parameter and the allowed range): ``eccentricity`` a
+    real in [0, 1); ``params.r0``, the perigee radius, at least :data:`MIN_PERIGEE_RADIUS`
+    (6478.137 km: the perigee above the atmosphere); and RK4 step small enough at the perigee,
+    where the rates are highest: ``dt / substeps * omega0 * sqrt(2 + alpha_max v_t,p / v_rel) <= 1``
+    with ``v_t,p`` the along-track relative speed at the perigee (v0's own check is the same with
+    ``v_t,p / v_rel = 1``).
+    """
+
+    env: EnvConfig = field(default_factory=EnvConfig)
+    eccentricity: float = DEFAULT_ECCENTRICITY
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.env, EnvConfig):
+            raise ValueError(f"env must be an EnvConfig, got {self.env!r}")
+        e = check_eccentricity(self.eccentricity)
+        object.__setattr__(self, "eccentricity", e)
+        params = self.env.params
+        if params.r0 < MIN_PERIGEE_RADIUS:
+            raise ValueError(
+                f"params.r0 (the perigee radius of the eccentric orbit) must be >= {MIN_PERIGEE_RADIUS:.7g} m "
+                f"(Earth's equatorial radius {EARTH_EQUATORIAL_RADIUS:.7g} m + {MIN_PERIGEE_ALTITUDE:g} m), "
+                f"got {params.r0!r} m"
+            )
+        orbit = orbit_constants(params, e)
+        v_tp = orbit.h / params.r0 - params.omega_earth * params.r0
+        alpha_big = max(self.env.alpha_max, *map(abs, self.env.alpha_levels))
+        h = self.env.dt / self.env.substeps
+        h_omega = h * params.omega0 * math.sqrt(2.0 + alpha_big * abs(v_tp) / params.v_rel)
+        if h_omega > 1.0:
+            raise ValueError(
+                f"dt / substeps = {h:g} s is too long for RK4 at the perigee of this orbit (need "
+                f"dt/substeps * omega0 * sqrt(2 + alpha_max v_t,p / v_rel) <= 1, got {h_omega:.3g}); "
+                "raise substeps or lower dt"
+            )
+
+    @classmethod
+    def from_kwargs(cls, eccentricity: Any = DEFAULT_ECCENTRICITY, **kwargs: Any) -> EccentricConfig:
+        """Validate the env's keyword arguments (v0's plus ``eccentricity``); ``ValueError`` on the first bad one."""
+        names = [f.name for f in fields(EnvConfig)]
+        unknown = sorted(set(kwargs) - set(names))
+        if unknown:
+            raise ValueError(f"unknown env argument(s) {unknown}; valid: {[*names, 'eccentricity']}")
+        return cls(EnvConfig(**kwargs), eccentricity)
+
+    def consts(self) -> EccentricConsts:
+        """The constants :func:`eccentric_transition` reads."""
+        return EccentricConsts(
+            self.env.step_consts(), orbit_constants(self.env.params, self.eccentricity), self.env.R_scale
+        )
+
+    def to_kwargs(self) -> dict[str, Any]:
+        """Plain-Python keyword arguments that rebuild this configuration (JSON-friendly)."""
+        return {**self.env.to_kwargs(), "eccentricity": self.eccentricity}
+
+
+def eccentric_observation_space(max_rate: float) -> spaces.Box:
+    """The single-env observation space: v0's 8 bounds, then [-1, 1] for cos nu and sin nu (float32)."""
+    low8, high8 = observation_bounds(max_rate)
+    ones = np.ones(2, dtype=np.float32)
+    return spaces.Box(np.concatenate([low8, -ones]), np.concatenate([high8, ones]), dtype=np.float32)
+
+
+def check_eccentric_reset_options(options: dict[str, Any] | None) -> dict[str, float]:
+    """Validate single-env reset ``options``: ``theta``, ``target``, ``true_anomaly`` (rad), ``theta_dot`` (rad/s).
+
+    Each a finite real (:func:`lorentz_gym.validate.finite_real`); other keys raise ``ValueError``.
+    """
+    if options is None:
+        return {}
+    if not isinstance(options, Mapping):
+        raise ValueError(f"options must be a dict with keys from {ECC_RESET_OPTION_KEYS}, got {options!r}")
+    unknown = set(options) - set(ECC_RESET_OPTION_KEYS)
+    if unknown:
+        raise ValueError(f"unknown reset option(s) {sorted(unknown)}; allowed: {list(ECC_RESET_OPTION_KEYS)}")
+    return {key: finite_real(f"reset option {key!r}", value, unit=_OPTION_UNITS[key]) for key, value in options.items()}
+
+
+# -- the dynamics ------------------------------------------------------------------------
+def eccentric_accel(theta: Any, nu: Any, alpha: Any, consts: EccentricConsts, xp: Any = ARRAY) -> Any:
+    """theta'' (rad/s^2) of the plant: :func:`lorentz_gym.orbit.eccentric_pitch_accel`, torques times R_scale.
+
+    With ``R_scale != 1`` the gravity-gradient and Lorentz terms are scaled (as v0 scales R),
+    the kinematic term ``2 mu e sin nu / r^3`` of the rotating vertical is not.
+    """
+    c = consts.orbit
+    a = eccentric_pitch_accel(theta, nu, alpha, c, xp)
+    if consts.R_scale != 1.0:
+        r = orbit_radius(nu, c, xp)
+        kinematic = 2.0 * c.e * c.mu * xp.sin(nu) / (r * r * r)
+        a = consts.R_scale * a + (1.0 - consts.R_scale) * kinematic
+    return a
+
+
+def _wrap(x: Any, xp: Any) -> Any:
+    """x in [0, 2pi) (``x % 2pi`` rounds up to exactly 2pi for tiny negative x)."""
+    y = xp.mod_two_pi(x)
+    return xp.where(y >= TWO_PI, 0.0, y)
+
+
+def advance_eccentric(
+    theta: Any, theta_dot: Any, nu: Any, alpha: Any, consts: EccentricConsts, xp: Any = ARRAY
+) -> tuple[Any, Any, Any]:
+    """The dynamics of an eccentric step: RK4 of (theta, theta', nu) over ``dt`` seconds, alpha held.
+
+    ``consts.step.substeps`` classic RK4 steps of ``(theta', theta'', nu') = (theta_dot,
+    eccentric_accel(theta, nu, alpha), h / r(nu)^2)``; the stage angles' sin and cos are
+    evaluated directly (on the circle this is v0's :func:`~lorentz_gym.task.advance` term for term).
+    Returns (theta [rad, in [0, 2pi]], theta_dot [rad/s], nu [rad, in [0, 2pi)]).
+    """
+    step = consts.step
+    orbit = consts.orbit
+    h = step.dt / step.substeps
+    half = 0.5 * h
+    sixth = h / 6.0
+    for _ in range(step.substeps):
+        a1 = eccentric_accel(theta, nu, alpha, consts, xp)
+        n1 = true_anomaly_rate(nu, orbit, xp)
+        w2 = theta_dot + half * a1
+        nu2 = nu + half * n1
+        a2 = eccentric_accel(theta + half * theta_dot, nu2, alpha, consts, xp)
+        n2 = true_anomaly_rate(nu2, orbit, xp)
+        w3 = theta_dot + half * a2
+        nu3 = nu + half * n2
+        a3 = eccentric_accel(theta + half * w2, nu3, alpha, consts, xp)
+        n3 = true_anomaly_rate(nu3, orbit, xp)
+        w4 = theta_dot + h * a3
+        nu4 = nu + h * n3
+        a4 = eccentric_accel(theta + h * w3, nu4, alpha, consts, xp)
+        n4 = true_anomaly_rate(nu4, orbit, xp)
+        theta = theta + sixth * (theta_dot + 2.0 * (w2 + w3) + w4)
+        theta_dot = theta_dot + sixth * (a1 + 2.0 * (a2 + a3) + a4)
+        nu = nu + sixth * (n1 + 2.0 * (n2 + n3) + n4)
+    return xp.mod_two_pi(theta), theta_dot, _wrap(nu, xp)
+
+
+def _with_orbit(res: StepResult, nu: Any, consts: EccentricConsts, xp: Any) -> EccentricStepResult:
+    """v0's StepResult extended with nu (state, cos/sin in the observation) and the radius."""
+    return EccentricStepResult(
+        EccentricState(*res.state, nu),
+        *res[1:-1],
+        orbit_radius(nu, consts.orbit, xp),
+        EccentricObservation(*res.obs, xp.cos(nu), xp.sin(nu)),
+    )
+
+
+def eccentric_transition(
+    state: EccentricState,
+    alpha: Any,
+    consts: EccentricConsts,
+    xp: Any = ARRAY,
+    noise_theta: Any = 0.0,
+    noise_rate: Any = 0.0,
+) -> EccentricStepResult:
+    """THE eccentric task step: hold ``alpha`` for ``dt`` s; :func:`advance_eccentric` then v0's :func:`outcome`.
+
+    ``alpha`` is the applied value (after the actuator gain); the observation noise is v0's
+    (on theta and theta'; nu is observed exactly).
+    """
+    theta, theta_dot, nu = advance_eccentric(state.theta, state.theta_dot, state.true_anomaly, alpha, consts, xp)
+    res = outcome(state, alpha, theta, theta_dot, consts.step, xp, noise_theta, noise_rate)
+    return _with_orbit(res, nu, consts, xp)
+
+
+def eccentric_initial_state(
+    theta: Any, theta_dot: Any, target: Any, true_anomaly: Any, consts: EccentricConsts, xp: Any = ARRAY
+) -> EccentricState:
+    """The :class:`EccentricState` of a reset: angles reduced to [0, 2pi), the energy error computed."""
+    return EccentricState(*initial_state(theta, theta_dot, target, consts.step, xp), _wrap(true_anomaly, xp))
+
+
+def eccentric_reset_result(
+    state: EccentricState, consts: EccentricConsts, xp: Any = ARRAY, noise_theta: Any = 0.0, noise_rate: Any = 0.0
+) -> EccentricStepResult:
+    """The outputs of a freshly reset ``state`` (alpha 0, reward 0, not terminated): v0's plus the orbit."""
+    res = reset_result(TaskState(*state[:4]), consts.step, xp, noise_theta, noise_rate)
+    return _with_orbit(res, state.true_anomaly, consts, xp)

@@ -1,0 +1,207 @@
+"""A natively batched ``LorentzPendulumEccentric-v0``: one eccentric step for all N envs.
+
+``gym.make_vec("LorentzPendulumEccentric-v0", num_envs=N, **kwargs)`` returns
+:class:`LorentzPendulumEccentricVectorEnv`. It is :class:`~lorentz_gym.vector.LorentzPendulumVectorEnv`
+(seeding, autoreset, actions, time limit, the reset options' forms) with the eccentric transition
+(:func:`lorentz_gym.eccentric.eccentric_transition`) on numpy arrays, the orbit phase as a state,
+and the single eccentric env's observations and info; it reproduces N single envs to ~1e-15.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+from gymnasium.utils import seeding
+from gymnasium.vector import VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from lorentz_gym.eccentric import (
+    DEFAULT_ECCENTRICITY,
+    ECC_OBS_DIM,
+    EccentricConfig,
+    EccentricState,
+    EccentricStepResult,
+    eccentric_initial_state,
+    eccentric_observation_space,
+    eccentric_reset_result,
+    eccentric_transition,
+)
+from lorentz_gym.eccentric_env import eccentric_backend
+from lorentz_gym.physics import ARRAY, TWO_PI
+from lorentz_gym.validate import finite_real
+from lorentz_gym.vector import INFO_KEYS, LorentzPendulumVectorEnv, _leaves
+
+__all__ = ["ECC_INFO_KEYS", "LorentzPendulumEccentricVectorEnv"]
+
+#: The keys of ``info``: v0's (:data:`lorentz_gym.vector.INFO_KEYS`), the true anomaly (rad) and the radius (m).
+ECC_INFO_KEYS = (*INFO_KEYS, "true_anomaly", "radius")
+_EXTRA_INFO_KEYS = ("true_anomaly", "radius")
+
+
+class LorentzPendulumEccentricVectorEnv(LorentzPendulumVectorEnv):
+    r"""``num_envs`` copies of :class:`~lorentz_gym.eccentric_env.LorentzPendulumEccentricEnv`, stepped together.
+
+    Arguments, seeding, autoreset (NEXT_STEP) and reset options as
+    :class:`~lorentz_gym.vector.LorentzPendulumVectorEnv`, plus ``eccentricity`` (as the single
+    env) and the reset option ``true_anomaly`` (rad; a scalar, an array of N, or per-env dicts).
+    Each sub-env draws nu ~ U[0, 2pi) after its other initial values, from its own generator,
+    as the single env does. ``backend``: "auto" or "reference" (the numpy reference path).
+    ``info`` has :data:`ECC_INFO_KEYS`, each with its ``"_key"`` mask.
+    """
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        max_episode_steps: int | None = 400,
+        render_mode: str | None = None,
+        backend: str = "auto",
+        eccentricity: float = DEFAULT_ECCENTRICITY,
+        **kwargs: Any,
+    ) -> None:
+        self.eccentric_config = EccentricConfig.from_kwargs(eccentricity=eccentricity, **kwargs)
+        self._ecc_consts = self.eccentric_config.consts()
+        super().__init__(num_envs, max_episode_steps, render_mode, eccentric_backend(backend), **kwargs)
+        n = self.num_envs
+        self.single_observation_space = eccentric_observation_space(self.config.max_rate)
+        self.observation_space = batch_space(self.single_observation_space, n)
+        self.true_anomaly = np.zeros(n)
+        self._obs = np.zeros((n, ECC_OBS_DIM), dtype=np.float32)
+        self._step_batch = self._step_eccentric
+
+    @property
+    def eccentricity(self) -> float:
+        """Orbit eccentricity."""
+        return self.eccentric_config.eccentricity
+
+    # -- reset ---------------------------------------------------------------------------
+    def _anomaly_option(self, value: Any, mask: np.ndarray) -> np.ndarray:
+        """The ``true_anomaly`` option of a dict ``options`` as float64 (N,), validated like v0's options."""
+        n = self.num_envs
+        if isinstance(value, (bool, np.bool_, str, bytes)) or np.asarray(value).dtype == np.bool_:
+            raise ValueError(
+                f"reset option 'true_anomaly' must be a real number (rad) or an array of {n}, got {value!r}"
+            )
+        try:
+            arr = np.asarray(value, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError(
+                f"reset option 'true_anomaly' must be a real number (rad) or an array of {n}, got {value!r}"
+            ) from None
+        if arr.ndim == 0:
+            arr = np.full(n, float(arr))
+        if arr.shape != (n,):
+            raise ValueError(f"reset option 'true_anomaly' must be a scalar or have shape ({n},), got {arr.shape}")
+        if not np.all(np.isfinite(arr[mask])):
+            raise ValueError(f"reset option 'true_anomaly' must be finite (rad), got {value!r}")
+        return arr
+
+    def _parse_options(self, options: Any) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """v0's option parsing, with ``true_anomaly`` taken out first (NaN = not set)."""
+        if isinstance(options, Mapping) and "true_anomaly" in options:
+            rest = dict(options)
+            raw = rest.pop("true_anomaly")
+            mask, values = super()._parse_options(rest)
+            values["true_anomaly"] = self._anomaly_option(raw, mask)
+            return mask, values
+        if isinstance(options, Sequence) and not isinstance(options, str) and len(options) == self.num_envs:
+            nu = np.full(self.num_envs, np.nan)
+            stripped = []
+            for i, opt in enumerate(options):
+                if isinstance(opt, Mapping) and "true_anomaly" in opt:
+                    opt = dict(opt)
+                    nu[i] = finite_real("reset option 'true_anomaly'", opt.pop("true_anomaly"), unit="rad")
+                stripped.append(opt)
+            mask, values = super()._parse_options(stripped)
+            if not np.all(np.isnan(nu)):
+                values["true_anomaly"] = nu
+            return mask, values
+        return super()._parse_options(options)
+
+    def _draw_initial(self, idx: np.ndarray, values: dict[str, np.ndarray]) -> None:
+        """v0's initial states of envs ``idx``, then nu ~ U[0, 2pi) from each env's generator (options override)."""
+        nu_opt = values.get("true_anomaly")
+        super()._draw_initial(idx, {k: v for k, v in values.items() if k != "true_anomaly"})
+        rngs = self.sub_np_random
+        for i in idx.tolist():
+            self.true_anomaly[i] = rngs[i].uniform(0.0, TWO_PI)
+        if nu_opt is not None:
+            sel = idx[~np.isnan(nu_opt[idx])]
+            self.true_anomaly[sel] = nu_opt[sel]
+
+    def reset(
+        self,
+        *,
+        seed: int | Sequence[int | None] | None = None,
+        options: dict[str, Any] | Sequence[dict[str, Any] | None] | None = None,
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Reset all envs (or those in ``options["reset_mask"]``); see the class docstring."""
+        seeds = self._seed_list(seed)
+        if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+            VectorEnv.reset(self, seed=int(seed))  # VectorEnv's own generator
+        mask, values = self._parse_options(options)
+        idx = np.flatnonzero(mask)
+        for i in idx.tolist():
+            if seeds[i] is not None or self._sub_rngs[i] is None:
+                self._sub_rngs[i], self._sub_seeds[i] = seeding.np_random(seeds[i])
+        self._draw_initial(idx, values)
+        self._autoreset[idx] = False
+        self._reset_called = True
+        noise = self._noise()[:, idx]
+        c = self._ecc_consts
+        state = eccentric_initial_state(
+            self.theta[idx], self.theta_dot[idx], self.target[idx], self.true_anomaly[idx], c, ARRAY
+        )
+        self._energy_error[idx] = state.energy_error
+        self.true_anomaly[idx] = state.true_anomaly
+        res = eccentric_reset_result(state, c, ARRAY, noise[0], noise[1])
+        obs = self._obs.copy()
+        obs[idx] = np.stack(res.obs, axis=1).astype(np.float32)
+        self._obs = obs
+        info: dict[str, Any] = {}
+        for key, column in self._info_columns(res, self.alpha[idx], self.time[idx]).items():
+            full = np.zeros(self.num_envs, dtype=column.dtype)
+            full[idx] = column
+            info[key] = full
+            info["_" + key] = mask.copy()
+        return obs, info
+
+    # -- step ------------------------------------------------------------------------------
+    def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        """Step every env (NEXT_STEP autoreset), as the v0 vector env; info adds nu and the radius."""
+        obs, reward, terminated, truncated, info = super().step(actions)
+        for key in _EXTRA_INFO_KEYS:
+            info["_" + key] = info["_theta"]
+        return obs, reward, terminated, truncated, info
+
+    def _step_eccentric(self, alpha: np.ndarray, noise: np.ndarray, reset_idx: np.ndarray) -> EccentricStepResult:
+        """:func:`~lorentz_gym.eccentric.eccentric_transition` on numpy arrays; the envs in ``reset_idx`` reset."""
+        c = self._ecc_consts
+        state = EccentricState(self.theta, self.theta_dot, self.target, self._energy_error, self.true_anomaly)
+        res = eccentric_transition(state, alpha, c, ARRAY, noise[0], noise[1])
+        res = res._replace(obs=np.stack(res.obs, axis=1).astype(np.float32))
+        if len(reset_idx):
+            i = reset_idx
+            fresh = eccentric_initial_state(
+                self.theta[i], self.theta_dot[i], self.target[i], self.true_anomaly[i], c, ARRAY
+            )
+            new = eccentric_reset_result(fresh, c, ARRAY, noise[0][i], noise[1][i])
+            for column, value in zip(_leaves(res), _leaves(new), strict=True):
+                if column is not self.target:
+                    column[i] = value
+            res.obs[i] = np.stack(new.obs, axis=1)
+        self.true_anomaly = res.state.true_anomaly
+        return res
+
+    @staticmethod
+    def _info_columns(res: Any, alpha: np.ndarray, time: np.ndarray) -> dict[str, np.ndarray]:
+        """:data:`ECC_INFO_KEYS` as arrays, from a batched EccentricStepResult (fresh arrays)."""
+        columns = LorentzPendulumVectorEnv._info_columns(res, alpha, time)
+        columns["true_anomaly"] = res.state.true_anomaly.copy()
+        columns["radius"] = res.radius
+        return columns
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._step_batch = self._step_eccentric

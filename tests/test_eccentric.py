@@ -1,0 +1,356 @@
+"""LorentzPendulumEccentric-v0: truth model, circular limit, energy, validation, options, API, vector parity."""
+
+from __future__ import annotations
+
+import math
+import pickle
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.vector.utils import batch_space
+
+import lorentz_gym
+from lorentz_gym import SatelliteParams
+from lorentz_gym.eccentric import ECC_OBS_DIM, MIN_PERIGEE_RADIUS, EccentricConfig
+from lorentz_gym.eccentric_env import LorentzPendulumEccentricEnv
+from lorentz_gym.eccentric_vector import ECC_INFO_KEYS, LorentzPendulumEccentricVectorEnv
+
+ENV_ID = "LorentzPendulumEccentric-v0"
+P = SatelliteParams()
+W0 = P.omega0
+R = P.R
+ACTION_TYPES = ["continuous", "discrete"]
+# info entries compared relative to their scale (rad/s and s^-2 quantities are tiny in SI)
+INFO_SCALE = {"theta_dot": W0, "energy": R, "q_over_m": 1e-5, "time": 1.0, "radius": P.r0}
+
+
+def _wrap(x: float) -> float:
+    return (x + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def _assert_obs_close(a: np.ndarray, b: np.ndarray) -> None:
+    """float32 observations from float64 values that agree to ~1e-15: equal, or one float32 ulp apart."""
+    assert a.dtype == b.dtype == np.float32
+    np.testing.assert_allclose(a, b, rtol=2.0**-23, atol=1e-10)
+
+
+def _assert_info_close(info_a: dict, info_b: dict, keys: tuple[str, ...], tol: float = 1e-10) -> None:
+    for key in keys:
+        if key == "is_success":
+            assert bool(info_a[key]) == bool(info_b[key])
+        else:
+            scale = INFO_SCALE.get(key, 1.0)
+            assert abs(info_a[key] - info_b[key]) <= tol * scale, (key, info_a[key], info_b[key])
+
+
+# -- against the planar rigid-dumbbell truth model ----------------------------------------------
+@pytest.mark.parametrize("eccentricity", [0.0, 0.01, 0.05, 0.1])
+def test_pitch_matches_the_rigid_dumbbell_after_100_steps(eccentricity):
+    pytest.importorskip("scipy")
+    from agents.truth_planar import simulate_planar
+
+    rng = np.random.default_rng(int(eccentricity * 1000) + 15)
+    env = gym.make(ENV_ID, eccentricity=eccentricity).unwrapped
+    dt = env.dt
+    for _ in range(3):
+        theta0 = rng.uniform(0.0, 2.0 * math.pi)
+        theta_dot0 = rng.uniform(-2.0, 2.0) * W0
+        nu0 = rng.uniform(0.0, 2.0 * math.pi)
+        action = rng.uniform(-1.0, 1.0)
+        alpha = env.config.alpha_max * float(np.float32(action))
+        env.reset(seed=0, options={"theta": theta0, "theta_dot": theta_dot0, "true_anomaly": nu0})
+        for _ in range(100):
+            _, _, terminated, _, info = env.step(np.array([action], dtype=np.float32))
+            assert not terminated
+        truth = simulate_planar(P, theta0, theta_dot0, [100 * dt], alpha, eccentricity=eccentricity, true_anomaly0=nu0)
+        assert abs(_wrap(info["theta"] - truth.theta[-1])) <= 1e-6
+        assert abs(info["theta_dot"] - truth.theta_dot[-1]) <= 1e-6 * W0
+        assert abs(_wrap(info["true_anomaly"] - truth.true_anomaly[-1])) <= 1e-9
+        assert abs(info["radius"] - truth.radius[-1]) <= 1e-9 * P.r0
+
+
+# -- the circular limit is LorentzPendulum-v0 ------------------------------------------------------
+@pytest.mark.parametrize("action_type", ACTION_TYPES)
+@pytest.mark.parametrize("extra", [{}, {"R_scale": 1.2, "alpha_gain": 0.9, "target": 1.0}])
+def test_circle_with_physical_v_rel_reproduces_v0(action_type, extra):
+    params = SatelliteParams.physical()
+    ecc = gym.make(ENV_ID, eccentricity=0.0, params=params, action_type=action_type, **extra)
+    v0 = gym.make("LorentzPendulum-v0", params=params, action_type=action_type, **extra)
+    rng = np.random.default_rng(3)
+    ecc.action_space.seed(5)
+    for _ in range(3):
+        opts = {"theta": rng.uniform(0.0, 2.0 * math.pi), "theta_dot": rng.uniform(-2.5, 2.5) * W0}
+        o_e, i_e = ecc.reset(seed=1, options={**opts, "true_anomaly": rng.uniform(0.0, 7.0)})
+        o_v, i_v = v0.reset(seed=1, options=opts)
+        _assert_obs_close(o_e[:8], o_v)
+        _assert_info_close(i_e, i_v, lorentz_gym.vector.INFO_KEYS)
+        for _ in range(100):
+            action = ecc.action_space.sample()
+            o_e, r_e, te_e, _, i_e = ecc.step(action)
+            o_v, r_v, te_v, _, i_v = v0.step(action)
+            _assert_obs_close(o_e[:8], o_v)
+            assert abs(r_e - r_v) <= 1e-10 and te_e == te_v
+            _assert_info_close(i_e, i_v, lorentz_gym.vector.INFO_KEYS)
+            assert i_e["radius"] == pytest.approx(params.r0, rel=1e-15)
+            if te_e:
+                break
+
+
+def test_circle_with_paper_v_rel_is_v0_with_alpha_scaled():
+    # with the paper's 7112 m/s in eq. 19 the same charge gives alpha_eff = alpha * physical_v_rel / v_rel:
+    # the pitch is v0's with that actuator gain (the reward's charge term differs, the motion does not)
+    ecc = gym.make(ENV_ID, eccentricity=0.0, action_type="discrete").unwrapped
+    v0 = gym.make("LorentzPendulum-v0", action_type="discrete", alpha_gain=P.physical_v_rel / P.v_rel).unwrapped
+    opts = {"theta": 1.0, "theta_dot": 0.3 * W0, "target": 2.0}
+    ecc.reset(seed=0, options={**opts, "true_anomaly": 4.0})
+    v0.reset(seed=0, options=opts)
+    for k in range(100):
+        i_e = ecc.step(k % 7)[4]
+        i_v = v0.step(k % 7)[4]
+        assert abs(_wrap(i_e["theta"] - i_v["theta"])) <= 1e-10
+        assert abs(i_e["theta_dot"] - i_v["theta_dot"]) <= 1e-10 * W0
+        assert i_e["q_over_m"] == pytest.approx(i_v["q_over_m"] * P.v_rel / P.physical_v_rel, rel=1e-12)
+
+
+# -- energy --------------------------------------------------------------------------------------
+def _energy_trace(eccentricity: float, params: SatelliteParams, steps: int = 200) -> np.ndarray:
+    env = gym.make(ENV_ID, eccentricity=eccentricity, params=params).unwrapped
+    env.reset(seed=0, options={"theta": 2.0, "theta_dot": 0.5 * W0, "true_anomaly": 0.3})
+    action = np.array([0.5], dtype=np.float32)
+    return np.array([env.step(action)[4]["energy"] for _ in range(steps)])
+
+
+def test_energy_conserved_on_the_circle_only():
+    params = SatelliteParams.physical()
+    circle = _energy_trace(0.0, params)
+    assert np.ptp(circle) <= 1e-9 * R
+    for e in (0.01, 0.05):
+        ellipse = _energy_trace(e, params)
+        assert np.ptp(ellipse) >= 1e-3 * R, e
+
+
+# -- validation ---------------------------------------------------------------------------------
+@pytest.mark.parametrize("bad", [-0.01, 1.0, 1.5, float("nan"), float("inf"), "0.1", True, None, [0.1]])
+def test_bad_eccentricity_raises(bad):
+    with pytest.raises(ValueError, match="eccentricity"):
+        gym.make(ENV_ID, eccentricity=bad)
+    with pytest.raises(ValueError, match="eccentricity"):
+        LorentzPendulumEccentricVectorEnv(2, eccentricity=bad)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"params": {"r0": 6.45e6}}, "perigee"),
+        ({"params": {"r0": 6.0e6}, "eccentricity": 0.0}, "perigee"),
+        ({"params": {"mu": -1.0}}, "mu"),
+        ({"dt": 1200.0, "substeps": 1}, "dt / substeps"),
+        ({"alpha_max": -1.0}, "alpha_max"),
+        ({"orbit": 1}, "unknown env argument"),
+        ({"backend": "numba"}, "not available"),
+        ({"backend": "fast"}, "backend"),
+    ],
+)
+def test_bad_orbit_and_env_arguments_raise(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        gym.make(ENV_ID, **kwargs)
+
+
+def test_rk4_step_check_uses_the_perigee_speed():
+    # v0 accepts this step; at e = 0.9 the along-track relative speed at perigee is 1.4 x v_rel
+    kwargs = {"dt": 320.0, "substeps": 1, "alpha_max": 3.0}
+    lorentz_gym.EnvConfig(**kwargs)
+    EccentricConfig.from_kwargs(eccentricity=0.0, **kwargs)
+    with pytest.raises(ValueError, match="perigee"):
+        EccentricConfig.from_kwargs(eccentricity=0.9, **kwargs)
+
+
+def test_lowest_perigee_is_accepted():
+    env = gym.make(ENV_ID, params={"r0": MIN_PERIGEE_RADIUS}, eccentricity=0.1)
+    env.reset(seed=0)
+    env.step(env.action_space.sample())
+
+
+# -- the true_anomaly reset option ------------------------------------------------------------------
+def test_true_anomaly_option_sets_the_phase():
+    env = gym.make(ENV_ID, eccentricity=0.1)
+    obs, info = env.reset(seed=0, options={"true_anomaly": 7.0})
+    nu = 7.0 - 2.0 * math.pi
+    assert info["true_anomaly"] == pytest.approx(nu, abs=1e-15)
+    assert info["radius"] == pytest.approx(P.r0 * 1.1 / (1.0 + 0.1 * math.cos(nu)), rel=1e-14)
+    np.testing.assert_allclose(obs[8:], np.float32([math.cos(nu), math.sin(nu)]))
+    _, info = env.reset(seed=0, options={"true_anomaly": -1e-300})
+    assert info["true_anomaly"] == 0.0
+    # drawn U[0, 2pi) when absent, from the seed
+    draws = np.array([env.reset(seed=s)[1]["true_anomaly"] for s in range(200)])
+    assert draws.min() >= 0.0 and draws.max() < 2.0 * math.pi and np.ptp(draws) > 5.0
+    assert env.reset(seed=3)[1]["true_anomaly"] == env.reset(seed=3)[1]["true_anomaly"]
+
+
+@pytest.mark.parametrize("bad", [float("nan"), float("inf"), "1.0", True, [1.0], None, 1j])
+def test_bad_true_anomaly_option_raises(bad):
+    env = gym.make(ENV_ID)
+    with pytest.raises(ValueError, match="true_anomaly"):
+        env.reset(options={"true_anomaly": bad})
+    venv = gym.make_vec(ENV_ID, num_envs=2)
+    with pytest.raises(ValueError, match="true_anomaly"):
+        venv.reset(options=[{"true_anomaly": bad}, None])
+    if not isinstance(bad, list):
+        with pytest.raises(ValueError, match="true_anomaly"):
+            venv.reset(options={"true_anomaly": bad})
+
+
+def test_unknown_option_and_bad_vector_shapes_raise():
+    with pytest.raises(ValueError, match="unknown reset option"):
+        gym.make(ENV_ID).reset(options={"nu": 1.0})
+    venv = gym.make_vec(ENV_ID, num_envs=3)
+    with pytest.raises(ValueError, match="true_anomaly"):
+        venv.reset(options={"true_anomaly": [1.0, 2.0]})
+    with pytest.raises(ValueError, match="true_anomaly"):
+        venv.reset(options={"true_anomaly": [1.0, np.nan, 2.0]})
+
+
+def test_vector_true_anomaly_option_forms():
+    venv = gym.make_vec(ENV_ID, num_envs=3)
+    _, info = venv.reset(seed=0, options={"true_anomaly": 1.5})
+    np.testing.assert_array_equal(info["true_anomaly"], [1.5, 1.5, 1.5])
+    _, info = venv.reset(seed=0, options={"true_anomaly": np.array([0.5, 7.0, 2.0]), "theta": 1.0})
+    np.testing.assert_allclose(info["true_anomaly"], [0.5, 7.0 - 2.0 * math.pi, 2.0], atol=1e-15)
+    _, info = venv.reset(seed=0, options=[{"true_anomaly": 0.25}, None, {"theta": 1.0}])
+    assert info["true_anomaly"][0] == 0.25
+    drawn = gym.make(ENV_ID).reset(seed=1)[1]["true_anomaly"]
+    assert info["true_anomaly"][1] == drawn  # sub-env 1 seeded with 0 + 1, drawn as the single env does
+    mask = np.array([False, True, False])
+    before = venv.unwrapped.true_anomaly.copy()
+    _, info = venv.reset(options={"true_anomaly": 3.0, "reset_mask": mask})
+    assert info["true_anomaly"][1] == 3.0 and venv.unwrapped.true_anomaly[1] == 3.0
+    np.testing.assert_array_equal(venv.unwrapped.true_anomaly[~mask], before[~mask])
+
+
+# -- API conformance ----------------------------------------------------------------------------
+@pytest.mark.parametrize("action_type", ACTION_TYPES)
+def test_gymnasium_check_env(action_type):
+    from gymnasium.utils.env_checker import check_env
+
+    env = gym.make(ENV_ID, action_type=action_type, render_mode="rgb_array").unwrapped
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env)
+
+
+@pytest.mark.parametrize("action_type", ACTION_TYPES)
+def test_sb3_check_env(action_type):
+    from stable_baselines3.common.env_checker import check_env
+
+    env = LorentzPendulumEccentricEnv(action_type=action_type, eccentricity=0.1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env, warn=True)
+
+
+def test_registration_spaces_and_defaults():
+    env = gym.make(ENV_ID)
+    assert env.unwrapped.eccentricity == 0.05
+    assert env.spec.max_episode_steps == 400
+    assert env.observation_space.shape == (ECC_OBS_DIM,) == (10,)
+    assert isinstance(gym.make("LorentzPendulumEccentricDiscrete-v0").action_space, gym.spaces.Discrete)
+    assert env.unwrapped.eccentric_config.to_kwargs()["eccentricity"] == 0.05
+    # alpha = 1 is |q/m| = 3.15e-5 C/kg at the default params, as in v0
+    env.reset(seed=0)
+    info = gym.make(ENV_ID, action_type="discrete").unwrapped
+    info.reset(seed=0)
+    q = info.step(4)[4]["q_over_m"]  # level +1
+    assert abs(q) == pytest.approx(3.15e-5, rel=2e-3)
+
+
+@pytest.mark.parametrize("action_type", ACTION_TYPES)
+def test_same_seed_same_trajectory_and_pickle(action_type):
+    def run(env: gym.Env) -> list:
+        env.action_space.seed(0)
+        out = [env.reset(seed=11)[0]]
+        out += [env.step(env.action_space.sample())[0] for _ in range(20)]
+        return out
+
+    env = gym.make(ENV_ID, action_type=action_type, obs_noise=0.01)
+    a, b = run(env), run(env)
+    np.testing.assert_array_equal(np.array(a), np.array(b))
+    raw = env.unwrapped
+    raw.reset(seed=2)
+    clone = pickle.loads(pickle.dumps(raw))
+    action = raw.action_space.sample()
+    np.testing.assert_array_equal(clone.step(action)[0], raw.step(action)[0])
+
+
+# -- vector env and SB3 adapter --------------------------------------------------------------------
+@pytest.mark.parametrize("action_type", ACTION_TYPES)
+@pytest.mark.parametrize("extra", [{}, {"obs_noise": 0.02, "R_scale": 1.1, "target": 2.0, "eccentricity": 0.1}])
+def test_vector_parity_with_single_envs(action_type, extra):
+    n, steps, max_steps, seed = 6, 70, 25, 21
+    rng = np.random.default_rng(seed)
+    opts = {
+        "theta": rng.uniform(-2.0 * math.pi, 4.0 * math.pi, n),
+        "theta_dot": rng.uniform(-7.0, 7.0, n) * W0,
+        "true_anomaly": rng.uniform(-2.0, 8.0, n),
+    }
+    venv = gym.make_vec(ENV_ID, num_envs=n, max_episode_steps=max_steps, action_type=action_type, **extra)
+    singles = [gym.make(ENV_ID, max_episode_steps=max_steps, action_type=action_type, **extra) for _ in range(n)]
+    obs_v, info_v = venv.reset(seed=seed, options=opts)
+    for i, env in enumerate(singles):
+        o, info = env.reset(seed=seed + i, options={k: float(v[i]) for k, v in opts.items()})
+        _assert_obs_close(obs_v[i], o)
+        _assert_info_close({k: info_v[k][i] for k in ECC_INFO_KEYS}, info, ECC_INFO_KEYS)
+    aspace = batch_space(singles[0].action_space, n)
+    aspace.seed(seed)
+    done = np.zeros(n, dtype=bool)
+    ends = 0
+    for _ in range(steps):
+        actions = aspace.sample()
+        obs_v, rew_v, term_v, trunc_v, info_v = venv.step(actions)
+        for key in ECC_INFO_KEYS:
+            assert info_v["_" + key].all()
+        for i, env in enumerate(singles):
+            if done[i]:
+                o, info = env.reset()
+                r, te, tr = 0.0, False, False
+            else:
+                o, r, te, tr, info = env.step(actions[i])
+            _assert_obs_close(obs_v[i], o)
+            assert abs(rew_v[i] - r) <= 1e-10
+            assert bool(term_v[i]) == te and bool(trunc_v[i]) == tr
+            _assert_info_close({k: info_v[k][i] for k in ECC_INFO_KEYS}, info, ECC_INFO_KEYS)
+            done[i] = te or tr
+        ends += int((term_v | trunc_v).sum())
+    assert ends > n  # the comparison covered episode ends and the autoresets after them
+
+
+def test_vector_pickle_and_numba_backend_refused():
+    venv = LorentzPendulumEccentricVectorEnv(3, eccentricity=0.02)
+    venv.reset(seed=0)
+    clone = pickle.loads(pickle.dumps(venv))
+    actions = venv.action_space.sample()
+    np.testing.assert_array_equal(clone.step(actions)[0], venv.step(actions)[0])
+    with pytest.raises(ValueError, match="not available"):
+        LorentzPendulumEccentricVectorEnv(2, backend="numba")
+
+
+def test_sb3_adapter():
+    pytest.importorskip("stable_baselines3")
+    env = lorentz_gym.make_sb3_eccentric_vec_env(3, seed=4, max_episode_steps=5, eccentricity=0.1)
+    obs = env.reset()
+    assert obs.shape == (3, ECC_OBS_DIM)
+    assert "true_anomaly" in env.reset_infos[0]
+    for _ in range(5):
+        obs, rewards, dones, infos = env.step(np.zeros((3, 1), dtype=np.float32))
+    assert dones.all() and all(info["TimeLimit.truncated"] for info in infos)
+    assert all(info["terminal_observation"].shape == (ECC_OBS_DIM,) for info in infos)
+    assert all(0.0 <= info["true_anomaly"] < 2.0 * math.pi and info["radius"] > P.r0 * 0.99 for info in infos)
+    nus = env.get_attr("true_anomaly")
+    assert len(nus) == 3 and nus[0] == float(env.venv.true_anomaly[0])
+    env.set_attr("true_anomaly", 1.0, indices=[1])
+    assert env.get_attr("true_anomaly", indices=[1]) == [1.0]
+    with pytest.raises(ValueError, match="LorentzPendulumEccentricVectorEnv"):
+        from lorentz_gym.eccentric_sb3 import LorentzEccentricSB3VecEnv
+
+        LorentzEccentricSB3VecEnv(gym.make_vec("LorentzPendulum-v0", num_envs=2))
