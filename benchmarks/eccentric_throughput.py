@@ -1,0 +1,113 @@
+"""Env-steps per second of ``LorentzPendulumEccentric-v0`` side by side with ``LorentzPendulum-v0``.
+
+Usage::
+
+    python benchmarks/eccentric_throughput.py [--repeats 5] [--block-s 0.5] [--num-envs 4096] [--out FILE]
+
+One process, the cases measured in alternating timed blocks (v0, eccentric, v0, ...) after a
+warm-up (numba compiles excluded), so both see the same machine load. Cases: the single env
+through ``gym.make`` (constant action, reset on episode end) with the reference path, and the
+native vector env (``gym.make_vec``) at N envs with the reference path; v0's numba paths are
+listed too, for scale (the eccentric env has no numba kernel). Prints a table of medians,
+the spread (min-max over the repeats) and the ratio eccentric / v0; ``--out`` writes it as JSON.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import time
+import warnings
+from collections.abc import Callable
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+
+import lorentz_gym  # noqa: F401  (registers the envs)
+from lorentz_gym import fast
+
+
+def _single(env_id: str, backend: str) -> tuple[Callable[[], None], int]:
+    env = gym.make(env_id, backend=backend)
+    env.reset(seed=0)
+    action = np.array([0.3], dtype=np.float32)
+
+    def step() -> None:
+        _, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            env.reset()
+
+    return step, 1
+
+
+def _vector(env_id: str, backend: str, n: int) -> tuple[Callable[[], None], int]:
+    venv = gym.make_vec(env_id, num_envs=n, backend=backend)
+    venv.reset(seed=0)
+    actions = np.full((n, 1), 0.3, dtype=np.float32)
+
+    def step() -> None:
+        venv.step(actions)
+
+    return step, n
+
+
+def _block(step: Callable[[], None], per: int, seconds: float) -> float:
+    """Env-steps per second over one block of about ``seconds`` s."""
+    calls = 0
+    t0 = time.perf_counter()
+    while True:
+        for _ in range(10):
+            step()
+        calls += 10
+        elapsed = time.perf_counter() - t0
+        if elapsed >= seconds:
+            return calls * per / elapsed
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--block-s", type=float, default=0.5)
+    parser.add_argument("--num-envs", type=int, default=4096)
+    parser.add_argument("--out", type=Path, default=None)
+    args = parser.parse_args()
+    if args.repeats < 1 or args.block_s <= 0.0 or args.num_envs < 1:
+        parser.error("--repeats and --num-envs must be >= 1, --block-s > 0")
+    warnings.simplefilter("ignore")
+    n = args.num_envs
+    v0, ecc = "LorentzPendulum-v0", "LorentzPendulumEccentric-v0"
+    cases = {
+        "single, reference: v0": _single(v0, "reference"),
+        "single, reference: eccentric": _single(ecc, "reference"),
+        f"vector N={n}, reference: v0": _vector(v0, "reference", n),
+        f"vector N={n}, reference: eccentric": _vector(ecc, "reference", n),
+    }
+    if fast.AVAILABLE:
+        cases["single, numba: v0"] = _single(v0, "numba")
+        cases[f"vector N={n}, numba: v0"] = _vector(v0, "numba", n)
+    for step, per in cases.values():  # warm-up
+        _block(step, per, 0.2)
+    rates: dict[str, list[float]] = {name: [] for name in cases}
+    for _ in range(args.repeats):
+        for name, (step, per) in cases.items():
+            rates[name].append(_block(step, per, args.block_s))
+    rows = {
+        name: {"median": statistics.median(r), "min": min(r), "max": max(r), "repeats": len(r)}
+        for name, r in rates.items()
+    }
+    print(f"{'case':42s} {'steps/s (median)':>18s} {'min-max':>24s}")
+    for name, row in rows.items():
+        print(f"{name:42s} {row['median']:18,.0f} {row['min']:11,.0f}-{row['max']:<11,.0f}")
+    ratios = {}
+    for prefix in ("single, reference", f"vector N={n}, reference"):
+        ratio = rows[f"{prefix}: eccentric"]["median"] / rows[f"{prefix}: v0"]["median"]
+        ratios[prefix] = ratio
+        print(f"eccentric / v0, {prefix}: {ratio:.3f}")
+    if args.out is not None:
+        args.out.write_text(json.dumps({"rows": rows, "ratios": ratios, "args": vars(args) | {"out": str(args.out)}}))
+
+
+if __name__ == "__main__":
+    main()
