@@ -221,11 +221,11 @@ def eccentric_accel(theta: Any, nu: Any, alpha: Any, consts: EccentricConsts, xp
     """
     c = consts.orbit
     a = eccentric_pitch_accel(theta, nu, alpha, c, xp)
-    if consts.R_scale != 1.0:
-        r = orbit_radius(nu, c, xp)
-        kinematic = 2.0 * c.e * c.mu * xp.sin(nu) / (r * r * r)
-        a = consts.R_scale * a + (1.0 - consts.R_scale) * kinematic
-    return a
+    if consts.R_scale == 1.0:
+        return a
+    r = orbit_radius(nu, c, xp)
+    kinematic = 2.0 * c.e * c.mu * xp.sin(nu) / (r * r * r)
+    return consts.R_scale * a + (1.0 - consts.R_scale) * kinematic
 
 
 def _wrap(x: Any, xp: Any) -> Any:
@@ -272,11 +272,19 @@ def advance_eccentric(
 
 def _with_orbit(res: StepResult, nu: Any, consts: EccentricConsts, xp: Any) -> EccentricStepResult:
     """v0's StepResult extended with nu (state, cos/sin in the observation) and the radius."""
+    # fields spelled out (no star-unpacking), so that numba compiles it too (lorentz_gym.eccentric_fast)
+    s, o = res.state, res.obs
     return EccentricStepResult(
-        EccentricState(*res.state, nu),
-        *res[1:-1],
+        EccentricState(s.theta, s.theta_dot, s.target, s.energy_error, nu),
+        res.reward,
+        res.terminated,
+        res.distance,
+        res.is_success,
+        res.theta_wrapped,
+        res.energy,
+        res.q_over_m,
         orbit_radius(nu, consts.orbit, xp),
-        EccentricObservation(*res.obs, xp.cos(nu), xp.sin(nu)),
+        EccentricObservation(o[0], o[1], o[2], o[3], o[4], o[5], o[6], o[7], xp.cos(nu), xp.sin(nu)),
     )
 
 
@@ -302,12 +310,14 @@ def eccentric_initial_state(
     theta: Any, theta_dot: Any, target: Any, true_anomaly: Any, consts: EccentricConsts, xp: Any = ARRAY
 ) -> EccentricState:
     """The :class:`EccentricState` of a reset: angles reduced to [0, 2pi), the energy error computed."""
-    return EccentricState(*initial_state(theta, theta_dot, target, consts.step, xp), _wrap(true_anomaly, xp))
+    s = initial_state(theta, theta_dot, target, consts.step, xp)
+    return EccentricState(s.theta, s.theta_dot, s.target, s.energy_error, _wrap(true_anomaly, xp))
 
 
 def eccentric_reset_result(
     state: EccentricState, consts: EccentricConsts, xp: Any = ARRAY, noise_theta: Any = 0.0, noise_rate: Any = 0.0
 ) -> EccentricStepResult:
     """The outputs of a freshly reset ``state`` (alpha 0, reward 0, not terminated): v0's plus the orbit."""
-    res = reset_result(TaskState(*state[:4]), consts.step, xp, noise_theta, noise_rate)
+    task_state = TaskState(state.theta, state.theta_dot, state.target, state.energy_error)
+    res = reset_result(task_state, consts.step, xp, noise_theta, noise_rate)
     return _with_orbit(res, state.true_anomaly, consts, xp)
