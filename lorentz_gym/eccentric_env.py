@@ -13,6 +13,7 @@ from lorentz_gym.eccentric import (
     DEFAULT_ECCENTRICITY,
     EccentricConfig,
     EccentricState,
+    EccentricStepResult,
     check_eccentric_reset_options,
     eccentric_initial_state,
     eccentric_observation_space,
@@ -26,18 +27,16 @@ __all__ = ["LorentzPendulumEccentricEnv", "eccentric_backend"]
 
 
 def eccentric_backend(backend: Any) -> str:
-    """The compute path of the eccentric envs: always ``"reference"`` (no compiled kernel yet).
+    """The compute path of the eccentric envs for ``backend=``: ``"reference"`` or ``"numba"``.
 
-    Takes the vocabulary of :mod:`lorentz_gym.backends` (deprecated spellings warn as there):
-    ``"reference"`` and ``"auto"`` give ``"reference"``; ``"numba"`` raises ``ValueError``.
+    The vocabulary of :mod:`lorentz_gym.backends` (deprecated spellings warn as there), except
+    that ``"auto"`` gives ``"reference"``: the eccentric kernel (:mod:`lorentz_gym.eccentric_fast`)
+    takes about a minute to compile, so it is used only where asked for. ``"numba"`` without
+    numba installed raises ``ValueError``.
     """
-    resolved = resolve_backend(backend, numba_available=True)
-    if resolved == "numba" and backend != "auto":
-        raise ValueError(
-            "backend='numba' is not available for LorentzPendulumEccentric-v0 (reference path only); "
-            "use 'reference' or 'auto'"
-        )
-    return "reference"
+    if backend == "auto":
+        return "reference"
+    return resolve_backend(backend)
 
 
 class LorentzPendulumEccentricEnv(LorentzPendulumEnv):
@@ -98,7 +97,9 @@ class LorentzPendulumEccentricEnv(LorentzPendulumEnv):
     v0's keyword arguments plus ``eccentricity`` (default 0.05; in [0, 1); ``params.r0``, the
     perigee radius, must be >= 6478.137 km: Earth's equatorial radius + 100 km). ``R_scale``
     scales the plant's gravity-gradient and Lorentz torques (not the kinematic term).
-    ``backend``: "reference" or "auto" (both the Python reference path; no numba kernel yet).
+    ``backend``: "reference" (default; also what "auto" gives) runs the transition on Python
+    floats; "numba" (the ``fast`` extra) runs it compiled (:mod:`lorentz_gym.eccentric_fast`),
+    after a compile of about a minute on the first such env of each process.
 
     ## Version History
 
@@ -121,10 +122,48 @@ class LorentzPendulumEccentricEnv(LorentzPendulumEnv):
         self.observation_space = eccentric_observation_space(self.config.max_rate)
 
     def _bind_step(self) -> None:
-        """The one compute path: :func:`~lorentz_gym.eccentric.eccentric_transition` on Python floats."""
+        """Choose the compute path once: :func:`~lorentz_gym.eccentric.eccentric_transition` on Python
+        floats, or compiled (the vector kernel of :mod:`lorentz_gym.eccentric_fast` on one env)."""
         self._step_flat = None
         self._step_consts = self._ecc_consts
         self._xp = (SCALAR,)
+        if self.backend == "numba":
+            from lorentz_gym import eccentric_fast
+
+            self._kernel = eccentric_fast.vector_step_kernel(self._ecc_consts.step.substeps)  # compiles once
+            self._kernel_consts = eccentric_fast.consts_array(self._ecc_consts)
+            self._no_reset = np.zeros(0, dtype=np.int64)
+            self._transition = self._transition_numba
+        else:
+            self._transition = self._transition_reference
+
+    def _transition_reference(self, state: EccentricState, alpha: float, noise_theta: float, noise_rate: float):
+        return eccentric_transition(state, alpha, self._ecc_consts, SCALAR, noise_theta, noise_rate)
+
+    def _transition_numba(self, state: EccentricState, alpha: float, noise_theta: float, noise_rate: float):
+        one = np.array([*state, alpha, noise_theta, noise_rate]).reshape(8, 1)  # 8 C-contiguous rows
+        res = self._kernel(self._kernel_consts, *one, self._no_reset)
+        s = res.state
+        return EccentricStepResult(
+            EccentricState(
+                s.theta.item(), s.theta_dot.item(), state.target, s.energy_error.item(), s.true_anomaly.item()
+            ),
+            res.reward.item(),
+            bool(res.terminated[0]),
+            res.distance.item(),
+            bool(res.is_success[0]),
+            res.theta_wrapped.item(),
+            res.energy.item(),
+            res.q_over_m.item(),
+            res.radius.item(),
+            res.obs[0],
+        )
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = super().__getstate__()
+        for key in ("_kernel", "_transition"):  # bound again on unpickling
+            state.pop(key, None)
+        return state
 
     @property
     def eccentricity(self) -> float:
@@ -162,7 +201,7 @@ class LorentzPendulumEccentricEnv(LorentzPendulumEnv):
         alpha = self._alpha_gain * self._commanded_alpha(action)
         noise_theta, noise_rate = self._noise() if self._obs_noise > 0.0 else (0.0, 0.0)
         state = EccentricState(self.theta, self.theta_dot, self.target, self._energy_error, self.true_anomaly)
-        res = eccentric_transition(state, alpha, self._ecc_consts, SCALAR, noise_theta, noise_rate)
+        res = self._transition(state, alpha, noise_theta, noise_rate)
         self.theta, self.theta_dot, _, self._energy_error, self.true_anomaly = res.state
         self.radius = res.radius
         self.alpha = alpha

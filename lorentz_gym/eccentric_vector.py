@@ -47,7 +47,9 @@ class LorentzPendulumEccentricVectorEnv(LorentzPendulumVectorEnv):
     :class:`~lorentz_gym.vector.LorentzPendulumVectorEnv`, plus ``eccentricity`` (as the single
     env) and the reset option ``true_anomaly`` (rad; a scalar, an array of N, or per-env dicts).
     Each sub-env draws nu ~ U[0, 2pi) after its other initial values, from its own generator,
-    as the single env does. ``backend``: "auto" or "reference" (the numpy reference path).
+    as the single env does. ``backend``: "reference" (also what "auto", the default, gives: the
+    numpy path) or "numba" (the compiled kernel of :mod:`lorentz_gym.eccentric_fast`, about a
+    minute to compile once per process).
     ``info`` has :data:`ECC_INFO_KEYS`, each with its ``"_key"`` mask.
     """
 
@@ -68,7 +70,18 @@ class LorentzPendulumEccentricVectorEnv(LorentzPendulumVectorEnv):
         self.observation_space = batch_space(self.single_observation_space, n)
         self.true_anomaly = np.zeros(n)
         self._obs = np.zeros((n, ECC_OBS_DIM), dtype=np.float32)
-        self._step_batch = self._step_eccentric
+        self._bind_eccentric_step()
+
+    def _bind_eccentric_step(self) -> None:
+        """Choose the compute path once: numpy arrays (reference) or the compiled kernel (numba)."""
+        if self.backend == "numba":
+            from lorentz_gym import eccentric_fast
+
+            self._kernel = eccentric_fast.vector_step_kernel(self._ecc_consts.step.substeps)  # compiles once
+            self._kernel_consts = eccentric_fast.consts_array(self._ecc_consts)
+            self._step_batch = self._step_eccentric_numba
+        else:
+            self._step_batch = self._step_eccentric
 
     @property
     def eccentricity(self) -> float:
@@ -202,6 +215,28 @@ class LorentzPendulumEccentricVectorEnv(LorentzPendulumVectorEnv):
         columns["radius"] = res.radius
         return columns
 
+    def _step_eccentric_numba(self, alpha: np.ndarray, noise: np.ndarray, reset_idx: np.ndarray) -> EccentricStepResult:
+        """The compiled step (:func:`lorentz_gym.eccentric_fast.vector_step_kernel`), same results to ~1e-15."""
+        res = self._kernel(
+            self._kernel_consts,
+            self.theta,
+            self.theta_dot,
+            self.target,
+            self._energy_error,
+            self.true_anomaly,
+            alpha,
+            np.ascontiguousarray(noise[0]),
+            np.ascontiguousarray(noise[1]),
+            reset_idx.astype(np.int64),
+        )
+        self.true_anomaly = res.state.true_anomaly
+        return res
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = super().__getstate__()
+        state.pop("_kernel", None)
+        return state
+
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__dict__.update(state)
-        self._step_batch = self._step_eccentric
+        self._bind_eccentric_step()

@@ -12,7 +12,7 @@ import pytest
 from gymnasium.vector.utils import batch_space
 
 import lorentz_gym
-from lorentz_gym import SatelliteParams
+from lorentz_gym import SatelliteParams, fast
 from lorentz_gym.eccentric import ECC_OBS_DIM, MIN_PERIGEE_RADIUS, EccentricConfig
 from lorentz_gym.eccentric_env import LorentzPendulumEccentricEnv
 from lorentz_gym.eccentric_vector import ECC_INFO_KEYS, LorentzPendulumEccentricVectorEnv
@@ -22,6 +22,7 @@ P = SatelliteParams()
 W0 = P.omega0
 R = P.R
 ACTION_TYPES = ["continuous", "discrete"]
+BACKENDS = ["reference"] + (["numba"] if fast.AVAILABLE else [])
 # info entries compared relative to their scale (rad/s and s^-2 quantities are tiny in SI)
 INFO_SCALE = {"theta_dot": W0, "energy": R, "q_over_m": 1e-5, "time": 1.0, "radius": P.r0}
 
@@ -149,7 +150,6 @@ def test_bad_eccentricity_raises(bad):
         ({"dt": 1200.0, "substeps": 1}, "dt / substeps"),
         ({"alpha_max": -1.0}, "alpha_max"),
         ({"orbit": 1}, "unknown env argument"),
-        ({"backend": "numba"}, "not available"),
         ({"backend": "fast"}, "backend"),
     ],
 )
@@ -284,9 +284,11 @@ def test_same_seed_same_trajectory_and_pickle(action_type):
 
 
 # -- vector env and SB3 adapter --------------------------------------------------------------------
+@pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("action_type", ACTION_TYPES)
 @pytest.mark.parametrize("extra", [{}, {"obs_noise": 0.02, "R_scale": 1.1, "target": 2.0, "eccentricity": 0.1}])
-def test_vector_parity_with_single_envs(action_type, extra):
+def test_vector_parity_with_single_envs(backend, action_type, extra):
+    # the vector env (either path) against reference single envs
     n, steps, max_steps, seed = 6, 70, 25, 21
     rng = np.random.default_rng(seed)
     opts = {
@@ -294,7 +296,9 @@ def test_vector_parity_with_single_envs(action_type, extra):
         "theta_dot": rng.uniform(-7.0, 7.0, n) * W0,
         "true_anomaly": rng.uniform(-2.0, 8.0, n),
     }
-    venv = gym.make_vec(ENV_ID, num_envs=n, max_episode_steps=max_steps, action_type=action_type, **extra)
+    venv = gym.make_vec(
+        ENV_ID, num_envs=n, max_episode_steps=max_steps, action_type=action_type, backend=backend, **extra
+    )
     singles = [gym.make(ENV_ID, max_episode_steps=max_steps, action_type=action_type, **extra) for _ in range(n)]
     obs_v, info_v = venv.reset(seed=seed, options=opts)
     for i, env in enumerate(singles):
@@ -325,14 +329,43 @@ def test_vector_parity_with_single_envs(action_type, extra):
     assert ends > n  # the comparison covered episode ends and the autoresets after them
 
 
-def test_vector_pickle_and_numba_backend_refused():
-    venv = LorentzPendulumEccentricVectorEnv(3, eccentricity=0.02)
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_vector_pickle(backend):
+    venv = LorentzPendulumEccentricVectorEnv(3, eccentricity=0.02, backend=backend)
     venv.reset(seed=0)
     clone = pickle.loads(pickle.dumps(venv))
     actions = venv.action_space.sample()
     np.testing.assert_array_equal(clone.step(actions)[0], venv.step(actions)[0])
-    with pytest.raises(ValueError, match="not available"):
-        LorentzPendulumEccentricVectorEnv(2, backend="numba")
+
+
+def test_backend_vocabulary():
+    assert gym.make(ENV_ID).unwrapped.backend == "reference"
+    assert gym.make(ENV_ID, backend="auto").unwrapped.backend == "reference"
+    assert gym.make_vec(ENV_ID, num_envs=2).unwrapped.backend == "reference"
+    with pytest.warns(DeprecationWarning):
+        assert gym.make(ENV_ID, backend="python").unwrapped.backend == "reference"
+    for bad in ("fast", None, 1):
+        with pytest.raises(ValueError, match="backend"):
+            LorentzPendulumEccentricVectorEnv(2, backend=bad)
+
+
+@pytest.mark.skipif(not fast.AVAILABLE, reason="needs numba (the fast extra)")
+@pytest.mark.parametrize("action_type", ACTION_TYPES)
+def test_single_numba_backend_matches_reference(action_type):
+    envs = [gym.make(ENV_ID, action_type=action_type, eccentricity=0.1, backend=b) for b in ("reference", "numba")]
+    envs[0].action_space.seed(8)
+    obs = [env.reset(seed=8, options={"theta_dot": 2.5 * W0})[0] for env in envs]
+    _assert_obs_close(obs[1], obs[0])
+    for _ in range(150):
+        action = envs[0].action_space.sample()
+        (o_r, r_r, te_r, tr_r, i_r), (o_n, r_n, te_n, tr_n, i_n) = (env.step(action) for env in envs)
+        _assert_obs_close(o_n, o_r)
+        assert abs(r_n - r_r) <= 1e-12 and (te_n, tr_n) == (te_r, tr_r)
+        _assert_info_close(i_n, i_r, ECC_INFO_KEYS, tol=1e-12)
+        assert type(i_n["theta"]) is float and type(i_n["is_success"]) is bool
+        if te_r or tr_r:
+            obs = [env.reset()[0] for env in envs]
+            _assert_obs_close(obs[1], obs[0])
 
 
 def test_sb3_adapter():
