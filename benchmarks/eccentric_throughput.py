@@ -7,8 +7,8 @@ Usage::
 One process, the cases measured in alternating timed blocks (v0, eccentric, v0, ...) after a
 warm-up (numba compiles excluded), so both see the same machine load. Cases: the single env
 through ``gym.make`` (constant action, reset on episode end) with the reference path, and the
-native vector env (``gym.make_vec``) at N envs with the reference path; v0's numba paths are
-listed too, for scale (the eccentric env has no numba kernel). Prints a table of medians,
+native vector env (``gym.make_vec``) at N envs, each with the reference path and (where numba is
+installed) the numba path. Prints a table of medians,
 the spread (min-max over the repeats) and the ratio eccentric / v0; ``--out`` writes it as JSON.
 """
 
@@ -86,7 +86,9 @@ def main() -> None:
     }
     if fast.AVAILABLE:
         cases["single, numba: v0"] = _single(v0, "numba")
+        cases["single, numba: eccentric"] = _single(ecc, "numba")
         cases[f"vector N={n}, numba: v0"] = _vector(v0, "numba", n)
+        cases[f"vector N={n}, numba: eccentric"] = _vector(ecc, "numba", n)
     for step, per in cases.values():  # warm-up
         _block(step, per, 0.2)
     rates: dict[str, list[float]] = {name: [] for name in cases}
@@ -101,7 +103,9 @@ def main() -> None:
     for name, row in rows.items():
         print(f"{name:42s} {row['median']:18,.0f} {row['min']:11,.0f}-{row['max']:<11,.0f}")
     ratios = {}
-    for prefix in ("single, reference", f"vector N={n}, reference"):
+    for prefix in ("single, reference", f"vector N={n}, reference", "single, numba", f"vector N={n}, numba"):
+        if f"{prefix}: eccentric" not in rows:
+            continue
         ratio = rows[f"{prefix}: eccentric"]["median"] / rows[f"{prefix}: v0"]["median"]
         ratios[prefix] = ratio
         print(f"eccentric / v0, {prefix}: {ratio:.3f}")

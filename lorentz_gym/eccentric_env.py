@@ -11,6 +11,7 @@ import numpy as np
 from lorentz_gym.backends import resolve_backend
 from lorentz_gym.eccentric import (
     DEFAULT_ECCENTRICITY,
+    ECC_OBS_DIM,
     EccentricConfig,
     EccentricState,
     EccentricStepResult,
@@ -123,16 +124,16 @@ class LorentzPendulumEccentricEnv(LorentzPendulumEnv):
 
     def _bind_step(self) -> None:
         """Choose the compute path once: :func:`~lorentz_gym.eccentric.eccentric_transition` on Python
-        floats, or compiled (the vector kernel of :mod:`lorentz_gym.eccentric_fast` on one env)."""
+        floats, or compiled (:func:`lorentz_gym.eccentric_fast.single_step_kernel`)."""
         self._step_flat = None
         self._step_consts = self._ecc_consts
         self._xp = (SCALAR,)
         if self.backend == "numba":
             from lorentz_gym import eccentric_fast
 
-            self._kernel = eccentric_fast.vector_step_kernel(self._ecc_consts.step.substeps)  # compiles once
+            self._kernel = eccentric_fast.single_step_kernel(self._ecc_consts.step.substeps)  # compiles once
             self._kernel_consts = eccentric_fast.consts_array(self._ecc_consts)
-            self._no_reset = np.zeros(0, dtype=np.int64)
+            self._obs_buffer = np.zeros(ECC_OBS_DIM, dtype=np.float32)
             self._transition = self._transition_numba
         else:
             self._transition = self._transition_reference
@@ -141,23 +142,12 @@ class LorentzPendulumEccentricEnv(LorentzPendulumEnv):
         return eccentric_transition(state, alpha, self._ecc_consts, SCALAR, noise_theta, noise_rate)
 
     def _transition_numba(self, state: EccentricState, alpha: float, noise_theta: float, noise_rate: float):
-        one = np.array([*state, alpha, noise_theta, noise_rate]).reshape(8, 1)  # 8 C-contiguous rows
-        res = self._kernel(self._kernel_consts, *one, self._no_reset)
-        s = res.state
-        return EccentricStepResult(
-            EccentricState(
-                s.theta.item(), s.theta_dot.item(), state.target, s.energy_error.item(), s.true_anomaly.item()
-            ),
-            res.reward.item(),
-            bool(res.terminated[0]),
-            res.distance.item(),
-            bool(res.is_success[0]),
-            res.theta_wrapped.item(),
-            res.energy.item(),
-            res.q_over_m.item(),
-            res.radius.item(),
-            res.obs[0],
+        obs = self._obs_buffer
+        th, w, e_err, nu, r, te, d, success, th_wrapped, energy, q_over_m, radius = self._kernel(
+            self._kernel_consts, *state, alpha, noise_theta, noise_rate, obs
         )
+        state_after = EccentricState(th, w, state.target, e_err, nu)
+        return EccentricStepResult(state_after, r, te, d, success, th_wrapped, energy, q_over_m, radius, obs)
 
     def __getstate__(self) -> dict[str, Any]:
         state = super().__getstate__()
