@@ -29,8 +29,10 @@ def first_entry(policy, env, theta, theta_dot, target, steps=400):
     obs, _ = env.reset(options={"theta": theta, "theta_dot": theta_dot, "target": target})
     tol = env.unwrapped.config.success_tolerance
     first, last_out = None, 0
+    state, start = None, [True]
     for k in range(1, steps + 1):
-        action, _ = policy.predict(obs)
+        action, state = policy.predict(obs, state=state, episode_start=start)
+        start = [False]
         obs, _, terminated, _, info = env.step(action)
         if terminated:
             return first, False
@@ -114,5 +116,7 @@ def test_batch_equals_rows_optimal():
     th[0], v[0] = PAPER_TARGET + 0.01, 0.0  # captured: the hold controller acts
     obs = np.stack(observation_components(th, v, tg, cfg.R, cfg.omega0, cfg.max_rate), axis=1).astype(np.float32)
     batch, state = policy.predict(obs)
-    assert state is None
-    np.testing.assert_array_equal(batch, [policy.predict(o)[0] for o in obs])
+    assert state.shape == (20, 2) and state[0, 1] == 1.0  # row 0: the hold engaged
+    rows = [policy.predict(o) for o in obs]
+    np.testing.assert_array_equal(batch, [a for a, _ in rows])
+    np.testing.assert_array_equal(state, np.concatenate([s for _, s in rows]))

@@ -181,8 +181,10 @@ def _success_rate(action_type: str, n: int, seed: int) -> tuple[float, float]:
     tol = envs.unwrapped.config.success_tolerance
     alive = np.ones(n, bool)
     last_out = np.zeros(n, int)  # last step with d > tol
+    state, start = None, np.ones(n, bool)
     for k in range(1, 401):
-        actions, _ = policy.predict(obs)
+        actions, state = policy.predict(obs, state=state, episode_start=start)
+        start[:] = False
         obs, _, terminated, _, info = envs.step(actions)
         last_out = np.where(alive & (info["distance"] > tol), k, last_out)
         alive &= ~terminated
@@ -196,10 +198,15 @@ def test_energy_switching_success_rate(action_type, bar):
     assert rate >= bar, (rate, median)
 
 
-def test_energy_switching_is_stateless():
+def test_energy_switching_memory():
+    """Memory: (integrator bias, in-hold flag) per env; fresh on episode_start; state=None starts fresh."""
     policy = EnergySwitchingPolicy(EnvConfig.from_kwargs())
-    obs = np.zeros(8, np.float32)
-    obs[[0, 3]] = 1.0
-    obs[6] = 1.0
+    target = 2.0
+    obs = np.stack(observation_components(target + 0.1, 0.0, target, policy.R, policy.omega0, 6.0)).astype(np.float32)
     action, state = policy.predict(obs)
-    assert state is None and action.shape == (1,) and action.dtype == np.float32
+    assert action.shape == (1,) and action.dtype == np.float32
+    assert state.shape == (1, 2) and state[0, 1] == 1.0 and state[0, 0] != 0.0  # in the hold, integrating
+    _, again = policy.predict(obs, state=state, episode_start=[False])
+    assert abs(again[0, 0]) > abs(state[0, 0])  # the offset keeps integrating
+    _, fresh = policy.predict(obs, state=again, episode_start=[True])
+    np.testing.assert_array_equal(fresh, state)  # episode_start resets the row

@@ -451,12 +451,16 @@ class OptimalPolicy(Policy):
     for targets within 0.25 rad of 0 or pi, its pole logic: settle on the
     pole or hold on the target's side of it).
 
-    Stateless: the per-target solutions are cached in memory (and on disk)
-    keyed by the target, so a batch mixing targets solves each target once.
-    Targets are rounded to 1e-9 rad for the key.
+    Memory (``state``, 2 columns per env): the hold's integrator bias and
+    whether the hold is engaged (see :meth:`step`); pass it back with
+    ``episode_start``. The per-target solutions are cached in memory (and on
+    disk) keyed by the target, so a batch mixing targets solves each target
+    once. Targets are rounded to 1e-9 rad for the key.
     """
 
     name = "optimal"
+    #: memory per env: the hold's integrator bias (alpha units) and whether the hold is engaged (0/1)
+    memory_size = 2
     #: solutions kept in memory (each ~1 MB on the default grid); beyond it the oldest is dropped
     #: (it stays in the disk cache). Above the 128 distinct targets a default evaluation batch can hold.
     max_solutions_in_memory = 256
@@ -466,6 +470,10 @@ class OptimalPolicy(Policy):
         self.n_theta, self.n_v, self.horizon = n_theta, n_v, horizon
         self.capture = EnergySwitchingPolicy(config)
         self._solutions: dict[float, DPSolution] = {}
+
+    def initial_memory(self, n: int) -> np.ndarray:
+        """Fresh memory rows: integrator bias 0, hold not engaged."""
+        return np.zeros((n, self.memory_size))
 
     def solution(self, target: float) -> DPSolution:
         """The (cached) DP solution for ``target`` (rad)."""
@@ -487,13 +495,11 @@ class OptimalPolicy(Policy):
         return self.solution(target).min_time(float(theta), float(theta_dot), self.omega0)
 
     def _alpha(self, theta, theta_dot, target, obs, memory):
-        return self.alpha(theta, theta_dot, target), memory
+        alpha, memory[:, 0], memory[:, 1] = self.step(theta, theta_dot, target, memory[:, 0], memory[:, 1])
+        return alpha, memory
 
-    def alpha(self, theta: np.ndarray, theta_dot: np.ndarray, target: np.ndarray) -> np.ndarray:
-        """The alpha to command for states (theta [rad], theta_dot [rad/s]) and targets (rad); batched."""
-        theta = np.atleast_1d(np.asarray(theta, dtype=np.float64))
-        theta_dot = np.atleast_1d(np.asarray(theta_dot, dtype=np.float64))
-        target = np.atleast_1d(np.asarray(target, dtype=np.float64))
+    def dp_alpha(self, theta: np.ndarray, theta_dot: np.ndarray, target: np.ndarray) -> np.ndarray:
+        """The DP's one-step-lookahead alpha for states (rad, rad/s) and targets (rad); batched."""
         out = np.empty(theta.shape)
         keys = np.round(target % TWO_PI, 9)
         for key in np.unique(keys):
@@ -503,6 +509,37 @@ class OptimalPolicy(Policy):
             q = sol.interpolate(th1, td1 / self.omega0)
             q = np.where(np.abs(td1 / self.omega0) > self.config.max_rate, np.inf, q)
             out[m] = sol.alphas[np.argmin(q, axis=1)]
+        return out
+
+    def alpha(self, theta: np.ndarray, theta_dot: np.ndarray, target: np.ndarray) -> np.ndarray:
+        """Memoryless alpha (hold with bias 0 once captured) for states (rad, rad/s) and targets (rad); batched."""
+        theta = np.atleast_1d(np.asarray(theta, dtype=np.float64))
+        theta_dot = np.atleast_1d(np.asarray(theta_dot, dtype=np.float64))
+        target = np.atleast_1d(np.asarray(target, dtype=np.float64))
+        zeros = np.zeros(theta.shape)
+        return self.step(theta, theta_dot, target, zeros, zeros)[0]
+
+    def step(
+        self, theta: np.ndarray, theta_dot: np.ndarray, target: np.ndarray, bias: np.ndarray, engaged: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(alpha, new integrator bias, new engaged flag 0/1) for one control period; batched.
+
+        The hold engages on capture (``d <= success_tolerance``) and stays engaged while the
+        state remains in the energy-switching policy's hold region (``d <= r_hold``: 0.3, less
+        near the poles): a hold that converges from the tolerance's edge (an integrator's
+        transient, an actuator-gain error) is not interrupted by bang-bang DP steps. Outside
+        it, the DP's one-step lookahead acts and the bias is kept (frozen).
+        """
+        theta = np.atleast_1d(np.asarray(theta, dtype=np.float64))
+        theta_dot = np.atleast_1d(np.asarray(theta_dot, dtype=np.float64))
+        target = np.atleast_1d(np.asarray(target, dtype=np.float64))
+        bias = np.atleast_1d(np.asarray(bias, dtype=np.float64))
         d = np.hypot(wrap_angle(theta - target), theta_dot / self.omega0)
         captured = d <= self.config.success_tolerance
-        return np.where(captured, self.capture.alpha(theta, theta_dot, target), out)
+        held, new_bias, in_region = self.capture.step(theta, theta_dot, target, bias)
+        hold = captured | ((np.asarray(engaged) > 0.5) & (in_region > 0.5))
+        out = np.empty(theta.shape)
+        if (~hold).any():
+            out[~hold] = self.dp_alpha(theta[~hold], theta_dot[~hold], target[~hold])
+        out[hold] = held[hold]
+        return out, np.where(hold, new_bias, bias), hold.astype(np.float64)

@@ -62,7 +62,7 @@ class _Quantizer:
 
 
 class HoldController:
-    """Holds the (generally unstable) equilibrium ``(theta*, 0)`` with feedback on alpha about alpha*.
+    """Holds the (generally unstable) equilibrium ``(theta*, 0)`` with PID feedback on alpha about alpha*.
 
     Linearizing eq. (20) about ``(theta*, 0, alpha*)`` in normalized time
     ``tau = omega0 t``, with ``u = alpha - alpha*``::
@@ -70,20 +70,52 @@ class HoldController:
         x'' = 2 s^2 x - s u                     (s = sin theta*)
 
     so ``(theta*, 0)`` is a saddle (eigenvalues ``+-sqrt(2)|s|``) for every
-    constant alpha, and the control enters with gain ``-s``. The PD law
-    ``u = k_p x + k_d v`` with ``k_p = (2 s^2 + w^2) / s`` and ``k_d = 2 zeta w / s``
-    places the closed-loop poles at ``x'' = -w^2 x - 2 zeta w x'`` (natural
-    rate ``w omega0``, damping ``zeta``). Note the signs: both gains carry the
-    sign of ``s``. The command is saturated to the available alpha range; with
-    discrete levels, the quantizer switches between the two levels bracketing
-    alpha* (sliding on ``k_p x + k_d v = 0``) and takes the nearest level when
-    the command leaves that bracket.
+    constant alpha, and the control enters with gain ``-s``. An unknown
+    actuator gain ``g`` (applied ``g alpha``) adds the constant torque
+    ``-s (g - 1) alpha*`` (and scales the loop gain), which a PD law only
+    counters with a steady offset ``x = -s (g - 1) alpha* / (g w^2 + 2 s^2 (g - 1))``
+    (0.10 rad at g = 1.1 for theta* = 5pi/3). Continuous alpha therefore gets
+    integral action, ``u = k_p x + k_d v + b`` with ``db/dtau = k_i x``: the
+    closed loop ``x''' + s k_d x'' + (s k_p - 2 s^2) x' + s k_i x = 0`` has the
+    poles of ``(lambda^2 + 2 zeta w lambda + w^2)(lambda + p)`` for::
+
+        k_p = (2 s^2 + w^2 + 2 zeta w p) / s,   k_d = (2 zeta w + p) / s,   k_i = w^2 p / s
+
+    (all three carry the sign of ``s``; ``|s|`` floored at ``s_floor``). At
+    rest ``b = alpha* (1/g - 1)``: the bias cancels the gain error and ``x -> 0``.
+    ``p = 0`` gives the PD law with the poles ``lambda^2 + 2 zeta w lambda + w^2``.
+
+    Discretization (one call per control period ``dt``, ``d tau = omega0 dt``):
+    ``b <- b + k_i x d tau`` before the command is formed, then
+    ``alpha = clip(alpha* + k_p x + k_d v + b, alpha_min, alpha_max)``.
+
+    Anti-windup at the alpha bounds, two parts: conditional integration (no
+    integration step that pushes an already saturated command further out),
+    and clamping of the integrator's own share: when the command lies past a
+    bound with ``b`` pushing it there, ``b`` is cut back (never past 0) so that
+    ``alpha* + k_p x + k_d v + b`` sits on the bound. So after every call
+    ``alpha = clip(alpha* + k_p x + k_d v + b)`` with ``b`` never holding the
+    command past a bound (only the PD part can): once the PD part returns
+    inside, the command leaves the bound at the next step. ``b`` is also
+    kept within ``[alpha_min - alpha*, alpha_max - alpha*]``.
+
+    Discrete levels: the sliding mode of :meth:`sliding_level` (the levels
+    bracketing alpha* near ``sigma = 0``), which needs no integrator (the relay
+    finds the duty cycle the plant needs); the bias stays 0.
     """
 
-    def __init__(self, config: EnvConfig, w: float = 0.8, zeta: float = 0.9, s_floor: float = 0.05) -> None:
+    def __init__(
+        self,
+        config: EnvConfig,
+        w: float = 1.6,
+        zeta: float = 0.9,
+        p: float = 0.8,
+        s_floor: float = 0.05,
+    ) -> None:
         self.config = config
-        self.w, self.zeta, self.s_floor = w, zeta, s_floor
+        self.w, self.zeta, self.p, self.s_floor = w, zeta, p, s_floor
         self.omega0 = config.omega0
+        self.dtau = config.dt * config.omega0  # control period in normalized time
         if config.action_type == "continuous":
             levels, lo, hi = None, -config.alpha_max, config.alpha_max
         else:
@@ -92,35 +124,80 @@ class HoldController:
         self.levels, self.alpha_min, self.alpha_max = levels, lo, hi
         self.quantize = _Quantizer(levels, lo, hi)
 
-    def command(self, theta: np.ndarray, theta_dot: np.ndarray, target: np.ndarray) -> np.ndarray:
-        """The continuous PD command alpha (not yet saturated)."""
+    def _s_eff(self, target: np.ndarray) -> np.ndarray:
         s = np.sin(target)
-        s_eff = np.where(np.abs(s) < self.s_floor, self.s_floor * _sign(s), s)
+        return np.where(np.abs(s) < self.s_floor, self.s_floor * _sign(s), s)
+
+    def gains(self, target: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(k_p, k_d, k_i) for targets (rad); per rad, per omega0 and per rad of normalized time."""
+        s = self._s_eff(np.asarray(target, dtype=np.float64))
+        w, zeta, p = self.w, self.zeta, self.p
+        kp = (2.0 * s * s + w * w + 2.0 * zeta * w * p) / s
+        kd = (2.0 * zeta * w + p) / s
+        ki = w * w * p / s
+        return kp, kd, ki
+
+    def pd_command(self, theta: np.ndarray, theta_dot: np.ndarray, target: np.ndarray) -> np.ndarray:
+        """``alpha* + k_p x + k_d v``: the command without the integrator (not saturated)."""
+        kp, kd, _ = self.gains(target)
         x = wrap_angle(theta - target)
         v = theta_dot / self.omega0
-        w, zeta = self.w, self.zeta
-        kp = (2.0 * s_eff * s_eff + w * w) / s_eff
-        kd = 2.0 * zeta * w / s_eff
         return equilibrium_alpha(target) + kp * x + kd * v
 
-    def __call__(self, theta: np.ndarray, theta_dot: np.ndarray, target: np.ndarray) -> np.ndarray:
-        """The alpha to apply: the saturated PD command (continuous) or the sliding-mode level (discrete)."""
+    def command(
+        self, theta: np.ndarray, theta_dot: np.ndarray, target: np.ndarray, bias: np.ndarray | float = 0.0
+    ) -> np.ndarray:
+        """The continuous command ``alpha* + k_p x + k_d v + bias`` (not yet saturated)."""
+        return self.pd_command(theta, theta_dot, target) + bias
+
+    def step(
+        self, theta: np.ndarray, theta_dot: np.ndarray, target: np.ndarray, bias: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """One control period of the hold: (alpha to apply, new integrator bias).
+
+        Continuous: the PID law with anti-windup (see the class docstring).
+        Discrete: the sliding-mode level; the bias is returned unchanged.
+        """
+        bias = np.asarray(bias, dtype=np.float64)
+        if self.levels is not None:
+            return self.sliding_level(theta, theta_dot, target), bias
+        lo, hi = self.alpha_min, self.alpha_max
+        pd = self.pd_command(theta, theta_dot, target)
+        _, _, ki = self.gains(target)
+        db = ki * wrap_angle(theta - target) * self.dtau
+        raw = pd + bias
+        blocked = ((raw >= hi) & (db > 0.0)) | ((raw <= lo) & (db < 0.0))
+        a_star = equilibrium_alpha(target)
+        b = np.clip(np.where(blocked, bias, bias + db), lo - a_star, hi - a_star)
+        raw = pd + b
+        # the integrator's share never holds the command past a bound
+        b = np.where((raw > hi) & (b > 0.0), np.maximum(hi - pd, 0.0), b)
+        b = np.where((raw < lo) & (b < 0.0), np.minimum(lo - pd, 0.0), b)
+        return np.clip(pd + b, lo, hi), b
+
+    def __call__(
+        self, theta: np.ndarray, theta_dot: np.ndarray, target: np.ndarray, bias: np.ndarray | float = 0.0
+    ) -> np.ndarray:
+        """The alpha to apply for a given bias, without integrating (memoryless use).
+
+        The saturated ``command`` (continuous) or the sliding-mode level (discrete).
+        """
         if self.levels is None:
-            return np.clip(self.command(theta, theta_dot, target), self.alpha_min, self.alpha_max)
+            return np.clip(self.command(theta, theta_dot, target, bias), self.alpha_min, self.alpha_max)
         return self.sliding_level(theta, theta_dot, target)
 
     def sliding_level(self, theta: np.ndarray, theta_dot: np.ndarray, target: np.ndarray) -> np.ndarray:
         """Discrete levels: the level whose one-step prediction brings ``sigma = lambda x + v`` nearest 0.
 
-        ``lambda = k_p / k_d`` of the PD design (on ``sigma = 0`` the error decays
-        as ``exp(-lambda tau)``). The prediction uses the nominal model (the
-        core's rk4_step); far from ``sigma = 0`` this picks the extreme levels, near it
-        the levels bracketing alpha*, so it slides without the false equilibria
-        that rounding a PD command to the nearest level creates.
+        ``lambda = (2 s^2 + w^2) / (2 zeta w)`` (the PD design's ``k_p / k_d``; on
+        ``sigma = 0`` the error decays as ``exp(-lambda tau)``). The prediction
+        uses the nominal model (the core's rk4_step); far from ``sigma = 0`` this
+        picks the extreme levels, near it the levels bracketing alpha*, so it
+        slides without the false equilibria that rounding a PD command to the
+        nearest level creates.
         """
         cfg = self.config
-        s = np.sin(target)
-        s_eff = np.where(np.abs(s) < self.s_floor, self.s_floor * _sign(s), s)
+        s_eff = self._s_eff(target)
         lam = (2.0 * s_eff * s_eff + self.w * self.w) / (2.0 * self.zeta * self.w)
         lv = self.levels
         th1, td1 = rk4_step(theta[:, None], theta_dot[:, None], lv[None, :], cfg.R, cfg.dt, cfg.substeps)
@@ -129,7 +206,7 @@ class HoldController:
 
 
 class EnergySwitchingPolicy(Policy):
-    """Closed-loop energy switching to the target's separatrix, then feedback hold (stateless).
+    """Closed-loop energy switching to the target's separatrix, then feedback hold (memory: the hold's integrator).
 
     Saddle targets (``|sin theta*| >= s_pole``). About alpha* the potential has
     two saddles, ``theta*`` and its mirror ``-theta*``, at the same level
@@ -164,10 +241,14 @@ class EnergySwitchingPolicy(Policy):
 
     Capture: within distance ``r_hold`` of ``(theta*, 0)`` (near the poles
     ``min(r_hold, |theta* - pole| / 2)``: the control gain changes sign across the
-    pole) the :class:`HoldController` takes over. Stateless.
+    pole) the :class:`HoldController` takes over. Memory (``state``, 2 columns per env): the
+    hold's integrator bias and an in-hold flag; pass it back with ``episode_start``
+    (``state=None``: bias 0, the PD part of the hold).
     """
 
     name = "energy-switching"
+    #: memory per env: the hold's integrator bias (alpha units) and whether the last step was in the hold
+    memory_size = 2
 
     def __init__(
         self,
@@ -192,8 +273,13 @@ class EnergySwitchingPolicy(Policy):
         self.hold = hold if hold is not None else HoldController(config)
         self.quantize = self.hold.quantize
 
+    def initial_memory(self, n: int) -> np.ndarray:
+        """Fresh memory rows: integrator bias 0, not engaged."""
+        return np.zeros((n, self.memory_size))
+
     def _alpha(self, theta, theta_dot, target, obs, memory):
-        return self.alpha(theta, theta_dot, target), memory
+        alpha, memory[:, 0], memory[:, 1] = self.step(theta, theta_dot, target, memory[:, 0])
+        return alpha, memory
 
     def energy_law(
         self,
@@ -226,7 +312,38 @@ class EnergySwitchingPolicy(Policy):
         return alpha_ref + du
 
     def alpha(self, theta: np.ndarray, theta_dot: np.ndarray, target: np.ndarray) -> np.ndarray:
-        """The alpha to command for states (theta [rad], theta_dot [rad/s]) and targets (rad); batched."""
+        """The alpha to command for states (theta [rad], theta_dot [rad/s]) and targets (rad); batched.
+
+        Memoryless: the hold acts with integrator bias 0 (its PD part); :meth:`step` carries the bias.
+        """
+        theta = np.asarray(theta, dtype=np.float64)
+        capture, in_hold = self.capture_alpha(theta, theta_dot, target)
+        return np.where(in_hold, self.hold(theta, theta_dot, np.asarray(target, dtype=np.float64)), capture)
+
+    def step(
+        self, theta: np.ndarray, theta_dot: np.ndarray, target: np.ndarray, bias: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(alpha, new integrator bias, in-hold flag as 0/1) for one control period; batched.
+
+        The hold's integrator runs only while the state is in the hold region; outside it
+        the bias is kept (frozen) for the next entry.
+        """
+        theta = np.asarray(theta, dtype=np.float64)
+        theta_dot = np.asarray(theta_dot, dtype=np.float64)
+        target = np.asarray(target, dtype=np.float64)
+        bias = np.asarray(bias, dtype=np.float64)
+        capture, in_hold = self.capture_alpha(theta, theta_dot, target)
+        held, new_bias = self.hold.step(theta, theta_dot, target, bias)
+        return (
+            np.where(in_hold, held, capture),
+            np.where(in_hold, new_bias, bias),
+            in_hold.astype(np.float64),
+        )
+
+    def capture_alpha(
+        self, theta: np.ndarray, theta_dot: np.ndarray, target: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(the capture law's alpha, whether the state is in the hold region); batched."""
         theta = np.asarray(theta, dtype=np.float64)
         theta_dot = np.asarray(theta_dot, dtype=np.float64)
         target = np.asarray(target, dtype=np.float64)
@@ -264,7 +381,7 @@ class EnergySwitchingPolicy(Policy):
         d = np.hypot(wrap_angle(theta - target), v)
         # near 0 / pi the control gain -R sin(theta) changes sign across the centre: hold only on theta*'s side
         r_hold = np.where(pole, np.where(settle, 0.0, np.minimum(self.r_hold, 0.5 * delta)), self.r_hold)
-        return np.where(d <= r_hold, self.hold(theta, theta_dot, target), alpha)
+        return alpha, d <= r_hold
 
 
 class PaperSwitchingPolicy(Policy):
