@@ -1,0 +1,118 @@
+"""Robustness of the reference policies' hold to a plant they don't know (issue 14), on own seeded draws.
+
+``python -m agents.policies.hold_study --policy energy-switching --n 60 --seed 7`` rolls the policy out on
+the vector env (``gym.make_vec``, ``reset(seed=S)``: env i draws its default start and target from
+seed S + i) for each plant column (nominal, actuator gain ``alpha_gain``, ``R_scale``, ``obs_noise``), the
+policy's memory passed back with ``episode_start`` (SB3's convention), and prints JSON: per column the
+success rate (captured and held ``d <= success_tolerance`` from some step to the end of the 400-step
+episode, not tumbled) and the median capture step (1-based). ``--hold-w/--hold-zeta/--hold-p`` set the
+:class:`~agents.policies.switching.HoldController` poles (``--hold-w 0.8 --hold-p 0`` is the PD hold the
+policies had before issue 14). These draws are not the benchmark's scenario files (nobody tunes on those).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+#: plant columns: label -> hidden env kwargs
+COLUMNS: dict[str, dict[str, float]] = {
+    "nominal": {},
+    "gain 0.8": {"alpha_gain": 0.8},
+    "gain 0.9": {"alpha_gain": 0.9},
+    "gain 1.1": {"alpha_gain": 1.1},
+    "gain 1.2": {"alpha_gain": 1.2},
+    "R 0.9": {"R_scale": 0.9},
+    "R 1.1": {"R_scale": 1.1},
+    "noise 0.01": {"obs_noise": 0.01},
+}
+
+
+def run_column(
+    policy_name: str,
+    action_type: str,
+    plant: Mapping[str, float],
+    n: int,
+    seed: int,
+    hold: Mapping[str, float] | None = None,
+    policy_kwargs: Mapping[str, Any] | None = None,
+    steps: int = 400,
+) -> dict[str, Any]:
+    """Success rate and median capture step (1-based) of ``n`` seeded episodes on one plant."""
+    import gymnasium as gym
+
+    from agents.policies import EnergySwitchingPolicy, HoldController, make_policy
+    from lorentz_gym.config import EnvConfig
+
+    envs = gym.make_vec("LorentzPendulum-v0", num_envs=n, backend="reference", action_type=action_type, **dict(plant))
+    nominal = EnvConfig.from_kwargs(action_type=action_type)
+    policy = make_policy(policy_name, nominal, **dict(policy_kwargs or {}))
+    if hold is not None:
+        controller = HoldController(nominal, **dict(hold))
+        capture = policy if isinstance(policy, EnergySwitchingPolicy) else policy.capture
+        capture.hold, capture.quantize = controller, controller.quantize
+    tol = nominal.success_tolerance
+    obs, _ = envs.reset(seed=seed)
+    state, start = None, np.ones(n, bool)
+    alive, last_out = np.ones(n, bool), np.zeros(n, int)
+    for k in range(1, steps + 1):
+        actions, state = policy.predict(obs, state=state, episode_start=start)
+        start[:] = False
+        obs, _, terminated, _, info = envs.step(actions)
+        last_out = np.where(alive & (info["distance"] > tol), k, last_out)
+        alive &= ~np.asarray(terminated)
+    success = alive & (last_out < steps)
+    envs.close()
+    return {
+        "success_rate": float(success.mean()),
+        "median_capture_step": float(np.median(last_out[success] + 1)) if success.any() else None,
+        "episodes": n,
+    }
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """CLI: print the JSON of every column."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--policy", default="energy-switching", choices=("energy-switching", "optimal"))
+    ap.add_argument("--action-type", default="continuous", choices=("continuous", "discrete"))
+    ap.add_argument("--n", type=int, default=60)
+    ap.add_argument("--seed", type=int, default=7)
+    ap.add_argument("--columns", nargs="*", default=list(COLUMNS), help=f"subset of {list(COLUMNS)}")
+    ap.add_argument("--hold-w", type=float, default=None)
+    ap.add_argument("--hold-zeta", type=float, default=None)
+    ap.add_argument("--hold-p", type=float, default=None)
+    ap.add_argument("--grid", type=int, nargs=2, default=None, help="optimal: n_theta n_v (default 600 400)")
+    args = ap.parse_args(argv)
+    if not 1 <= args.n <= 10_000:
+        print(f"--n must be in [1, 10000], got {args.n}", file=sys.stderr)
+        return 2
+    unknown = [c for c in args.columns if c not in COLUMNS]
+    if unknown:
+        print(f"--columns: unknown {unknown}; known {list(COLUMNS)}", file=sys.stderr)
+        return 2
+    hold = {
+        k: v for k, v in (("w", args.hold_w), ("zeta", args.hold_zeta), ("p", args.hold_p)) if v is not None
+    } or None
+    pk = {"n_theta": args.grid[0], "n_v": args.grid[1]} if args.grid and args.policy == "optimal" else {}
+    out = {
+        "policy": args.policy,
+        "action_type": args.action_type,
+        "n": args.n,
+        "seed": args.seed,
+        "hold": hold,
+        "policy_kwargs": pk,
+        "columns": {
+            c: run_column(args.policy, args.action_type, COLUMNS[c], args.n, args.seed, hold, pk) for c in args.columns
+        },
+    }
+    print(json.dumps(out, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
