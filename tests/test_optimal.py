@@ -120,3 +120,55 @@ def test_batch_equals_rows_optimal():
     rows = [policy.predict(o) for o in obs]
     np.testing.assert_array_equal(batch, [a for a, _ in rows])
     np.testing.assert_array_equal(state, np.concatenate([s for _, s in rows]))
+
+
+def test_default_grid_is_uniform_and_unchanged():
+    from agents.policies.optimal import Grid, grid_for
+
+    assert grid_for(EnvConfig.from_kwargs(), PAPER_TARGET) == Grid(600, 400, 6.0)
+
+
+def test_grid_follows_tolerance_and_max_rate():
+    """Small tolerance: the target disk holds nodes; large max_rate: the v grid reaches it with growing cells."""
+    from agents.policies.optimal import RATE_CELLS_PER_TOL, THETA_CELLS_PER_TOL, TensorGrid, grid_for
+
+    cfg = EnvConfig.from_kwargs(success_tolerance=0.01)
+    grid = grid_for(cfg, PAPER_TARGET, 180, 120)
+    assert isinstance(grid, TensorGrid)
+    th, v = grid.nodes()
+    in_disk = np.hypot(np.abs((th - PAPER_TARGET + np.pi) % (2 * np.pi) - np.pi), v) <= 0.01
+    assert in_disk.sum() >= 4
+    near = np.abs(grid.theta_nodes - PAPER_TARGET) < 0.03
+    assert np.diff(grid.theta_nodes[near]).max() <= 0.01 / THETA_CELLS_PER_TOL + 1e-12
+    assert np.diff(grid.v_nodes[np.abs(grid.v_nodes) < 0.03]).max() <= 0.01 / RATE_CELLS_PER_TOL + 1e-12
+    assert np.all(np.diff(grid.theta_nodes) > 0) and np.all(np.diff(grid.v_nodes) > 0)
+    fast = grid_for(EnvConfig.from_kwargs(max_rate=40.0), PAPER_TARGET, 180, 120)
+    assert fast.v_nodes[-1] == pytest.approx(40.0) and fast.v_nodes[0] == pytest.approx(-40.0)
+    assert fast.n_v < 300  # geometric growth beyond 6 omega0, not 40/0.05 uniform cells
+    # interpolation on the tensor grid reproduces a bilinear function exactly
+    rng = np.random.default_rng(0)
+    pt = rng.uniform(0.5, 5.5, 200), rng.uniform(-30, 30, 200)
+    thf, vf = fast.nodes()
+    idx, w = fast.stencil(*pt)
+    np.testing.assert_allclose(((2.0 * thf + 0.5 * vf).reshape(-1)[idx] * w).sum(-1), 2.0 * pt[0] + 0.5 * pt[1])
+
+
+@pytest.mark.parametrize("env_kwargs", [{"success_tolerance": 0.01}, {"max_rate": 40.0}])
+def test_optimal_serves_non_default_settings(env_kwargs):
+    """Was: every start 'infeasible' (tol 0.01) or 0 of 6 captured (max_rate 40) on the fixed grid."""
+    env = gym.make("LorentzPendulum-v0", **env_kwargs)
+    cfg = env.unwrapped.config
+    policy = make_policy("optimal", env, **GRID)
+    for theta, rate in ((math.pi, 1.1), (4.0, -0.8)):
+        t = policy.min_time(theta, rate * cfg.omega0, PAPER_TARGET)
+        assert t is not None
+        first, held = first_entry(policy, env, theta, rate * cfg.omega0, PAPER_TARGET)
+        assert first is not None and held, (env_kwargs, theta, rate)
+        assert abs(first - t / cfg.dt) <= max(3.0, 0.1 * t / cfg.dt), (first, t / cfg.dt)  # coarse 360 x 240 base
+
+
+def test_optimal_refuses_settings_it_cannot_serve():
+    with pytest.raises(ValueError, match="dt=0.5"):
+        make_policy("optimal", EnvConfig.from_kwargs(dt=0.5), **GRID)
+    with pytest.raises(ValueError, match="success_tolerance=0.001"):
+        make_policy("optimal", EnvConfig.from_kwargs(success_tolerance=0.001), n_theta=20000, n_v=400)

@@ -154,6 +154,10 @@ class Grid:
     def d_theta(self) -> float:
         return TWO_PI / self.n_theta
 
+    def cache_spec(self) -> list[Any]:
+        """What the cache key needs: the sizes and the rate bound."""
+        return [self.n_theta, self.n_v, self.v_max]
+
     @property
     def d_v(self) -> float:
         return 2.0 * self.v_max / self.n_v
@@ -184,6 +188,149 @@ class Grid:
         return idx, w
 
 
+#: the resolution rule: the target disk ``d <= success_tolerance`` must hold grid nodes, so within
+#: ``BAND_HALF_WIDTHS`` tolerances of the target the cells are at most ``tol / THETA_CELLS_PER_TOL`` rad
+#: by ``tol / RATE_CELLS_PER_TOL`` omega0 (the default 600 x 400 grid has 4.8 and 1.67 at tol = 0.05)
+THETA_CELLS_PER_TOL = 4.5
+RATE_CELLS_PER_TOL = 1.6
+BAND_HALF_WIDTHS = 6.0
+#: ... and at least this far (rad, and omega0 in rate): the last periods of an approach run in the fine band
+BAND_MIN_HALF_WIDTH = 0.25
+#: rates the uniform part of the v grid covers (omega0); beyond, up to max_rate, cells grow geometrically
+RATE_CORE = 6.0
+RATE_GROWTH = 1.15
+#: the DP's horizon in seconds (600 periods of the default 30 s), and the most periods it may take
+HORIZON_SECONDS = 18000.0
+MAX_HORIZON = 20000
+#: the most grid nodes x actions the solver takes on (about 1 GB of transition matrix)
+MAX_ROWS = 12_000_000
+
+
+@dataclass(frozen=True)
+class TensorGrid:
+    """A (theta, v) tensor grid with explicit node coordinates: periodic in theta, clamped in v.
+
+    ``theta_nodes`` sorted in [0, 2pi), ``v_nodes`` sorted, symmetric, no node at 0 (staggered);
+    ``v_max`` the rate bound (max_rate) beyond which states tumble.
+    """
+
+    theta_nodes: np.ndarray
+    v_nodes: np.ndarray
+    v_max: float
+
+    @property
+    def n_theta(self) -> int:
+        return int(self.theta_nodes.size)
+
+    @property
+    def n_v(self) -> int:
+        return int(self.v_nodes.size)
+
+    def cache_spec(self) -> list[Any]:
+        """What the cache key needs: the sizes, the bound and a hash of the node coordinates."""
+        digest = hashlib.sha256(self.theta_nodes.tobytes() + self.v_nodes.tobytes()).hexdigest()[:16]
+        return [self.n_theta, self.n_v, self.v_max, "tensor", digest]
+
+    def nodes(self) -> tuple[np.ndarray, np.ndarray]:
+        """(theta [rad], v [omega0]) node coordinates, each of shape (n_theta, n_v)."""
+        return np.meshgrid(self.theta_nodes, self.v_nodes, indexing="ij")
+
+    def stencil(self, theta: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Flat node indices and bilinear weights (each ``shape + (4,)``) of points (theta [rad], v [omega0])."""
+        tn, vn = self.theta_nodes, self.v_nodes
+        th = np.asarray(theta) % TWO_PI
+        i1 = np.searchsorted(tn, th, side="right")
+        lo = np.where(i1 == 0, tn[-1] - TWO_PI, tn[np.maximum(i1 - 1, 0)])
+        hi = np.where(i1 == tn.size, tn[0] + TWO_PI, tn[np.minimum(i1, tn.size - 1)])
+        a = np.clip((th - lo) / (hi - lo), 0.0, 1.0)
+        i0 = (i1 - 1) % tn.size
+        i1 = i1 % tn.size
+        vc = np.clip(np.asarray(v), vn[0], vn[-1])
+        j0 = np.clip(np.searchsorted(vn, vc, side="right") - 1, 0, vn.size - 2)
+        j1 = j0 + 1
+        b = np.clip((vc - vn[j0]) / (vn[j1] - vn[j0]), 0.0, 1.0)
+        n = vn.size
+        idx = np.stack([i0 * n + j0, i1 * n + j0, i0 * n + j1, i1 * n + j1], axis=-1)
+        w = np.stack([(1 - a) * (1 - b), a * (1 - b), (1 - a) * b, a * b], axis=-1)
+        return idx, w
+
+
+def _refined(base: np.ndarray, centre: float, fine: float, half_width: float, period: float | None) -> np.ndarray:
+    """``base`` nodes with those within ``half_width`` of ``centre`` replaced by nodes ``fine`` apart.
+
+    The fine nodes are staggered about ``centre`` for rates (``period`` None: no node at the centre,
+    which is where the uncontrollable equilibria sit) and centred on it for angles.
+    """
+    k = int(math.ceil(half_width / fine))
+    if period is None:
+        band = centre + (np.arange(-k, k) + 0.5) * fine
+    else:
+        band = centre + np.arange(-k, k + 1) * fine
+    reach = (k + 0.5) * fine
+    dist = np.abs(base - centre) if period is None else np.abs((base - centre + period / 2) % period - period / 2)
+    kept = base[dist > reach]
+    nodes = np.concatenate([kept, band if period is None else band % period])
+    return np.sort(nodes)
+
+
+def grid_for(config: EnvConfig, target: float, n_theta: int = 600, n_v: int = 400) -> AnyGrid:
+    """The DP grid for ``config`` and ``target``: the uniform ``n_theta x n_v`` grid where it fits, else a tensor grid.
+
+    Fits: the target disk holds nodes (cells at most ``tol / 4.5`` rad by ``tol / 1.6`` omega0, the
+    default grid's ratios at the default tolerance) and ``max_rate <= 6``. Otherwise the uniform
+    base (``n_theta`` nodes on [0, 2pi), ``n_v`` on ``+-min(max_rate, 6)``) is refined within 6
+    tolerances of ``theta*`` and of ``v = 0`` to those cell sizes, and extended beyond 6 omega0 up to
+    ``max_rate`` with cells growing by 15 % per node. ``ValueError`` (naming the settings) when the
+    grid times the actions would exceed ``MAX_ROWS``.
+    """
+    tol, v_max = config.success_tolerance, float(config.max_rate)
+    core = min(v_max, RATE_CORE)
+    h_theta, h_v = TWO_PI / n_theta, 2.0 * core / n_v
+    fine_theta, fine_v = tol / THETA_CELLS_PER_TOL, tol / RATE_CELLS_PER_TOL
+    if h_theta <= fine_theta and h_v <= fine_v and v_max <= RATE_CORE:
+        return Grid(int(n_theta), int(n_v), v_max)
+    th = np.arange(n_theta) * h_theta
+    v = -core + (np.arange(n_v) + 0.5) * h_v
+    if h_theta > fine_theta:
+        th = _refined(th, float(target) % TWO_PI, fine_theta, max(BAND_HALF_WIDTHS * tol, BAND_MIN_HALF_WIDTH), TWO_PI)
+    if h_v > fine_v:
+        v = _refined(v, 0.0, fine_v, min(max(BAND_HALF_WIDTHS * tol, BAND_MIN_HALF_WIDTH), 0.5 * core), None)
+    if v_max > core:
+        outer, step, edge = [], h_v, core
+        while edge < v_max:
+            step *= RATE_GROWTH
+            edge = min(edge + step, v_max)
+            outer.append(edge)
+        outer = np.array(outer)
+        v = np.concatenate([-outer[::-1], v[(v > -core) & (v < core)], outer])
+    rows = th.size * v.size * (len(config.alpha_levels) if config.action_type == "discrete" else 3)
+    if rows > MAX_ROWS:
+        raise ValueError(
+            f"the optimal policy cannot serve success_tolerance={tol:g} with max_rate={v_max:g} on a "
+            f"{n_theta} x {n_v} base grid: its DP grid would need {th.size} x {v.size} nodes x actions = {rows:,} "
+            f"transitions (at most {MAX_ROWS:,}); use a larger success_tolerance or a smaller max_rate"
+        )
+    return TensorGrid(th, v, v_max)
+
+
+def horizon_for(config: EnvConfig) -> int:
+    """The DP horizon in periods: ``HORIZON_SECONDS / dt`` (600 at 30 s), at least 600.
+
+    ``ValueError`` naming ``dt`` when that exceeds ``MAX_HORIZON`` periods.
+    """
+    periods = max(600, int(math.ceil(HORIZON_SECONDS / config.dt)))
+    if periods > MAX_HORIZON:
+        raise ValueError(
+            f"the optimal policy cannot serve dt={config.dt:g} s: its {HORIZON_SECONDS:g} s horizon would be "
+            f"{periods} control periods (at most {MAX_HORIZON}); dt must be >= {HORIZON_SECONDS / MAX_HORIZON:g} s"
+        )
+    return periods
+
+
+#: either kind of DP grid
+AnyGrid = Grid | TensorGrid
+
+
 @dataclass
 class DPSolution:
     """A solved minimum-time problem for one target.
@@ -201,7 +348,7 @@ class DPSolution:
 
     target: float
     alphas: np.ndarray
-    grid: Grid
+    grid: AnyGrid
     steps: np.ndarray
     dt: float
     horizon: int
@@ -230,7 +377,7 @@ class DPSolution:
         return k * self.dt
 
 
-def _cache_settings(config: EnvConfig, target: float, alphas: np.ndarray, grid: Grid, horizon: int) -> str:
+def _cache_settings(config: EnvConfig, target: float, alphas: np.ndarray, grid: AnyGrid, horizon: int) -> str:
     """Everything a solution depends on, as canonical JSON (hashed into the file name, stored in the file)."""
     payload = {
         "format": _FORMAT,
@@ -241,18 +388,18 @@ def _cache_settings(config: EnvConfig, target: float, alphas: np.ndarray, grid: 
         "substeps": config.substeps,
         "tol": config.success_tolerance,
         "max_rate": config.max_rate,
-        "grid": [grid.n_theta, grid.n_v, grid.v_max],
+        "grid": grid.cache_spec(),
         "horizon": horizon,
     }
     return json.dumps(payload, sort_keys=True)
 
 
-def _cache_key(config: EnvConfig, target: float, alphas: np.ndarray, grid: Grid, horizon: int) -> str:
+def _cache_key(config: EnvConfig, target: float, alphas: np.ndarray, grid: AnyGrid, horizon: int) -> str:
     settings = _cache_settings(config, target, alphas, grid, horizon)
     return hashlib.sha256(settings.encode()).hexdigest()[:24]
 
 
-def _check_entry(f: Any, settings: str, grid: Grid, horizon: int) -> tuple[np.ndarray, int, float]:
+def _check_entry(f: Any, settings: str, grid: AnyGrid, horizon: int) -> tuple[np.ndarray, int, float]:
     """The (steps, iterations, solve_seconds) of an opened cache file; ``ValueError`` saying what is wrong."""
     missing = {"steps", "iterations", "solve_seconds", "settings"} - set(f.files)
     if missing:
@@ -275,7 +422,7 @@ def _check_entry(f: Any, settings: str, grid: Grid, horizon: int) -> tuple[np.nd
     return steps, int(iterations), float(seconds)
 
 
-def _read_cache(path: Path, settings: str, grid: Grid, horizon: int) -> tuple[np.ndarray, int, float] | None:
+def _read_cache(path: Path, settings: str, grid: AnyGrid, horizon: int) -> tuple[np.ndarray, int, float] | None:
     """A checked cache entry, or None (absent; or bad: then logged, moved aside to ``*.npz.bad``)."""
     if not path.exists():
         return None
@@ -339,9 +486,10 @@ def solve(
     target: float,
     n_theta: int = 600,
     n_v: int = 400,
-    horizon: int = 600,
+    horizon: int | None = None,
     alphas: np.ndarray | None = None,
     use_cache: bool = True,
+    fit_grid: bool = True,
 ) -> DPSolution:
     """Minimum-time value function for ``target`` (rad) on a ``n_theta x n_v`` grid (cached on disk).
 
@@ -349,16 +497,23 @@ def solve(
         config: the env configuration (nominal parameters, dt, substeps, actions, tolerance, max_rate).
         target: theta* (rad).
         n_theta, n_v: grid size (theta cell ``2pi/n_theta`` rad, v cell ``2 max_rate / n_v`` omega0).
-        horizon: iteration cap, control periods.
+        horizon: iteration cap, control periods (default :func:`horizon_for`: 18000 s, at least 600 periods).
         alphas: action set (default :func:`dp_alphas`).
         use_cache: read/write the on-disk cache.
+        fit_grid: refine / extend the grid to the env's tolerance and max_rate (:func:`grid_for`);
+            False: exactly the uniform ``n_theta x n_v`` grid.
     """
+    horizon = horizon_for(config) if horizon is None else horizon
     for name, value, lo in (("n_theta", n_theta, 8), ("n_v", n_v, 4), ("horizon", horizon, 2)):
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < lo:
             raise ValueError(f"{name} must be an integer >= {lo}, got {value!r}")
     target = float(target) % TWO_PI
     alphas = dp_alphas(config, target) if alphas is None else np.asarray(alphas, dtype=np.float64).reshape(-1)
-    grid = Grid(int(n_theta), int(n_v), float(config.max_rate))
+    grid = (
+        grid_for(config, target, int(n_theta), int(n_v))
+        if fit_grid
+        else Grid(int(n_theta), int(n_v), float(config.max_rate))
+    )
     settings = _cache_settings(config, target, alphas, grid, horizon)
     path = cache_dir() / f"{_cache_key(config, target, alphas, grid, horizon)}.npz" if use_cache else None
     if path is not None:
@@ -375,7 +530,7 @@ def solve(
 
 
 def _value_iteration(
-    config: EnvConfig, target: float, alphas: np.ndarray, grid: Grid, horizon: int
+    config: EnvConfig, target: float, alphas: np.ndarray, grid: AnyGrid, horizon: int
 ) -> tuple[np.ndarray, int]:
     import scipy.sparse as sp
 
@@ -428,7 +583,7 @@ def bang_bang_check(
         ("pm_only", np.array([-config.alpha_max, config.alpha_max])),
         ("fine", fine),
     ):
-        sols[name] = solve(config, target, n_theta, n_v, horizon, alphas=al, use_cache=False)
+        sols[name] = solve(config, target, n_theta, n_v, horizon, alphas=al, use_cache=False, fit_grid=False)
     ref = sols["fine"].steps
     for name in ("bang_bang", "pm_only"):
         t = sols[name].steps
@@ -465,9 +620,12 @@ class OptimalPolicy(Policy):
     #: (it stays in the disk cache). Above the 128 distinct targets a default evaluation batch can hold.
     max_solutions_in_memory = 256
 
-    def __init__(self, config: EnvConfig, n_theta: int = 600, n_v: int = 400, horizon: int = 600) -> None:
+    def __init__(self, config: EnvConfig, n_theta: int = 600, n_v: int = 400, horizon: int | None = None) -> None:
         super().__init__(config)
-        self.n_theta, self.n_v, self.horizon = n_theta, n_v, horizon
+        self.horizon = horizon_for(config) if horizon is None else horizon
+        self.n_theta, self.n_v = n_theta, n_v
+        # refuse settings the DP cannot serve now, not at the first solve (target-independent sizes)
+        grid_for(config, 0.0, n_theta, n_v)
         self.capture = EnergySwitchingPolicy(config)
         self._solutions: dict[float, DPSolution] = {}
 
