@@ -7,7 +7,9 @@ policy's memory passed back with ``episode_start`` (SB3's convention), and print
 success rate (captured and held ``d <= success_tolerance`` from some step to the end of the 400-step
 episode, not tumbled) and the median capture step (1-based). ``--hold-w/--hold-zeta/--hold-p`` set the
 :class:`~agents.policies.switching.HoldController` poles (``--hold-w 0.8 --hold-p 0`` is the PD hold the
-policies had before issue 14). These draws are not the benchmark's scenario files (nobody tunes on those).
+policies had before issue 14); ``--env-kwargs`` sets what the policy knows (``success_tolerance``, ``max_rate``);
+for ``optimal`` each column also reports the DP's accuracy (median capture step / value at the start).
+These draws are not the benchmark's scenario files (nobody tunes on those).
 """
 
 from __future__ import annotations
@@ -42,15 +44,24 @@ def run_column(
     hold: Mapping[str, float] | None = None,
     policy_kwargs: Mapping[str, Any] | None = None,
     steps: int = 400,
+    env_kwargs: Mapping[str, Any] | None = None,
+    vs_optimal: bool = False,
 ) -> dict[str, Any]:
-    """Success rate and median capture step (1-based) of ``n`` seeded episodes on one plant."""
+    """Success rate and median capture step (1-based) of ``n`` seeded episodes on one plant.
+
+    ``env_kwargs``: settings the policy knows (e.g. ``success_tolerance``, ``max_rate``); ``plant``:
+    the hidden ones. For ``optimal`` also the DP's value at each start (periods) and the median of
+    capture step / value over the successful episodes with a finite value (the DP's accuracy check);
+    ``vs_optimal`` gives the same for any policy against the default-grid DP (its minimum time).
+    """
     import gymnasium as gym
 
     from agents.policies import EnergySwitchingPolicy, HoldController, make_policy
     from lorentz_gym.config import EnvConfig
 
-    envs = gym.make_vec("LorentzPendulum-v0", num_envs=n, backend="reference", action_type=action_type, **dict(plant))
-    nominal = EnvConfig.from_kwargs(action_type=action_type)
+    known = {**dict(env_kwargs or {}), "action_type": action_type}
+    envs = gym.make_vec("LorentzPendulum-v0", num_envs=n, backend="reference", **known, **dict(plant))
+    nominal = EnvConfig.from_kwargs(**known)
     policy = make_policy(policy_name, nominal, **dict(policy_kwargs or {}))
     if hold is not None:
         controller = HoldController(nominal, **dict(hold))
@@ -58,6 +69,13 @@ def run_column(
         capture.hold, capture.quantize = controller, controller.quantize
     tol = nominal.success_tolerance
     obs, _ = envs.reset(seed=seed)
+    values = None
+    oracle = policy if hasattr(policy, "min_time") else make_policy("optimal", nominal) if vs_optimal else None
+    if oracle is not None:
+        from lorentz_gym.task import decode_observation
+
+        th0, td0, tg0 = decode_observation(obs, nominal.omega0)
+        values = [oracle.min_time(a, b, c) for a, b, c in zip(th0, td0, tg0, strict=True)]
     state, start = None, np.ones(n, bool)
     alive, last_out = np.ones(n, bool), np.zeros(n, int)
     for k in range(1, steps + 1):
@@ -68,11 +86,19 @@ def run_column(
         alive &= ~np.asarray(terminated)
     success = alive & (last_out < steps)
     envs.close()
-    return {
+    out: dict[str, Any] = {
         "success_rate": float(success.mean()),
         "median_capture_step": float(np.median(last_out[success] + 1)) if success.any() else None,
         "episodes": n,
     }
+    if values is not None:
+        periods = [None if t is None else t / nominal.dt for t in values]
+        feasible = np.array([p is not None for p in periods])
+        ratio = [(last_out[j] + 1) / periods[j] for j in range(n) if success[j] and feasible[j] and periods[j] > 0]
+        out["feasible"] = int(feasible.sum())
+        out["success_rate_feasible"] = float(success[feasible].mean()) if feasible.any() else None
+        out["median_capture_over_value"] = float(np.median(ratio)) if ratio else None
+    return out
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -87,6 +113,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--hold-zeta", type=float, default=None)
     ap.add_argument("--hold-p", type=float, default=None)
     ap.add_argument("--grid", type=int, nargs=2, default=None, help="optimal: n_theta n_v (default 600 400)")
+    ap.add_argument("--r-hold", type=float, default=None, help="energy-switching: hold radius (default 0.3)")
+    ap.add_argument("--approach-energy", type=float, default=None, help="energy-switching: e_ref on the good branch")
+    ap.add_argument("--vs-optimal", action="store_true", help="also: median capture / DP minimum time")
+    ap.add_argument("--env-kwargs", default="{}", help='JSON: env settings the policy knows, e.g. {"max_rate": 40}')
     args = ap.parse_args(argv)
     if not 1 <= args.n <= 10_000:
         print(f"--n must be in [1, 10000], got {args.n}", file=sys.stderr)
@@ -95,10 +125,23 @@ def main(argv: Sequence[str] | None = None) -> int:
     if unknown:
         print(f"--columns: unknown {unknown}; known {list(COLUMNS)}", file=sys.stderr)
         return 2
+    try:
+        env_kwargs = json.loads(args.env_kwargs)
+        if not isinstance(env_kwargs, dict):
+            raise ValueError("not a JSON object")
+    except ValueError as exc:
+        print(f"--env-kwargs must be a JSON object: {exc}", file=sys.stderr)
+        return 2
     hold = {
         k: v for k, v in (("w", args.hold_w), ("zeta", args.hold_zeta), ("p", args.hold_p)) if v is not None
     } or None
-    pk = {"n_theta": args.grid[0], "n_v": args.grid[1]} if args.grid and args.policy == "optimal" else {}
+    pk: dict[str, Any] = {}
+    if args.grid and args.policy == "optimal":
+        pk = {"n_theta": args.grid[0], "n_v": args.grid[1]}
+    if args.policy == "energy-switching":
+        pk.update(
+            {k: v for k, v in (("r_hold", args.r_hold), ("approach_energy", args.approach_energy)) if v is not None}
+        )
     out = {
         "policy": args.policy,
         "action_type": args.action_type,
@@ -106,8 +149,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         "seed": args.seed,
         "hold": hold,
         "policy_kwargs": pk,
+        "env_kwargs": env_kwargs,
         "columns": {
-            c: run_column(args.policy, args.action_type, COLUMNS[c], args.n, args.seed, hold, pk) for c in args.columns
+            c: run_column(
+                args.policy,
+                args.action_type,
+                COLUMNS[c],
+                args.n,
+                args.seed,
+                hold,
+                pk,
+                env_kwargs=env_kwargs,
+                vs_optimal=args.vs_optimal,
+            )
+            for c in args.columns
         },
     }
     print(json.dumps(out, indent=1))

@@ -239,6 +239,10 @@ class EnergySwitchingPolicy(Policy):
     moving away. Targets within ``0.6 success_tolerance`` of the pole settle on
     the pole itself (``d -> |theta* - pole|``).
 
+    ``approach_energy`` (default 0) is ``e_ref`` on the good branch: above 0 the motion passes
+    the saddle with a rate ``sqrt(2 approach_energy)`` instead of riding the separatrix into it
+    (a studied variant, see the README: faster only with a larger ``r_hold``, and less robust).
+
     Capture: within distance ``r_hold`` of ``(theta*, 0)`` (near the poles
     ``min(r_hold, |theta* - pole| / 2)``: the control gain changes sign across the
     pole) the :class:`HoldController` takes over. Memory (``state``, 2 columns per env): the
@@ -263,9 +267,11 @@ class EnergySwitchingPolicy(Policy):
         centre_fraction: float = 0.6,
         s_pole: float = 0.25,
         r_hold: float = 0.3,
+        approach_energy: float = 0.0,
         hold: HoldController | None = None,
     ) -> None:
         super().__init__(config)
+        self.approach_energy = approach_energy
         self.e_band, self.vs_band = e_band, vs_band
         self.pole_e_band, self.pole_vs_band = pole_e_band, pole_vs_band
         self.margin, self.s_pole, self.r_hold = margin, s_pole, r_hold
@@ -359,7 +365,7 @@ class EnergySwitchingPolicy(Policy):
         to_target = (direction * (target - theta)) % TWO_PI
         to_mirror = (direction * (-target - theta)) % TWO_PI
         good = to_target <= to_mirror
-        e_ref = np.where(good, 0.0, self.margin * _sign(e))
+        e_ref = np.where(good, self.approach_energy, self.margin * _sign(e))
         alpha_saddle = self.quantize(
             self.energy_law(theta, v, a_star, e - e_ref, self.brake_saddle, self.e_band, self.vs_band), a_star
         )
