@@ -172,3 +172,19 @@ def test_optimal_refuses_settings_it_cannot_serve():
         make_policy("optimal", EnvConfig.from_kwargs(dt=0.5), **GRID)
     with pytest.raises(ValueError, match="success_tolerance=0.001"):
         make_policy("optimal", EnvConfig.from_kwargs(success_tolerance=0.001), n_theta=20000, n_v=400)
+
+
+@pytest.mark.parametrize("action_type", ["continuous", "discrete"])
+def test_numba_solver_agrees_with_numpy(action_type):
+    """The compiled Gauss-Seidel solve reaches the reference Jacobi iteration's fixed point."""
+    pytest.importorskip("numba")
+    cfg = EnvConfig.from_kwargs(action_type=action_type)
+    ref = solve(cfg, PAPER_TARGET, n_theta=150, n_v=100, use_cache=False, solver="numpy")
+    fast = solve(cfg, PAPER_TARGET, n_theta=150, n_v=100, use_cache=False, solver="numba")
+    reach_ref, reach_fast = ref.steps < ref.horizon - 1, fast.steps < fast.horizon - 1
+    np.testing.assert_array_equal(reach_ref, reach_fast)
+    diff = np.abs(ref.steps - fast.steps)[reach_ref]
+    assert diff.max() < 0.1 and diff.mean() < 1e-3  # periods; the 1e-3 stopping rule of the Jacobi iteration
+    assert fast.iterations < ref.iterations / 3
+    with pytest.raises(ValueError, match="solver"):
+        solve(cfg, PAPER_TARGET, n_theta=150, n_v=100, solver="fortran")

@@ -490,6 +490,7 @@ def solve(
     alphas: np.ndarray | None = None,
     use_cache: bool = True,
     fit_grid: bool = True,
+    solver: str = "auto",
 ) -> DPSolution:
     """Minimum-time value function for ``target`` (rad) on a ``n_theta x n_v`` grid (cached on disk).
 
@@ -502,7 +503,13 @@ def solve(
         use_cache: read/write the on-disk cache.
         fit_grid: refine / extend the grid to the env's tolerance and max_rate (:func:`grid_for`);
             False: exactly the uniform ``n_theta x n_v`` grid.
+        solver: ``"numpy"`` (the reference: Jacobi iteration, sparse mat-vecs), ``"numba"`` (compiled
+            Gauss-Seidel sweeps, same fixed point; see :func:`_numba_kernel`) or ``"auto"`` (numba when
+            installed).
+            A cached solution is returned whichever solver wrote it (they agree within the 1e-3 stop).
     """
+    if solver not in SOLVERS:
+        raise ValueError(f"solver must be one of {SOLVERS}, got {solver!r}")
     horizon = horizon_for(config) if horizon is None else horizon
     for name, value, lo in (("n_theta", n_theta, 8), ("n_v", n_v, 4), ("horizon", horizon, 2)):
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < lo:
@@ -521,7 +528,7 @@ def solve(
         if hit is not None:
             return DPSolution(target, alphas, grid, hit[0], config.dt, horizon, hit[1], hit[2])
     t0 = time.perf_counter()
-    steps, iterations = _value_iteration(config, target, alphas, grid, horizon)
+    steps, iterations = _value_iteration(config, target, alphas, grid, horizon, solver)
     seconds = time.perf_counter() - t0
     sol = DPSolution(target, alphas, grid, steps, config.dt, horizon, iterations, seconds)
     if path is not None:
@@ -529,26 +536,56 @@ def solve(
     return sol
 
 
-def _value_iteration(
-    config: EnvConfig, target: float, alphas: np.ndarray, grid: AnyGrid, horizon: int
-) -> tuple[np.ndarray, int]:
-    import scipy.sparse as sp
+SOLVERS = ("numpy", "numba", "auto")
 
+
+def _transitions(
+    config: EnvConfig, target: float, alphas: np.ndarray, grid: AnyGrid
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The semi-Lagrangian transitions: stencil indices ``(n_a * n, 4)`` int32, weights float32, tumbling
+    rows ``(n_a * n,)`` and the target nodes ``(n,)``; rows action-major (row ``a * n + node``)."""
     omega0 = config.omega0
     th, v = grid.nodes()
-    n = th.size
-    n_a = alphas.size
-    # action-major rows (row a * n + node), so the min over actions runs over contiguous blocks
     th1, td1 = rk4_step(th[None], v[None] * omega0, alphas[:, None, None], config.R, config.dt, config.substeps)
     v1 = td1 / omega0
     tumble = (np.abs(v1) > config.max_rate).reshape(-1)
     idx, w = grid.stencil(th1, v1)
-    # exactly 4 entries per row, already in row order: build the CSR arrays directly
-    matrix = sp.csr_matrix(
-        (w.reshape(-1).astype(np.float32), idx.reshape(-1).astype(np.int32), np.arange(0, 4 * n * n_a + 1, 4)),
-        shape=(n * n_a, n),
-    )
     in_target = (distance(th, v * omega0, target, omega0) <= config.success_tolerance).reshape(-1)
+    return idx.reshape(-1, 4).astype(np.int32), w.reshape(-1, 4).astype(np.float32), tumble, in_target
+
+
+def _value_iteration(
+    config: EnvConfig, target: float, alphas: np.ndarray, grid: AnyGrid, horizon: int, solver: str = "numpy"
+) -> tuple[np.ndarray, int]:
+    """Minimum periods at every node and the iterations (numpy) or sweeps (numba) it took."""
+    idx, w, tumble, in_target = _transitions(config, target, alphas, grid)
+    if solver == "auto":
+        solver = "numba" if _numba_kernel() is not None else "numpy"
+    if solver == "numba":
+        kernel = _numba_kernel()
+        if kernel is None:
+            raise ValueError("solver='numba' needs numba (pip install numba); solver='numpy' or 'auto' work without")
+        steps = np.zeros(grid.n_theta * grid.n_v, dtype=np.float32)
+        it = int(kernel(idx, w, tumble, in_target, alphas.size, float(horizon), steps, horizon, 1e-3))
+        return steps.reshape(grid.n_theta, grid.n_v), it
+    return _iterate_numpy(idx, w, tumble, in_target, alphas.size, grid, horizon)
+
+
+def _iterate_numpy(
+    idx: np.ndarray,
+    w: np.ndarray,
+    tumble: np.ndarray,
+    in_target: np.ndarray,
+    n_a: int,
+    grid: AnyGrid,
+    horizon: int,
+) -> tuple[np.ndarray, int]:
+    """The reference: Jacobi value iteration, one sparse mat-vec per iteration."""
+    import scipy.sparse as sp
+
+    n = in_target.size
+    # exactly 4 entries per row, already in row order: build the CSR arrays directly
+    matrix = sp.csr_matrix((w.reshape(-1), idx.reshape(-1), np.arange(0, 4 * n * n_a + 1, 4)), shape=(n * n_a, n))
     big = float(horizon)
     steps = np.zeros(n, dtype=np.float32)
     it = 0
@@ -563,6 +600,67 @@ def _value_iteration(
         if change < 1e-3:
             break
     return steps.reshape(grid.n_theta, grid.n_v), it
+
+
+_KERNEL: list[Any] = []
+
+
+def _numba_kernel() -> Any:
+    """The compiled Gauss-Seidel kernel, or None without numba (compiled once per process).
+
+    In-place sweeps over the nodes in storage order, alternately forward and backward, each node's
+    Bellman equation solved exactly for its own value (``T_k = (1 + sum_others w T) / (1 - w_self)``:
+    slow nodes near the equilibria, whose successor lies in their own cell, would otherwise rise by
+    one period per sweep). Same fixed point as the Jacobi iteration; ~55 sweeps instead of ~310
+    iterations on the default grid.
+    """
+    if _KERNEL:
+        return _KERNEL[0]
+    try:
+        import numba
+    except ImportError:
+        _KERNEL.append(None)
+        return None
+
+    @numba.njit(cache=False, nogil=True)
+    def gauss_seidel(idx, w, tumble, in_target, n_a, big, steps, max_sweeps, tol):  # pragma: no cover
+        n = steps.size
+        for sweep in range(max_sweeps):
+            change = 0.0
+            for kk in range(n):
+                k = kk if sweep % 2 == 0 else n - 1 - kk  # alternate the sweep direction
+                if in_target[k]:
+                    steps[k] = 0.0
+                    continue
+                best = big
+                for a in range(n_a):
+                    r = a * n + k
+                    if tumble[r]:
+                        continue
+                    # T_k = 1 + w_self T_k + sum_others w T: solved for T_k (a slow node's own cell)
+                    w_self = 0.0
+                    rest = 0.0
+                    for c in range(4):
+                        if idx[r, c] == k:
+                            w_self += w[r, c]
+                        else:
+                            rest += w[r, c] * steps[idx[r, c]]
+                    if w_self >= 1.0 - 1e-6:
+                        continue
+                    q = (1.0 + rest) / (1.0 - w_self)
+                    if q < best:
+                        best = q
+                new = min(best, big)
+                d = abs(new - steps[k])
+                if d > change:
+                    change = d
+                steps[k] = new
+            if change < tol:
+                return sweep + 1
+        return max_sweeps
+
+    _KERNEL.append(gauss_seidel)
+    return gauss_seidel
 
 
 def bang_bang_check(
