@@ -26,7 +26,7 @@ def compare(action_type: str, target: float, n_theta: int, n_v: int) -> dict[str
     optimal.solve(cfg, target, 60, 40, use_cache=False, solver="numba")  # compile
     grid = optimal.grid_for(cfg, target, n_theta, n_v)
     t0 = time.perf_counter()
-    optimal._transitions(cfg, target, optimal.dp_alphas(cfg, target), grid)
+    optimal._transitions(cfg, target, optimal.dp_alphas(cfg, target), grid, compiled=True)
     setup = time.perf_counter() - t0
     out: dict[str, float | int] = {"transitions_s": setup}
     sols = {}

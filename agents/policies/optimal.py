@@ -540,13 +540,30 @@ SOLVERS = ("numpy", "numba", "auto")
 
 
 def _transitions(
-    config: EnvConfig, target: float, alphas: np.ndarray, grid: AnyGrid
+    config: EnvConfig, target: float, alphas: np.ndarray, grid: AnyGrid, compiled: bool = False
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The semi-Lagrangian transitions: stencil indices ``(n_a * n, 4)`` int32, weights float32, tumbling
-    rows ``(n_a * n,)`` and the target nodes ``(n,)``; rows action-major (row ``a * n + node``)."""
+    rows ``(n_a * n,)`` and the target nodes ``(n,)``; rows action-major (row ``a * n + node``).
+
+    ``compiled``: the one RK4 formula compiled by :mod:`lorentz_gym.fast` (its ``rk4_batch_kernel``,
+    direct stage trigonometry) instead of numpy's :func:`~lorentz_gym.physics.rk4_step`.
+    """
     omega0 = config.omega0
     th, v = grid.nodes()
-    th1, td1 = rk4_step(th[None], v[None] * omega0, alphas[:, None, None], config.R, config.dt, config.substeps)
+    if compiled:
+        from lorentz_gym.fast import rk4_batch_kernel
+
+        shape = (alphas.size, *th.shape)
+        th1, td1 = rk4_batch_kernel(config.substeps, False)(
+            np.broadcast_to(th, shape).ravel(),
+            np.broadcast_to(v * omega0, shape).ravel(),
+            np.repeat(alphas, th.size).astype(np.float64),
+            config.R,
+            config.dt,
+        )
+        th1, td1 = th1.reshape(shape), td1.reshape(shape)
+    else:
+        th1, td1 = rk4_step(th[None], v[None] * omega0, alphas[:, None, None], config.R, config.dt, config.substeps)
     v1 = td1 / omega0
     tumble = (np.abs(v1) > config.max_rate).reshape(-1)
     idx, w = grid.stencil(th1, v1)
@@ -558,9 +575,9 @@ def _value_iteration(
     config: EnvConfig, target: float, alphas: np.ndarray, grid: AnyGrid, horizon: int, solver: str = "numpy"
 ) -> tuple[np.ndarray, int]:
     """Minimum periods at every node and the iterations (numpy) or sweeps (numba) it took."""
-    idx, w, tumble, in_target = _transitions(config, target, alphas, grid)
     if solver == "auto":
         solver = "numba" if _numba_kernel() is not None else "numpy"
+    idx, w, tumble, in_target = _transitions(config, target, alphas, grid, compiled=solver == "numba")
     if solver == "numba":
         kernel = _numba_kernel()
         if kernel is None:
