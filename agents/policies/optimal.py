@@ -154,6 +154,10 @@ class Grid:
     def d_theta(self) -> float:
         return TWO_PI / self.n_theta
 
+    def cache_spec(self) -> list[Any]:
+        """What the cache key needs: the sizes and the rate bound."""
+        return [self.n_theta, self.n_v, self.v_max]
+
     @property
     def d_v(self) -> float:
         return 2.0 * self.v_max / self.n_v
@@ -184,6 +188,149 @@ class Grid:
         return idx, w
 
 
+#: the resolution rule: the target disk ``d <= success_tolerance`` must hold grid nodes, so within
+#: ``BAND_HALF_WIDTHS`` tolerances of the target the cells are at most ``tol / THETA_CELLS_PER_TOL`` rad
+#: by ``tol / RATE_CELLS_PER_TOL`` omega0 (the default 600 x 400 grid has 4.8 and 1.67 at tol = 0.05)
+THETA_CELLS_PER_TOL = 4.5
+RATE_CELLS_PER_TOL = 1.6
+BAND_HALF_WIDTHS = 6.0
+#: ... and at least this far (rad, and omega0 in rate): the last periods of an approach run in the fine band
+BAND_MIN_HALF_WIDTH = 0.25
+#: rates the uniform part of the v grid covers (omega0); beyond, up to max_rate, cells grow geometrically
+RATE_CORE = 6.0
+RATE_GROWTH = 1.15
+#: the DP's horizon in seconds (600 periods of the default 30 s), and the most periods it may take
+HORIZON_SECONDS = 18000.0
+MAX_HORIZON = 20000
+#: the most grid nodes x actions the solver takes on (about 1 GB of transition matrix)
+MAX_ROWS = 12_000_000
+
+
+@dataclass(frozen=True)
+class TensorGrid:
+    """A (theta, v) tensor grid with explicit node coordinates: periodic in theta, clamped in v.
+
+    ``theta_nodes`` sorted in [0, 2pi), ``v_nodes`` sorted, symmetric, no node at 0 (staggered);
+    ``v_max`` the rate bound (max_rate) beyond which states tumble.
+    """
+
+    theta_nodes: np.ndarray
+    v_nodes: np.ndarray
+    v_max: float
+
+    @property
+    def n_theta(self) -> int:
+        return int(self.theta_nodes.size)
+
+    @property
+    def n_v(self) -> int:
+        return int(self.v_nodes.size)
+
+    def cache_spec(self) -> list[Any]:
+        """What the cache key needs: the sizes, the bound and a hash of the node coordinates."""
+        digest = hashlib.sha256(self.theta_nodes.tobytes() + self.v_nodes.tobytes()).hexdigest()[:16]
+        return [self.n_theta, self.n_v, self.v_max, "tensor", digest]
+
+    def nodes(self) -> tuple[np.ndarray, np.ndarray]:
+        """(theta [rad], v [omega0]) node coordinates, each of shape (n_theta, n_v)."""
+        return np.meshgrid(self.theta_nodes, self.v_nodes, indexing="ij")
+
+    def stencil(self, theta: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Flat node indices and bilinear weights (each ``shape + (4,)``) of points (theta [rad], v [omega0])."""
+        tn, vn = self.theta_nodes, self.v_nodes
+        th = np.asarray(theta) % TWO_PI
+        i1 = np.searchsorted(tn, th, side="right")
+        lo = np.where(i1 == 0, tn[-1] - TWO_PI, tn[np.maximum(i1 - 1, 0)])
+        hi = np.where(i1 == tn.size, tn[0] + TWO_PI, tn[np.minimum(i1, tn.size - 1)])
+        a = np.clip((th - lo) / (hi - lo), 0.0, 1.0)
+        i0 = (i1 - 1) % tn.size
+        i1 = i1 % tn.size
+        vc = np.clip(np.asarray(v), vn[0], vn[-1])
+        j0 = np.clip(np.searchsorted(vn, vc, side="right") - 1, 0, vn.size - 2)
+        j1 = j0 + 1
+        b = np.clip((vc - vn[j0]) / (vn[j1] - vn[j0]), 0.0, 1.0)
+        n = vn.size
+        idx = np.stack([i0 * n + j0, i1 * n + j0, i0 * n + j1, i1 * n + j1], axis=-1)
+        w = np.stack([(1 - a) * (1 - b), a * (1 - b), (1 - a) * b, a * b], axis=-1)
+        return idx, w
+
+
+def _refined(base: np.ndarray, centre: float, fine: float, half_width: float, period: float | None) -> np.ndarray:
+    """``base`` nodes with those within ``half_width`` of ``centre`` replaced by nodes ``fine`` apart.
+
+    The fine nodes are staggered about ``centre`` for rates (``period`` None: no node at the centre,
+    which is where the uncontrollable equilibria sit) and centred on it for angles.
+    """
+    k = int(math.ceil(half_width / fine))
+    if period is None:
+        band = centre + (np.arange(-k, k) + 0.5) * fine
+    else:
+        band = centre + np.arange(-k, k + 1) * fine
+    reach = (k + 0.5) * fine
+    dist = np.abs(base - centre) if period is None else np.abs((base - centre + period / 2) % period - period / 2)
+    kept = base[dist > reach]
+    nodes = np.concatenate([kept, band if period is None else band % period])
+    return np.sort(nodes)
+
+
+def grid_for(config: EnvConfig, target: float, n_theta: int = 600, n_v: int = 400) -> AnyGrid:
+    """The DP grid for ``config`` and ``target``: the uniform ``n_theta x n_v`` grid where it fits, else a tensor grid.
+
+    Fits: the target disk holds nodes (cells at most ``tol / 4.5`` rad by ``tol / 1.6`` omega0, the
+    default grid's ratios at the default tolerance) and ``max_rate <= 6``. Otherwise the uniform
+    base (``n_theta`` nodes on [0, 2pi), ``n_v`` on ``+-min(max_rate, 6)``) is refined within 6
+    tolerances of ``theta*`` and of ``v = 0`` to those cell sizes, and extended beyond 6 omega0 up to
+    ``max_rate`` with cells growing by 15 % per node. ``ValueError`` (naming the settings) when the
+    grid times the actions would exceed ``MAX_ROWS``.
+    """
+    tol, v_max = config.success_tolerance, float(config.max_rate)
+    core = min(v_max, RATE_CORE)
+    h_theta, h_v = TWO_PI / n_theta, 2.0 * core / n_v
+    fine_theta, fine_v = tol / THETA_CELLS_PER_TOL, tol / RATE_CELLS_PER_TOL
+    if h_theta <= fine_theta and h_v <= fine_v and v_max <= RATE_CORE:
+        return Grid(int(n_theta), int(n_v), v_max)
+    th = np.arange(n_theta) * h_theta
+    v = -core + (np.arange(n_v) + 0.5) * h_v
+    if h_theta > fine_theta:
+        th = _refined(th, float(target) % TWO_PI, fine_theta, max(BAND_HALF_WIDTHS * tol, BAND_MIN_HALF_WIDTH), TWO_PI)
+    if h_v > fine_v:
+        v = _refined(v, 0.0, fine_v, min(max(BAND_HALF_WIDTHS * tol, BAND_MIN_HALF_WIDTH), 0.5 * core), None)
+    if v_max > core:
+        outer, step, edge = [], h_v, core
+        while edge < v_max:
+            step *= RATE_GROWTH
+            edge = min(edge + step, v_max)
+            outer.append(edge)
+        outer = np.array(outer)
+        v = np.concatenate([-outer[::-1], v[(v > -core) & (v < core)], outer])
+    rows = th.size * v.size * (len(config.alpha_levels) if config.action_type == "discrete" else 3)
+    if rows > MAX_ROWS:
+        raise ValueError(
+            f"the optimal policy cannot serve success_tolerance={tol:g} with max_rate={v_max:g} on a "
+            f"{n_theta} x {n_v} base grid: its DP grid would need {th.size} x {v.size} nodes x actions = {rows:,} "
+            f"transitions (at most {MAX_ROWS:,}); use a larger success_tolerance or a smaller max_rate"
+        )
+    return TensorGrid(th, v, v_max)
+
+
+def horizon_for(config: EnvConfig) -> int:
+    """The DP horizon in periods: ``HORIZON_SECONDS / dt`` (600 at 30 s), at least 600.
+
+    ``ValueError`` naming ``dt`` when that exceeds ``MAX_HORIZON`` periods.
+    """
+    periods = max(600, int(math.ceil(HORIZON_SECONDS / config.dt)))
+    if periods > MAX_HORIZON:
+        raise ValueError(
+            f"the optimal policy cannot serve dt={config.dt:g} s: its {HORIZON_SECONDS:g} s horizon would be "
+            f"{periods} control periods (at most {MAX_HORIZON}); dt must be >= {HORIZON_SECONDS / MAX_HORIZON:g} s"
+        )
+    return periods
+
+
+#: either kind of DP grid
+AnyGrid = Grid | TensorGrid
+
+
 @dataclass
 class DPSolution:
     """A solved minimum-time problem for one target.
@@ -201,7 +348,7 @@ class DPSolution:
 
     target: float
     alphas: np.ndarray
-    grid: Grid
+    grid: AnyGrid
     steps: np.ndarray
     dt: float
     horizon: int
@@ -230,7 +377,7 @@ class DPSolution:
         return k * self.dt
 
 
-def _cache_settings(config: EnvConfig, target: float, alphas: np.ndarray, grid: Grid, horizon: int) -> str:
+def _cache_settings(config: EnvConfig, target: float, alphas: np.ndarray, grid: AnyGrid, horizon: int) -> str:
     """Everything a solution depends on, as canonical JSON (hashed into the file name, stored in the file)."""
     payload = {
         "format": _FORMAT,
@@ -241,18 +388,18 @@ def _cache_settings(config: EnvConfig, target: float, alphas: np.ndarray, grid: 
         "substeps": config.substeps,
         "tol": config.success_tolerance,
         "max_rate": config.max_rate,
-        "grid": [grid.n_theta, grid.n_v, grid.v_max],
+        "grid": grid.cache_spec(),
         "horizon": horizon,
     }
     return json.dumps(payload, sort_keys=True)
 
 
-def _cache_key(config: EnvConfig, target: float, alphas: np.ndarray, grid: Grid, horizon: int) -> str:
+def _cache_key(config: EnvConfig, target: float, alphas: np.ndarray, grid: AnyGrid, horizon: int) -> str:
     settings = _cache_settings(config, target, alphas, grid, horizon)
     return hashlib.sha256(settings.encode()).hexdigest()[:24]
 
 
-def _check_entry(f: Any, settings: str, grid: Grid, horizon: int) -> tuple[np.ndarray, int, float]:
+def _check_entry(f: Any, settings: str, grid: AnyGrid, horizon: int) -> tuple[np.ndarray, int, float]:
     """The (steps, iterations, solve_seconds) of an opened cache file; ``ValueError`` saying what is wrong."""
     missing = {"steps", "iterations", "solve_seconds", "settings"} - set(f.files)
     if missing:
@@ -275,7 +422,7 @@ def _check_entry(f: Any, settings: str, grid: Grid, horizon: int) -> tuple[np.nd
     return steps, int(iterations), float(seconds)
 
 
-def _read_cache(path: Path, settings: str, grid: Grid, horizon: int) -> tuple[np.ndarray, int, float] | None:
+def _read_cache(path: Path, settings: str, grid: AnyGrid, horizon: int) -> tuple[np.ndarray, int, float] | None:
     """A checked cache entry, or None (absent; or bad: then logged, moved aside to ``*.npz.bad``)."""
     if not path.exists():
         return None
@@ -339,9 +486,11 @@ def solve(
     target: float,
     n_theta: int = 600,
     n_v: int = 400,
-    horizon: int = 600,
+    horizon: int | None = None,
     alphas: np.ndarray | None = None,
     use_cache: bool = True,
+    fit_grid: bool = True,
+    solver: str = "auto",
 ) -> DPSolution:
     """Minimum-time value function for ``target`` (rad) on a ``n_theta x n_v`` grid (cached on disk).
 
@@ -349,16 +498,29 @@ def solve(
         config: the env configuration (nominal parameters, dt, substeps, actions, tolerance, max_rate).
         target: theta* (rad).
         n_theta, n_v: grid size (theta cell ``2pi/n_theta`` rad, v cell ``2 max_rate / n_v`` omega0).
-        horizon: iteration cap, control periods.
+        horizon: iteration cap, control periods (default :func:`horizon_for`: 18000 s, at least 600 periods).
         alphas: action set (default :func:`dp_alphas`).
         use_cache: read/write the on-disk cache.
+        fit_grid: refine / extend the grid to the env's tolerance and max_rate (:func:`grid_for`);
+            False: exactly the uniform ``n_theta x n_v`` grid.
+        solver: ``"numpy"`` (the reference: Jacobi iteration, sparse mat-vecs), ``"numba"`` (compiled
+            Gauss-Seidel sweeps, same fixed point; see :func:`_numba_kernel`) or ``"auto"`` (numba when
+            installed).
+            A cached solution is returned whichever solver wrote it (they agree within the 1e-3 stop).
     """
+    if solver not in SOLVERS:
+        raise ValueError(f"solver must be one of {SOLVERS}, got {solver!r}")
+    horizon = horizon_for(config) if horizon is None else horizon
     for name, value, lo in (("n_theta", n_theta, 8), ("n_v", n_v, 4), ("horizon", horizon, 2)):
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < lo:
             raise ValueError(f"{name} must be an integer >= {lo}, got {value!r}")
     target = float(target) % TWO_PI
     alphas = dp_alphas(config, target) if alphas is None else np.asarray(alphas, dtype=np.float64).reshape(-1)
-    grid = Grid(int(n_theta), int(n_v), float(config.max_rate))
+    grid = (
+        grid_for(config, target, int(n_theta), int(n_v))
+        if fit_grid
+        else Grid(int(n_theta), int(n_v), float(config.max_rate))
+    )
     settings = _cache_settings(config, target, alphas, grid, horizon)
     path = cache_dir() / f"{_cache_key(config, target, alphas, grid, horizon)}.npz" if use_cache else None
     if path is not None:
@@ -366,7 +528,7 @@ def solve(
         if hit is not None:
             return DPSolution(target, alphas, grid, hit[0], config.dt, horizon, hit[1], hit[2])
     t0 = time.perf_counter()
-    steps, iterations = _value_iteration(config, target, alphas, grid, horizon)
+    steps, iterations = _value_iteration(config, target, alphas, grid, horizon, solver)
     seconds = time.perf_counter() - t0
     sol = DPSolution(target, alphas, grid, steps, config.dt, horizon, iterations, seconds)
     if path is not None:
@@ -374,26 +536,73 @@ def solve(
     return sol
 
 
-def _value_iteration(
-    config: EnvConfig, target: float, alphas: np.ndarray, grid: Grid, horizon: int
-) -> tuple[np.ndarray, int]:
-    import scipy.sparse as sp
+SOLVERS = ("numpy", "numba", "auto")
 
+
+def _transitions(
+    config: EnvConfig, target: float, alphas: np.ndarray, grid: AnyGrid, compiled: bool = False
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The semi-Lagrangian transitions: stencil indices ``(n_a * n, 4)`` int32, weights float32, tumbling
+    rows ``(n_a * n,)`` and the target nodes ``(n,)``; rows action-major (row ``a * n + node``).
+
+    ``compiled``: the one RK4 formula compiled by :mod:`lorentz_gym.fast` (its ``rk4_batch_kernel``,
+    direct stage trigonometry) instead of numpy's :func:`~lorentz_gym.physics.rk4_step`.
+    """
     omega0 = config.omega0
     th, v = grid.nodes()
-    n = th.size
-    n_a = alphas.size
-    # action-major rows (row a * n + node), so the min over actions runs over contiguous blocks
-    th1, td1 = rk4_step(th[None], v[None] * omega0, alphas[:, None, None], config.R, config.dt, config.substeps)
+    if compiled:
+        from lorentz_gym.fast import rk4_batch_kernel
+
+        shape = (alphas.size, *th.shape)
+        th1, td1 = rk4_batch_kernel(config.substeps, False)(
+            np.broadcast_to(th, shape).ravel(),
+            np.broadcast_to(v * omega0, shape).ravel(),
+            np.repeat(alphas, th.size).astype(np.float64),
+            config.R,
+            config.dt,
+        )
+        th1, td1 = th1.reshape(shape), td1.reshape(shape)
+    else:
+        th1, td1 = rk4_step(th[None], v[None] * omega0, alphas[:, None, None], config.R, config.dt, config.substeps)
     v1 = td1 / omega0
     tumble = (np.abs(v1) > config.max_rate).reshape(-1)
     idx, w = grid.stencil(th1, v1)
-    # exactly 4 entries per row, already in row order: build the CSR arrays directly
-    matrix = sp.csr_matrix(
-        (w.reshape(-1).astype(np.float32), idx.reshape(-1).astype(np.int32), np.arange(0, 4 * n * n_a + 1, 4)),
-        shape=(n * n_a, n),
-    )
     in_target = (distance(th, v * omega0, target, omega0) <= config.success_tolerance).reshape(-1)
+    return idx.reshape(-1, 4).astype(np.int32), w.reshape(-1, 4).astype(np.float32), tumble, in_target
+
+
+def _value_iteration(
+    config: EnvConfig, target: float, alphas: np.ndarray, grid: AnyGrid, horizon: int, solver: str = "numpy"
+) -> tuple[np.ndarray, int]:
+    """Minimum periods at every node and the iterations (numpy) or sweeps (numba) it took."""
+    if solver == "auto":
+        solver = "numba" if _numba_kernel() is not None else "numpy"
+    idx, w, tumble, in_target = _transitions(config, target, alphas, grid, compiled=solver == "numba")
+    if solver == "numba":
+        kernel = _numba_kernel()
+        if kernel is None:
+            raise ValueError("solver='numba' needs numba (pip install numba); solver='numpy' or 'auto' work without")
+        steps = np.zeros(grid.n_theta * grid.n_v, dtype=np.float32)
+        it = int(kernel(idx, w, tumble, in_target, alphas.size, float(horizon), steps, horizon, 1e-3))
+        return steps.reshape(grid.n_theta, grid.n_v), it
+    return _iterate_numpy(idx, w, tumble, in_target, alphas.size, grid, horizon)
+
+
+def _iterate_numpy(
+    idx: np.ndarray,
+    w: np.ndarray,
+    tumble: np.ndarray,
+    in_target: np.ndarray,
+    n_a: int,
+    grid: AnyGrid,
+    horizon: int,
+) -> tuple[np.ndarray, int]:
+    """The reference: Jacobi value iteration, one sparse mat-vec per iteration."""
+    import scipy.sparse as sp
+
+    n = in_target.size
+    # exactly 4 entries per row, already in row order: build the CSR arrays directly
+    matrix = sp.csr_matrix((w.reshape(-1), idx.reshape(-1), np.arange(0, 4 * n * n_a + 1, 4)), shape=(n * n_a, n))
     big = float(horizon)
     steps = np.zeros(n, dtype=np.float32)
     it = 0
@@ -408,6 +617,67 @@ def _value_iteration(
         if change < 1e-3:
             break
     return steps.reshape(grid.n_theta, grid.n_v), it
+
+
+_KERNEL: list[Any] = []
+
+
+def _numba_kernel() -> Any:
+    """The compiled Gauss-Seidel kernel, or None without numba (compiled once per process).
+
+    In-place sweeps over the nodes in storage order, alternately forward and backward, each node's
+    Bellman equation solved exactly for its own value (``T_k = (1 + sum_others w T) / (1 - w_self)``:
+    slow nodes near the equilibria, whose successor lies in their own cell, would otherwise rise by
+    one period per sweep). Same fixed point as the Jacobi iteration; ~55 sweeps instead of ~310
+    iterations on the default grid.
+    """
+    if _KERNEL:
+        return _KERNEL[0]
+    try:
+        import numba
+    except ImportError:
+        _KERNEL.append(None)
+        return None
+
+    @numba.njit(cache=False, nogil=True)
+    def gauss_seidel(idx, w, tumble, in_target, n_a, big, steps, max_sweeps, tol):  # pragma: no cover
+        n = steps.size
+        for sweep in range(max_sweeps):
+            change = 0.0
+            for kk in range(n):
+                k = kk if sweep % 2 == 0 else n - 1 - kk  # alternate the sweep direction
+                if in_target[k]:
+                    steps[k] = 0.0
+                    continue
+                best = big
+                for a in range(n_a):
+                    r = a * n + k
+                    if tumble[r]:
+                        continue
+                    # T_k = 1 + w_self T_k + sum_others w T: solved for T_k (a slow node's own cell)
+                    w_self = 0.0
+                    rest = 0.0
+                    for c in range(4):
+                        if idx[r, c] == k:
+                            w_self += w[r, c]
+                        else:
+                            rest += w[r, c] * steps[idx[r, c]]
+                    if w_self >= 1.0 - 1e-6:
+                        continue
+                    q = (1.0 + rest) / (1.0 - w_self)
+                    if q < best:
+                        best = q
+                new = min(best, big)
+                d = abs(new - steps[k])
+                if d > change:
+                    change = d
+                steps[k] = new
+            if change < tol:
+                return sweep + 1
+        return max_sweeps
+
+    _KERNEL.append(gauss_seidel)
+    return gauss_seidel
 
 
 def bang_bang_check(
@@ -428,7 +698,7 @@ def bang_bang_check(
         ("pm_only", np.array([-config.alpha_max, config.alpha_max])),
         ("fine", fine),
     ):
-        sols[name] = solve(config, target, n_theta, n_v, horizon, alphas=al, use_cache=False)
+        sols[name] = solve(config, target, n_theta, n_v, horizon, alphas=al, use_cache=False, fit_grid=False)
     ref = sols["fine"].steps
     for name in ("bang_bang", "pm_only"):
         t = sols[name].steps
@@ -451,21 +721,32 @@ class OptimalPolicy(Policy):
     for targets within 0.25 rad of 0 or pi, its pole logic: settle on the
     pole or hold on the target's side of it).
 
-    Stateless: the per-target solutions are cached in memory (and on disk)
-    keyed by the target, so a batch mixing targets solves each target once.
-    Targets are rounded to 1e-9 rad for the key.
+    Memory (``state``, 2 columns per env): the hold's integrator bias and
+    whether the hold is engaged (see :meth:`step`); pass it back with
+    ``episode_start``. The per-target solutions are cached in memory (and on
+    disk) keyed by the target, so a batch mixing targets solves each target
+    once. Targets are rounded to 1e-9 rad for the key.
     """
 
     name = "optimal"
+    #: memory per env: the hold's integrator bias (alpha units) and whether the hold is engaged (0/1)
+    memory_size = 2
     #: solutions kept in memory (each ~1 MB on the default grid); beyond it the oldest is dropped
     #: (it stays in the disk cache). Above the 128 distinct targets a default evaluation batch can hold.
     max_solutions_in_memory = 256
 
-    def __init__(self, config: EnvConfig, n_theta: int = 600, n_v: int = 400, horizon: int = 600) -> None:
+    def __init__(self, config: EnvConfig, n_theta: int = 600, n_v: int = 400, horizon: int | None = None) -> None:
         super().__init__(config)
-        self.n_theta, self.n_v, self.horizon = n_theta, n_v, horizon
+        self.horizon = horizon_for(config) if horizon is None else horizon
+        self.n_theta, self.n_v = n_theta, n_v
+        # refuse settings the DP cannot serve now, not at the first solve (target-independent sizes)
+        grid_for(config, 0.0, n_theta, n_v)
         self.capture = EnergySwitchingPolicy(config)
         self._solutions: dict[float, DPSolution] = {}
+
+    def initial_memory(self, n: int) -> np.ndarray:
+        """Fresh memory rows: integrator bias 0, hold not engaged."""
+        return np.zeros((n, self.memory_size))
 
     def solution(self, target: float) -> DPSolution:
         """The (cached) DP solution for ``target`` (rad)."""
@@ -487,13 +768,11 @@ class OptimalPolicy(Policy):
         return self.solution(target).min_time(float(theta), float(theta_dot), self.omega0)
 
     def _alpha(self, theta, theta_dot, target, obs, memory):
-        return self.alpha(theta, theta_dot, target), memory
+        alpha, memory[:, 0], memory[:, 1] = self.step(theta, theta_dot, target, memory[:, 0], memory[:, 1])
+        return alpha, memory
 
-    def alpha(self, theta: np.ndarray, theta_dot: np.ndarray, target: np.ndarray) -> np.ndarray:
-        """The alpha to command for states (theta [rad], theta_dot [rad/s]) and targets (rad); batched."""
-        theta = np.atleast_1d(np.asarray(theta, dtype=np.float64))
-        theta_dot = np.atleast_1d(np.asarray(theta_dot, dtype=np.float64))
-        target = np.atleast_1d(np.asarray(target, dtype=np.float64))
+    def dp_alpha(self, theta: np.ndarray, theta_dot: np.ndarray, target: np.ndarray) -> np.ndarray:
+        """The DP's one-step-lookahead alpha for states (rad, rad/s) and targets (rad); batched."""
         out = np.empty(theta.shape)
         keys = np.round(target % TWO_PI, 9)
         for key in np.unique(keys):
@@ -503,6 +782,37 @@ class OptimalPolicy(Policy):
             q = sol.interpolate(th1, td1 / self.omega0)
             q = np.where(np.abs(td1 / self.omega0) > self.config.max_rate, np.inf, q)
             out[m] = sol.alphas[np.argmin(q, axis=1)]
+        return out
+
+    def alpha(self, theta: np.ndarray, theta_dot: np.ndarray, target: np.ndarray) -> np.ndarray:
+        """Memoryless alpha (hold with bias 0 once captured) for states (rad, rad/s) and targets (rad); batched."""
+        theta = np.atleast_1d(np.asarray(theta, dtype=np.float64))
+        theta_dot = np.atleast_1d(np.asarray(theta_dot, dtype=np.float64))
+        target = np.atleast_1d(np.asarray(target, dtype=np.float64))
+        zeros = np.zeros(theta.shape)
+        return self.step(theta, theta_dot, target, zeros, zeros)[0]
+
+    def step(
+        self, theta: np.ndarray, theta_dot: np.ndarray, target: np.ndarray, bias: np.ndarray, engaged: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(alpha, new integrator bias, new engaged flag 0/1) for one control period; batched.
+
+        The hold engages on capture (``d <= success_tolerance``) and stays engaged while the
+        state remains in the energy-switching policy's hold region (``d <= r_hold``: 0.3, less
+        near the poles): a hold that converges from the tolerance's edge (an integrator's
+        transient, an actuator-gain error) is not interrupted by bang-bang DP steps. Outside
+        it, the DP's one-step lookahead acts and the bias is kept (frozen).
+        """
+        theta = np.atleast_1d(np.asarray(theta, dtype=np.float64))
+        theta_dot = np.atleast_1d(np.asarray(theta_dot, dtype=np.float64))
+        target = np.atleast_1d(np.asarray(target, dtype=np.float64))
+        bias = np.atleast_1d(np.asarray(bias, dtype=np.float64))
         d = np.hypot(wrap_angle(theta - target), theta_dot / self.omega0)
         captured = d <= self.config.success_tolerance
-        return np.where(captured, self.capture.alpha(theta, theta_dot, target), out)
+        held, new_bias, in_region = self.capture.step(theta, theta_dot, target, bias)
+        hold = captured | ((np.asarray(engaged) > 0.5) & (in_region > 0.5))
+        out = np.empty(theta.shape)
+        if (~hold).any():
+            out[~hold] = self.dp_alpha(theta[~hold], theta_dot[~hold], target[~hold])
+        out[hold] = held[hold]
+        return out, np.where(hold, new_bias, bias), hold.astype(np.float64)
