@@ -1,31 +1,33 @@
-"""Train the PPO baselines (Stable-Baselines3) on LorentzPendulum-v0.
+"""Train the learned baselines (Stable-Baselines3 PPO, A2C, SAC, TD3, DQN) on LorentzPendulum-v0.
 
 ::
 
-    python -m agents.train --action-type continuous|discrete [--timesteps N] [--seed S]
-                           [--n-envs N] [--out DIR] [--log-dir DIR] [--eval-freq N] [--no-progress-bar]
+    lorentz-gym train --algo ppo|a2c|sac|td3|dqn --action-type continuous|discrete [--timesteps N]
+                      [--seed S] [--n-envs N] [--out DIR] [--log-dir DIR] [--eval-freq N]
+                      [--hyperparams FILE] [--hp KEY=VALUE] [--vec-env auto|native|native-numpy|dummy]
+    python -m agents.train ...   (the same)
 
-The hyperparameters come from ``agents/hyperparams/ppo.yml`` in RL Baselines3 Zoo's
-format: the entry ``LorentzPendulum-v0`` (continuous actions) or
-``LorentzPendulumDiscrete-v0`` (the same env with ``action_type="discrete"``; ``import lorentz_gym``
-registers both ids, so the Zoo finds them with ``--gym-packages lorentz_gym``).
+SAC and TD3 take continuous actions only, DQN discrete only (``ValueError`` naming the supported
+pairs otherwise). The hyperparameters come from ``agents/hyperparams/<algo>.yml`` in RL Baselines3
+Zoo's format (:mod:`agents.learned_hparams`). Training runs on the batched SB3 adapter
+:func:`lorentz_gym.make_sb3_vec_env` by default (``--vec-env dummy``: SB3's DummyVecEnv).
 
-The run writes, into ``--out``:
+The run writes, into ``--out`` (:func:`agents.learned.trained_paths`):
 
-* ``ppo-<action_type>.zip``: the SB3 model (the best checkpoint of the periodic evaluation),
-* ``ppo-<action_type>.vecnormalize.pkl``: its VecNormalize statistics (if ``normalize``),
-* ``ppo-<action_type>.manifest.json``: the exact command, versions, seed, timesteps, wall time,
-  hyperparameters and the final evaluation on a held-out seeded draw of episodes.
+* ``<algo>-<action_type>.zip``: the SB3 model (the best checkpoint of the periodic evaluation),
+* ``<algo>-<action_type>.vecnormalize.npz``: its VecNormalize observation statistics as plain
+  arrays (when the YAML normalizes),
+* ``<algo>-<action_type>.manifest.json``: the exact command, versions, seed, timesteps, wall time,
+  steps/s, hyperparameters, every periodic evaluation, the final evaluation on a held-out seeded
+  draw of episodes and the SHA-256 of the other files (checked when the agent is loaded).
 
-Success is the task's: the satellite reaches ``d <= success_tolerance`` and stays there
-until the end of the 400-step episode (:func:`evaluate_policy_success`); the
-last-step flag ``info["is_success"]`` is logged beside it.
+Success is the task's one rule (:func:`agents.evaluate.capture_step`): the satellite comes within
+``success_tolerance`` and stays there until the end of the 400-step episode.
 """
 
 from __future__ import annotations
 
 import argparse
-import hashlib
 import json
 import math
 import os
@@ -42,151 +44,64 @@ from typing import Any
 import numpy as np
 
 import lorentz_gym
+from agents.learned import ALGOS, check_algo_action_type, sha256_of, trained_paths, write_obs_stats
+from agents.learned_eval import FINAL_EVAL_SEED, PERIODIC_EVAL_SEED, evaluate_policy_success, summary
+from agents.learned_hparams import (
+    ENV_IDS,
+    activation_name,
+    hyperparams_path,
+    load_hyperparams,
+    parse_override,
+    prepare_hyperparams,
+)
 from lorentz_gym import DISCRETE_ENV_ID, ENV_ID
 
 __all__ = [
+    "ALGOS",
     "DISCRETE_ENV_ID",
     "ENV_IDS",
     "FINAL_EVAL_SEED",
-    "HYPERPARAMS_PATH",
     "PERIODIC_EVAL_SEED",
+    "VEC_ENV_KINDS",
     "artifact_paths",
     "evaluate_policy_success",
     "load_hyperparams",
     "main",
-    "register_discrete_env",
+    "make_train_vec_env",
+    "prepare_hyperparams",
     "train",
 ]
 
-#: action_type -> the env id that keys its entry in the hyperparameter file
-ENV_IDS = {"continuous": ENV_ID, "discrete": DISCRETE_ENV_ID}
-HYPERPARAMS_PATH = Path(__file__).resolve().parent / "hyperparams" / "ppo.yml"
-#: first episode seed of the periodic (model-selection) evaluation: episode i uses seed + i
-PERIODIC_EVAL_SEED = 1_000_000
-#: first episode seed of the final held-out evaluation (never used in training or model selection)
-FINAL_EVAL_SEED = 10_000_000
-
-
-def register_discrete_env() -> None:
-    """Make sure ``LorentzPendulumDiscrete-v0`` is registered (``import lorentz_gym`` registers it)."""
-    lorentz_gym._register()
-
-
-register_discrete_env()
-
-
-# -- hyperparameters (RL Zoo format) -------------------------------------------------------------
-def load_hyperparams(action_type: str, path: str | Path = HYPERPARAMS_PATH) -> dict[str, Any]:
-    """The raw Zoo-format hyperparameter entry for ``action_type`` ("continuous" or "discrete")."""
-    import yaml
-
-    if action_type not in ENV_IDS:
-        raise ValueError(f"action_type must be one of {sorted(ENV_IDS)}, got {action_type!r}")
-    with open(path) as f:
-        data = yaml.safe_load(f)
-    key = ENV_IDS[action_type]
-    if key not in data:
-        raise ValueError(f"{path} has no entry {key!r} (keys: {sorted(data)})")
-    return dict(data[key])
-
-
-def _schedule(value: Any) -> Any:
-    """Zoo convention: ``lin_X`` is a linear schedule from X to 0; numbers stay constant."""
-    if isinstance(value, str):
-        if not value.startswith("lin_"):
-            raise ValueError(f"schedule must be a number or 'lin_<float>', got {value!r}")
-        initial = float(value[4:])
-
-        def linear(progress_remaining: float) -> float:
-            return progress_remaining * initial
-
-        return linear
-    return float(value)
-
-
-def _eval_kwargs(text: str) -> dict[str, Any]:
-    """Evaluate a Zoo ``policy_kwargs`` / ``normalize`` string (``nn`` in scope, as in the Zoo)."""
-    from torch import nn
-
-    value = eval(text, {"__builtins__": {}}, {"dict": dict, "nn": nn, "True": True, "False": False})  # noqa: S307
-    if not isinstance(value, dict):
-        raise ValueError(f"expected a dict expression, got {text!r}")
-    return value
-
-
-def prepare_hyperparams(raw: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
-    """Split a Zoo entry into (run settings, PPO keyword arguments) like the Zoo does.
-
-    Run settings: ``n_envs``, ``n_timesteps``, ``normalize`` (None or VecNormalize kwargs).
-    """
-    hp = dict(raw)
-    settings: dict[str, Any] = {
-        "n_envs": int(hp.pop("n_envs", 1)),
-        "n_timesteps": int(float(hp.pop("n_timesteps"))),
-    }
-    normalize = hp.pop("normalize", False)
-    if isinstance(normalize, str):
-        normalize = _eval_kwargs(normalize)
-    elif normalize is True:
-        normalize = {}
-    elif normalize is False or normalize is None:
-        normalize = None
-    if normalize is not None and "gamma" in hp:
-        normalize.setdefault("gamma", float(hp["gamma"]))
-    settings["normalize"] = normalize
-    for key in ("learning_rate", "clip_range"):
-        if key in hp:
-            hp[key] = _schedule(hp[key])
-    if isinstance(hp.get("policy_kwargs"), str):
-        hp["policy_kwargs"] = _eval_kwargs(hp["policy_kwargs"])
-    for unsupported in ("env_wrapper", "frame_stack", "callback", "vec_env_wrapper"):
-        if unsupported in hp:
-            raise ValueError(f"hyperparameter {unsupported!r} is not supported by agents.train")
-    return settings, hp
-
-
-def _parse_override(text: str) -> tuple[str, Any]:
-    import yaml
-
-    if "=" not in text:
-        raise ValueError(f"--hp expects KEY=VALUE (YAML value), got {text!r}")
-    key, value = text.split("=", 1)
-    return key.strip(), yaml.safe_load(value)
-
-
-# -- environments --------------------------------------------------------------------------------
 VEC_ENV_KINDS = ("auto", "native", "native-numpy", "dummy")
 
 
+def _algo_class(algo: str) -> Any:
+    import stable_baselines3 as sb3
+
+    return {"ppo": sb3.PPO, "a2c": sb3.A2C, "sac": sb3.SAC, "td3": sb3.TD3, "dqn": sb3.DQN}[algo]
+
+
+# -- environments --------------------------------------------------------------------------------
 def make_train_vec_env(n_envs: int, seed: int, env_kwargs: dict[str, Any], kind: str = "auto") -> tuple[Any, str]:
     """The training VecEnv and its description; env i's first reset is seeded with ``seed + i``.
 
     ``kind``: "native" is lorentz_gym's batched SB3 adapter (:func:`lorentz_gym.make_sb3_vec_env`,
-    wrapped in VecMonitor; numba backend when installed, compiled once per process, which takes
-    about a minute), "native-numpy" the same adapter on its numpy backend (no compilation),
-    "dummy" SB3's ``make_vec_env`` (DummyVecEnv over ``gym.make`` with Monitor), "auto"
-    native-numpy when ``lorentz_gym.sb3`` is available, else dummy. (With 16 envs a step of the
-    adapter takes ~0.55 ms on numpy, ~0.4 ms on numba, ~0.75 ms for DummyVecEnv; PPO's updates
-    dominate, so numba's compile time does not pay off below some millions of steps.)
-    Both simulate the same env; they draw episodes from different RNG streams.
+    wrapped in VecMonitor; numba backend when installed, compiled once per process), "native-numpy"
+    the same adapter on its numpy backend (no compilation), "dummy" SB3's ``make_vec_env``
+    (DummyVecEnv over ``gym.make`` with Monitor), "auto" native-numpy. Both simulate the same env;
+    they draw episodes from different RNG streams.
     """
     if kind not in VEC_ENV_KINDS:
         raise ValueError(f"vec env kind must be one of {VEC_ENV_KINDS}, got {kind!r}")
-    native = kind in ("native", "native-numpy")
     if kind == "auto":
-        import importlib.util
-
-        if importlib.util.find_spec("lorentz_gym.sb3") is not None:
-            native, kind = True, "native-numpy"
-    if native:
+        kind = "native-numpy"
+    if kind in ("native", "native-numpy"):
         from stable_baselines3.common.vec_env import VecMonitor
 
         from lorentz_gym import make_sb3_vec_env
 
         extra = {"backend": "numpy"} if kind == "native-numpy" else {}
-        venv = make_sb3_vec_env(n_envs, seed=seed, **env_kwargs, **extra)
-        if not _has_monitor(venv):
-            venv = VecMonitor(venv)
+        venv = VecMonitor(make_sb3_vec_env(n_envs, seed=seed, **env_kwargs, **extra))
         return venv, "lorentz_gym.make_sb3_vec_env" + (" (numpy backend)" if extra else "")
     from stable_baselines3.common.env_util import make_vec_env
 
@@ -194,99 +109,7 @@ def make_train_vec_env(n_envs: int, seed: int, env_kwargs: dict[str, Any], kind:
     return venv, "stable_baselines3.make_vec_env(DummyVecEnv over gym.make)"
 
 
-def _has_monitor(venv: Any) -> bool:
-    from stable_baselines3.common.vec_env import VecEnvWrapper, VecMonitor
-
-    v = venv
-    while True:
-        if isinstance(v, VecMonitor):
-            return True
-        if not isinstance(v, VecEnvWrapper):
-            return False
-        v = v.venv
-
-
-# -- evaluation ----------------------------------------------------------------------------------
-def evaluate_policy_success(
-    predict: Callable[[np.ndarray], np.ndarray],
-    env_kwargs: dict[str, Any] | None = None,
-    n_episodes: int = 200,
-    seed: int = FINAL_EVAL_SEED,
-    batch: int = 50,
-) -> dict[str, Any]:
-    """Roll out ``predict`` (batch of raw observations -> batch of actions) on seeded episodes.
-
-    Episode ``i`` is ``gym.make(ENV_ID, **env_kwargs).reset(seed=seed + i)`` run to its end
-    (400 steps, or a tumble). An episode succeeds when the distance ``d`` is within
-    ``success_tolerance`` from some step (the capture) to the last step, i.e. the target is
-    reached and held to the episode's end; the capture time (s) is the env time at the first
-    step of that final streak (0 if it starts at the reset state), as in
-    :func:`agents.evaluate.capture_step`. Returns success_rate, final_step_success_rate (the last step's
-    ``info["is_success"]``), tumble_rate, median_capture_time_s (over successes; NaN if none),
-    mean_return, n_episodes, seed, and the per-episode lists.
-    """
-    import gymnasium as gym
-
-    env_kwargs = dict(env_kwargs or {})
-    held: list[bool] = []
-    last_flag: list[bool] = []
-    tumbled: list[bool] = []
-    capture: list[float] = []
-    returns: list[float] = []
-    for start in range(0, n_episodes, batch):
-        idx = list(range(start, min(start + batch, n_episodes)))
-        envs = [gym.make(ENV_ID, disable_env_checker=True, **env_kwargs) for _ in idx]
-        resets = [env.reset(seed=seed + i) for env, i in zip(envs, idx, strict=True)]
-        obs = np.stack([o for o, _ in resets])
-        n = len(idx)
-        alive = np.ones(n, dtype=bool)
-        flag = np.array([bool(info["is_success"]) for _, info in resets])
-        # env time at the start of the current in-tolerance streak (the reset state counts, at t = 0)
-        streak_start = np.where(flag, 0.0, np.nan)
-        term = np.zeros(n, dtype=bool)
-        ret = np.zeros(n)
-        while alive.any():
-            actions = np.asarray(predict(obs))
-            for j in np.flatnonzero(alive):
-                o, r, terminated, truncated, info = envs[j].step(actions[j])
-                obs[j] = o
-                ret[j] += r
-                flag[j] = bool(info["is_success"])
-                if flag[j]:
-                    if math.isnan(streak_start[j]):
-                        streak_start[j] = info["time"]
-                else:
-                    streak_start[j] = np.nan
-                if terminated or truncated:
-                    alive[j] = False
-                    term[j] = bool(terminated)
-        for env in envs:
-            env.close()
-        for j in range(n):
-            ok = bool(flag[j] and not term[j])
-            held.append(ok)
-            last_flag.append(bool(flag[j]))
-            tumbled.append(bool(term[j]))
-            capture.append(float(streak_start[j]) if ok else float("nan"))
-            returns.append(float(ret[j]))
-    caps = [c for c in capture if not math.isnan(c)]
-    return {
-        "n_episodes": n_episodes,
-        "seed": seed,
-        "success_rate": float(np.mean(held)),
-        "final_step_success_rate": float(np.mean(last_flag)),
-        "tumble_rate": float(np.mean(tumbled)),
-        "median_capture_time_s": float(np.median(caps)) if caps else float("nan"),
-        "mean_return": float(np.mean(returns)),
-        "success": held,
-        "capture_time_s": capture,
-    }
-
-
-def _summary(ev: dict[str, Any]) -> dict[str, Any]:
-    return {k: v for k, v in ev.items() if k not in ("success", "capture_time_s")}
-
-
+# -- evaluation during training ------------------------------------------------------------------
 def _model_predictor(model: Any, vec_normalize: Any) -> Callable[[np.ndarray], np.ndarray]:
     def predict(obs: np.ndarray) -> np.ndarray:
         o = vec_normalize.normalize_obs(obs) if vec_normalize is not None else obs
@@ -296,17 +119,32 @@ def _model_predictor(model: Any, vec_normalize: Any) -> Callable[[np.ndarray], n
     return predict
 
 
+def _save_checkpoint(model: Any, vec_normalize: Any, directory: Path) -> None:
+    directory.mkdir(parents=True, exist_ok=True)
+    model.save(directory / "best_model.zip")
+    if vec_normalize is not None:
+        rms = vec_normalize.obs_rms
+        write_obs_stats(
+            directory / "best_obs_stats.npz", rms.mean, rms.var, vec_normalize.clip_obs, vec_normalize.epsilon
+        )
+
+
 def _make_eval_callback(
     eval_freq: int,
     n_eval_episodes: int,
     env_kwargs: dict[str, Any],
     best_dir: Path,
     verbose: bool,
+    on_eval: Callable[[dict[str, Any], Any, Any], None] | None = None,
 ) -> Any:
     from stable_baselines3.common.callbacks import BaseCallback
 
     class SuccessEvalCallback(BaseCallback):
-        """Every ``eval_freq`` env steps: deterministic evaluation, logging, best-model checkpoint."""
+        """Every ``eval_freq`` env steps: deterministic evaluation, logging, best-model checkpoint.
+
+        ``on_eval(row, model, vec_normalize)`` is called after each evaluation (the learning curves
+        use it); raising ``StopIteration`` there... is not supported: return normally.
+        """
 
         def __init__(self) -> None:
             super().__init__()
@@ -314,40 +152,49 @@ def _make_eval_callback(
             self.best_timestep = 0
             self.history: list[dict[str, Any]] = []
             self._next = eval_freq
+            self._t0 = time.perf_counter()
+            self.eval_wall_s = 0.0
+
+        def _on_training_start(self) -> None:
+            self._t0 = time.perf_counter()
 
         def _on_step(self) -> bool:
             if self.num_timesteps >= self._next:
-                self._next += eval_freq
+                while self._next <= self.num_timesteps:
+                    self._next += eval_freq
                 self.run_eval()
             return True
 
         def run_eval(self) -> None:
+            t_eval = time.perf_counter()
             vn = self.model.get_vec_normalize_env()
             ev = evaluate_policy_success(
                 _model_predictor(self.model, vn), env_kwargs, n_eval_episodes, PERIODIC_EVAL_SEED
             )
-            row = {"timesteps": int(self.num_timesteps), **_summary(ev)}
+            self.eval_wall_s += time.perf_counter() - t_eval
+            row = {
+                "timesteps": int(self.num_timesteps),
+                "train_wall_time_s": round(time.perf_counter() - self._t0 - self.eval_wall_s, 2),
+                **summary(ev),
+            }
             self.history.append(row)
-            self.logger.record("eval/success_rate", ev["success_rate"])
-            self.logger.record("eval/final_step_success_rate", ev["final_step_success_rate"])
-            self.logger.record("eval/tumble_rate", ev["tumble_rate"])
-            self.logger.record("eval/mean_return", ev["mean_return"])
+            for key in ("success_rate", "final_step_success_rate", "tumble_rate", "mean_return"):
+                self.logger.record(f"eval/{key}", ev[key])
             if not math.isnan(ev["median_capture_time_s"]):
                 self.logger.record("eval/median_capture_time_s", ev["median_capture_time_s"])
-            better = ev["success_rate"] > self.best_success
+            better = ev["success_rate"] >= self.best_success  # ties: the later, longer-trained one
             if better:
                 self.best_success = ev["success_rate"]
                 self.best_timestep = int(self.num_timesteps)
-                best_dir.mkdir(parents=True, exist_ok=True)
-                self.model.save(best_dir / "best_model.zip")
-                if vn is not None:
-                    vn.save(str(best_dir / "best_vecnormalize.pkl"))
+                _save_checkpoint(self.model, vn, best_dir)
+            if on_eval is not None:
+                on_eval(row, self.model, vn)
             if verbose:
                 print(
                     f"[eval] t={self.num_timesteps:>9d}  success(held)={ev['success_rate']:.3f}  "
                     f"last-step={ev['final_step_success_rate']:.3f}  tumble={ev['tumble_rate']:.3f}  "
-                    f"capture={ev['median_capture_time_s']:.0f}s  return={ev['mean_return']:.1f}"
-                    + ("  *best*" if better else ""),
+                    f"capture={ev['median_capture_time_s']:.0f}s  return={ev['mean_return']:.1f}  "
+                    f"wall={row['train_wall_time_s']:.0f}s" + ("  *best*" if better else ""),
                     flush=True,
                 )
 
@@ -355,11 +202,9 @@ def _make_eval_callback(
 
 
 # -- manifest helpers ----------------------------------------------------------------------------
-def artifact_paths(out_dir: str | Path, action_type: str) -> dict[str, Path]:
-    """Paths of the model zip, VecNormalize statistics and manifest for ``action_type`` in ``out_dir``."""
-    from agents.ppo import trained_paths
-
-    return trained_paths(action_type, out_dir)
+def artifact_paths(out_dir: str | Path, action_type: str, algo: str = "ppo") -> dict[str, Path]:
+    """Paths of the model zip, observation statistics and manifest of ``algo``/``action_type`` in ``out_dir``."""
+    return trained_paths(algo, action_type, out_dir)
 
 
 def _versions() -> dict[str, str]:
@@ -384,7 +229,16 @@ def _git_state() -> dict[str, Any]:
             ["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, timeout=10, check=True
         ).stdout.strip()
         dirty = subprocess.run(
-            ["git", "status", "--porcelain", "--", "lorentz_gym", "agents/train.py", "agents/hyperparams"],
+            [
+                "git",
+                "status",
+                "--porcelain",
+                "--",
+                "lorentz_gym",
+                "agents/train.py",
+                "agents/learned*.py",
+                "agents/hyperparams",
+            ],
             cwd=root,
             capture_output=True,
             text=True,
@@ -396,16 +250,12 @@ def _git_state() -> dict[str, Any]:
         return {"commit": None, "dirty_env_or_trainer": None}
 
 
-def _sha256(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
-
-
 def _jsonable(value: Any) -> Any:
     if isinstance(value, dict):
         return {str(k): _jsonable(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
         return [_jsonable(v) for v in value]
-    if isinstance(value, float) and math.isnan(value):
+    if isinstance(value, float) and not math.isfinite(value):
         return None
     if isinstance(value, (str, int, float, bool)) or value is None:
         return value
@@ -414,69 +264,110 @@ def _jsonable(value: Any) -> Any:
     return repr(value)
 
 
+def _check_out_dir(out: Path) -> None:
+    """Fail before training if ``out`` cannot hold the results."""
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out {out} exists and is not a directory")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / f".write-test-{os.getpid()}"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise ValueError(f"--out {out} is not writable ({exc.strerror or exc})") from exc
+
+
+def _zero(_: float) -> float:
+    return 0.0
+
+
+def _self_check(model: Any, vec_normalize: Any, policy: Any, action_type: str, n: int = 256) -> float:
+    """SB3's deterministic actions vs the numpy policy's on random observations.
+
+    Continuous: the largest absolute difference; discrete: the fraction of different levels
+    (float32 torch vs float64 numpy may split near-ties).
+    """
+    rng = np.random.default_rng(0)
+    space = model.observation_space
+    obs = rng.uniform(np.maximum(space.low, -3), np.minimum(space.high, 3), size=(n, *space.shape)).astype(np.float32)
+    ours = np.asarray(policy.predict(obs)[0], dtype=np.float64)
+    theirs = np.asarray(_model_predictor(model, vec_normalize)(obs), dtype=np.float64)
+    if action_type == "discrete":
+        return float(np.mean(ours != theirs))
+    return float(np.max(np.abs(ours - theirs)))
+
+
 # -- training ------------------------------------------------------------------------------------
 def train(
     action_type: str,
     timesteps: int | None = None,
     seed: int = 0,
     n_envs: int | None = None,
-    out_dir: str | Path = "runs/ppo",
+    out_dir: str | Path = "runs/train",
     log_dir: str | Path | None = None,
     eval_freq: int = 50_000,
-    n_eval_episodes: int = 50,
+    n_eval_episodes: int = 100,
     n_final_episodes: int = 200,
-    hyperparams_path: str | Path = HYPERPARAMS_PATH,
+    hyperparams_path: str | Path | None = None,
     overrides: Sequence[str] = (),
     env_kwargs: dict[str, Any] | None = None,
     progress_bar: bool = True,
     command: str | None = None,
     verbose: bool = True,
     vec_env: str = "auto",
+    algo: str = "ppo",
+    on_eval: Callable[[dict[str, Any], Any, Any], None] | None = None,
 ) -> dict[str, Any]:
-    """Train PPO for ``action_type`` and write the model, statistics and manifest; returns the manifest.
+    """Train ``algo`` for ``action_type`` and write the model, statistics and manifest; returns the manifest.
 
-    ``timesteps`` / ``n_envs`` default to the YAML's ``n_timesteps`` / ``n_envs``;
-    ``overrides`` are ``KEY=VALUE`` strings (YAML values) applied to the YAML entry;
-    ``env_kwargs`` go to ``gym.make`` on top of ``action_type`` (e.g. ``reward_weights``);
-    ``vec_env`` picks the training VecEnv (:func:`make_train_vec_env`).
+    ``timesteps`` / ``n_envs`` default to the YAML's ``n_timesteps`` / ``n_envs``; ``overrides``
+    are ``KEY=VALUE`` strings (YAML values) applied to the YAML entry; ``env_kwargs`` go to the
+    env on top of ``action_type`` (e.g. ``reward_weights``); ``vec_env`` picks the training VecEnv
+    (:func:`make_train_vec_env`); ``on_eval(row, model, vec_normalize)`` runs after every periodic
+    evaluation. Bad arguments raise ``ValueError`` before any work.
     """
-    if action_type not in ENV_IDS:
-        raise ValueError(f"action_type must be one of {sorted(ENV_IDS)}, got {action_type!r}")
-    if timesteps is not None and timesteps < 1:
-        raise ValueError(f"timesteps must be >= 1, got {timesteps}")
-    if n_envs is not None and n_envs < 1:
-        raise ValueError(f"n_envs must be >= 1, got {n_envs}")
-    if eval_freq < 1:
-        raise ValueError(f"eval_freq must be >= 1, got {eval_freq}")
-    if n_final_episodes < 1 or n_eval_episodes < 1:
-        raise ValueError("n_eval_episodes and n_final_episodes must be >= 1")
+    check_algo_action_type(algo, action_type)
+    for name, value, low in (
+        ("timesteps", timesteps, 1),
+        ("n_envs", n_envs, 1),
+        ("eval_freq", eval_freq, 1),
+        ("n_eval_episodes", n_eval_episodes, 1),
+        ("n_final_episodes", n_final_episodes, 1),
+    ):
+        if value is not None and (isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low):
+            raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+    if vec_env not in VEC_ENV_KINDS:
+        raise ValueError(f"vec_env must be one of {VEC_ENV_KINDS}, got {vec_env!r}")
+    hp_path = Path(hyperparams_path) if hyperparams_path is not None else hyperparams_path_default(algo)
+    raw = load_hyperparams(algo, action_type, hp_path)
+    for text in overrides:
+        key, value = parse_override(text)
+        raw[key] = value
+    kwargs = {**(env_kwargs or {}), "action_type": action_type}
+    from lorentz_gym.config import EnvConfig
+
+    cfg = EnvConfig.from_kwargs(
+        **{k: v for k, v in kwargs.items() if k not in ("backend", "render_mode", "max_episode_steps")}
+    )
+    n_actions = len(cfg.alpha_levels) if action_type == "discrete" else 1
+    settings, algo_kwargs = prepare_hyperparams(raw, algo, n_actions=1)
+    activation = activation_name(algo_kwargs.get("policy_kwargs"), algo)
+    _check_algo_kwargs(algo, algo_kwargs, hp_path)
+    n_envs = int(n_envs if n_envs is not None else settings["n_envs"])
+    total = int(timesteps if timesteps is not None else settings["n_timesteps"])
+    out = Path(out_dir)
+    _check_out_dir(out)
+    paths = artifact_paths(out, action_type, algo)
+    logs = Path(log_dir) if log_dir is not None else Path("runs") / "train-logs" / f"{algo}-{action_type}-s{seed}"
+    shutil.rmtree(logs / "best", ignore_errors=True)
+    logs.mkdir(parents=True, exist_ok=True)
 
     import torch
-    from stable_baselines3 import PPO
     from stable_baselines3.common.utils import set_random_seed
     from stable_baselines3.common.vec_env import VecNormalize
 
     torch.set_num_threads(1)
     set_random_seed(seed)
-
-    raw = load_hyperparams(action_type, hyperparams_path)
-    for text in overrides:
-        key, value = _parse_override(text)
-        raw[key] = value
-    settings, ppo_kwargs = prepare_hyperparams(raw)
-    n_envs = int(n_envs if n_envs is not None else settings["n_envs"])
-    total = int(timesteps if timesteps is not None else settings["n_timesteps"])
-    kwargs = {"action_type": action_type, **(env_kwargs or {})}
-    kwargs["action_type"] = action_type
-
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    paths = artifact_paths(out, action_type)
-    logs = Path(log_dir) if log_dir is not None else Path("runs") / "train-logs" / f"ppo-{action_type}-s{seed}"
-    if logs.exists():
-        shutil.rmtree(logs / "best", ignore_errors=True)
-    logs.mkdir(parents=True, exist_ok=True)
-
     git_state = _git_state()  # of the code that trains
     venv, venv_kind = make_train_vec_env(n_envs, seed, kwargs, vec_env)
     venv.seed(seed)
@@ -484,48 +375,48 @@ def train(
     vec_normalize = None
     if settings["normalize"] is not None:
         venv = vec_normalize = VecNormalize(venv, **settings["normalize"])
-
     try:
         import tensorboard  # noqa: F401
 
         tb_log: str | None = str(logs / "tb")
     except ImportError:
         tb_log = None
-    policy = ppo_kwargs.pop("policy", "MlpPolicy")
-    model = PPO(policy, venv, seed=seed, device="cpu", verbose=0, tensorboard_log=tb_log, **ppo_kwargs)
-
-    callback = _make_eval_callback(eval_freq, n_eval_episodes, kwargs, logs / "best", verbose)
+    model = _algo_class(algo)(
+        settings["policy"], venv, seed=seed, device="cpu", verbose=0, tensorboard_log=tb_log, **algo_kwargs
+    )
+    callback = _make_eval_callback(eval_freq, n_eval_episodes, kwargs, logs / "best", verbose, on_eval)
     if verbose:
-        print(f"training PPO ({action_type}) for {total} steps, {n_envs} envs via {venv_kind}, seed {seed}", flush=True)
+        print(
+            f"training {algo.upper()} ({action_type}) for {total} steps, {n_envs} envs via {venv_kind}, seed {seed}",
+            flush=True,
+        )
     t0 = time.time()
-    model.learn(total_timesteps=total, callback=callback, progress_bar=progress_bar, tb_log_name="ppo")
-    train_wall = time.time() - t0
-    callback.run_eval()  # the last model competes for "best" too
-
-    # ship the best checkpoint
-    best_model = logs / "best" / "best_model.zip"
-    best_stats = logs / "best" / "best_vecnormalize.pkl"
-    shutil.copyfile(best_model, paths["model"])
-    if vec_normalize is not None:
-        shutil.copyfile(best_stats, paths["vecnormalize"])
-    elif paths["vecnormalize"].exists():
-        paths["vecnormalize"].unlink()
+    model.learn(total_timesteps=total, callback=callback, progress_bar=progress_bar, tb_log_name=algo)
+    train_wall = time.time() - t0 - callback.eval_wall_s
+    if not callback.history or callback.history[-1]["timesteps"] != model.num_timesteps:
+        callback.run_eval()  # the last model competes for "best" too
     venv.close()
 
-    from agents.ppo import load_ppo_policy_from_files
-
-    shipped = load_ppo_policy_from_files(paths["model"], paths["vecnormalize"] if vec_normalize else None)
-    t1 = time.time()
-    final = evaluate_policy_success(
-        lambda o: shipped.predict(o, deterministic=True)[0], kwargs, n_final_episodes, FINAL_EVAL_SEED
-    )
-    eval_wall = time.time() - t1
-
-    manifest = {
-        "algo": "ppo",
+    # ship the best checkpoint
+    shutil.copyfile(logs / "best" / "best_model.zip", paths["model"])
+    if vec_normalize is not None:
+        shutil.copyfile(logs / "best" / "best_obs_stats.npz", paths["vecnormalize"])
+    elif paths["vecnormalize"].exists():
+        paths["vecnormalize"].unlink()
+    files = {
+        name: {"path": p.name, "bytes": p.stat().st_size, "sha256": sha256_of(p)}
+        for name, p in paths.items()
+        if name != "manifest" and p.exists()
+    }
+    manifest: dict[str, Any] = {
+        "algo": algo,
         "env_id": ENV_ID,
         "hyperparams_key": ENV_IDS[action_type],
+        "hyperparams_file": str(hp_path),
         "action_type": action_type,
+        "observation_shape": list(cfg.observation_space().shape),
+        "n_actions": n_actions,
+        "activation": activation,
         "env_kwargs": kwargs,
         "command": command if command is not None else "python -m agents.train " + shlex.join(sys.argv[1:]),
         "seed": seed,
@@ -533,12 +424,13 @@ def train(
         "timesteps_requested": total,
         "timesteps_trained": int(model.num_timesteps),
         "train_wall_time_s": round(train_wall, 1),
-        "final_eval_wall_time_s": round(eval_wall, 1),
-        "steps_per_second": round(model.num_timesteps / train_wall, 1),
+        "periodic_eval_wall_time_s": round(callback.eval_wall_s, 1),
+        "steps_per_second": round(model.num_timesteps / max(train_wall, 1e-9), 1),
         "vec_env": venv_kind,
         "hyperparams": raw,
         "hyperparams_overrides": list(overrides),
         "normalize": settings["normalize"],
+        "replay_ratio": _replay_ratio(algo, algo_kwargs, n_envs),
         "best_checkpoint": {
             "timesteps": callback.best_timestep,
             "periodic_eval_success_rate": callback.best_success,
@@ -546,22 +438,34 @@ def train(
             "periodic_eval_seed": PERIODIC_EVAL_SEED,
         },
         "periodic_eval": callback.history,
-        "final_eval": {
-            "description": (
-                f"deterministic policy on {n_final_episodes} held-out episodes of {ENV_ID} "
-                f"(default start/target distribution), episode i reset with seed {FINAL_EVAL_SEED} + i; "
-                "success = d <= success_tolerance from capture to the episode's end"
-            ),
-            **_summary(final),
-        },
         "versions": _versions(),
         "git": git_state,
         "machine": {"platform": platform.platform(), "cpu_count": os.cpu_count(), "torch_threads": 1},
-        "files": {
-            name: {"path": p.name, "bytes": p.stat().st_size, "sha256": _sha256(p)}
-            for name, p in paths.items()
-            if name != "manifest" and p.exists()
-        },
+        "files": files,
+    }
+    paths["manifest"].write_text(json.dumps(_jsonable(manifest), indent=2) + "\n")
+
+    from agents.learned import load_learned_policy_from_files
+
+    shipped = load_learned_policy_from_files(
+        paths["model"], paths["vecnormalize"] if vec_normalize else None, paths["manifest"]
+    )
+    custom = {"learning_rate": 0.0, "lr_schedule": _zero, "clip_range": _zero, "exploration_schedule": _zero}
+    best = _algo_class(algo).load(logs / "best" / "best_model.zip", device="cpu", custom_objects=custom)
+    gap = _self_check(best, _StatsOnly(shipped) if vec_normalize is not None else None, shipped, action_type)
+    if gap > (1e-4 if action_type == "continuous" else 0.02):
+        raise RuntimeError(f"the numpy policy differs from SB3's on random observations ({gap})")
+    t1 = time.time()
+    final = evaluate_policy_success(lambda o: shipped.predict(o)[0], kwargs, n_final_episodes, FINAL_EVAL_SEED)
+    manifest["final_eval_wall_time_s"] = round(time.time() - t1, 1)
+    manifest["numpy_vs_sb3_action_difference"] = gap
+    manifest["final_eval"] = {
+        "description": (
+            f"deterministic policy on {n_final_episodes} held-out episodes of {ENV_ID} "
+            f"(default start/target distribution), episode i reset with seed {FINAL_EVAL_SEED} + i; "
+            "success = captured and held to the episode's end (agents.evaluate.capture_step)"
+        ),
+        **summary(final),
     }
     paths["manifest"].write_text(json.dumps(_jsonable(manifest), indent=2) + "\n")
     if verbose:
@@ -569,28 +473,75 @@ def train(
         print(
             f"final held-out eval ({n_final_episodes} episodes): success={fe['success_rate']:.3f}  "
             f"last-step={fe['final_step_success_rate']:.3f}  median capture={fe['median_capture_time_s']:.0f}s  "
-            f"train wall time {train_wall:.0f}s",
+            f"train wall time {train_wall:.0f}s ({manifest['steps_per_second']:.0f} steps/s)",
             flush=True,
         )
         print(f"wrote {paths['model']}, {paths['manifest']}", flush=True)
-    return manifest
+    return _jsonable(manifest)
+
+
+class _StatsOnly:
+    """``normalize_obs`` from a loaded policy's statistics (for the self-check)."""
+
+    def __init__(self, policy: Any) -> None:
+        self.policy = policy
+
+    def normalize_obs(self, obs: np.ndarray) -> np.ndarray:
+        return self.policy.normalize(obs)
+
+
+def _check_algo_kwargs(algo: str, kwargs: dict[str, Any], source: Path) -> None:
+    """Every hyperparameter must be an argument of the SB3 algorithm (``ValueError`` listing the valid ones)."""
+    import inspect
+
+    params = set(inspect.signature(_algo_class(algo).__init__).parameters) - {"self", "env", "policy", "seed", "device"}
+    params -= {"verbose", "tensorboard_log", "_init_setup_model"}
+    unknown = sorted(set(kwargs) - params)
+    if unknown:
+        raise ValueError(
+            f"hyperparameters {unknown} (from {source} or --hp) are not {algo.upper()} arguments; "
+            f"valid: {sorted(params)} plus n_envs, n_timesteps, policy, normalize, noise_type, noise_std"
+        )
+
+
+def hyperparams_path_default(algo: str) -> Path:
+    """``agents/hyperparams/<algo>.yml``."""
+    return hyperparams_path(algo)
+
+
+def _replay_ratio(algo: str, kwargs: dict[str, Any], n_envs: int) -> float | None:
+    """Gradient steps per env step of an off-policy run (None for PPO/A2C)."""
+    if algo not in ("sac", "td3", "dqn"):
+        return None
+    tf = kwargs.get("train_freq", 1)
+    every = tf[0] if isinstance(tf, tuple) else int(tf)
+    if isinstance(tf, tuple) and tf[1] != "step":
+        return None
+    grad = int(kwargs.get("gradient_steps", 1))
+    grad = every * n_envs if grad == -1 else grad
+    return grad / (every * n_envs)
 
 
 # -- CLI -----------------------------------------------------------------------------------------
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The training options (shared by ``python -m agents.train`` and ``lorentz-gym train``)."""
+    p.add_argument("--algo", choices=list(ALGOS), default="ppo", help="SB3 algorithm (default ppo)")
     p.add_argument("--action-type", choices=sorted(ENV_IDS), required=True, help="continuous or discrete alpha")
     p.add_argument("--timesteps", type=int, default=None, help="total env steps (default: the YAML's n_timesteps)")
     p.add_argument("--seed", type=int, default=0, help="seed of torch, numpy and the training envs (default 0)")
     p.add_argument("--n-envs", type=int, default=None, help="parallel training envs (default: the YAML's n_envs)")
-    p.add_argument("--out", default="runs/ppo", help="folder for the model zip, stats and manifest (default runs/ppo)")
     p.add_argument(
-        "--log-dir", default=None, help="TensorBoard logs and checkpoints (default runs/train-logs/ppo-<type>-s<seed>)"
+        "--out", default="runs/train", help="folder for the model zip, stats and manifest (default runs/train)"
+    )
+    p.add_argument(
+        "--log-dir",
+        default=None,
+        help="TensorBoard logs and checkpoints (default runs/train-logs/<algo>-<type>-s<seed>)",
     )
     p.add_argument("--eval-freq", type=int, default=50_000, help="env steps between evaluations (default 50000)")
-    p.add_argument("--eval-episodes", type=int, default=50, help="episodes per periodic evaluation (default 50)")
+    p.add_argument("--eval-episodes", type=int, default=100, help="episodes per periodic evaluation (default 100)")
     p.add_argument("--final-episodes", type=int, default=200, help="held-out episodes of the final eval (default 200)")
-    p.add_argument("--hyperparams", default=str(HYPERPARAMS_PATH), help="Zoo-format YAML (default agents/hyperparams)")
+    p.add_argument("--hyperparams", default=None, help="Zoo-format YAML (default agents/hyperparams/<algo>.yml)")
     p.add_argument(
         "--hp", action="append", default=[], metavar="KEY=VALUE", help="override a YAML hyperparameter (repeatable)"
     )
@@ -602,33 +553,41 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         choices=VEC_ENV_KINDS,
         default="auto",
         help="training VecEnv: lorentz_gym's batched adapter (native: numba if installed; native-numpy), "
-        "SB3's DummyVecEnv (dummy), or auto (native-numpy if available, else dummy; default)",
+        "SB3's DummyVecEnv (dummy), or auto (native-numpy; default)",
     )
     p.add_argument("--no-progress-bar", action="store_true", help="no progress bar")
 
 
-def run(args: argparse.Namespace, command: str | None = None) -> int:
-    """Run training from parsed arguments; returns the exit status."""
-    env_kwargs = json.loads(args.env_kwargs) if args.env_kwargs else None
-    if env_kwargs is not None and not isinstance(env_kwargs, dict):
-        raise ValueError(f"--env-kwargs must be a JSON object, got {args.env_kwargs!r}")
-    train(
-        args.action_type,
-        timesteps=args.timesteps,
-        seed=args.seed,
-        n_envs=args.n_envs,
-        out_dir=args.out,
-        log_dir=args.log_dir,
-        eval_freq=args.eval_freq,
-        n_eval_episodes=args.eval_episodes,
-        n_final_episodes=args.final_episodes,
-        hyperparams_path=args.hyperparams,
-        overrides=args.hp,
-        env_kwargs=env_kwargs,
-        progress_bar=not args.no_progress_bar,
-        command=command,
-        vec_env=args.vec_env,
-    )
+def run(args: argparse.Namespace, command: str | None = None, prog: str = "lorentz-gym train") -> int:
+    """Run training from parsed arguments; returns the exit status (2 with one line on stderr for bad input)."""
+    try:
+        env_kwargs = json.loads(args.env_kwargs) if args.env_kwargs else None
+        if env_kwargs is not None and not isinstance(env_kwargs, dict):
+            raise ValueError(f"--env-kwargs must be a JSON object, got {args.env_kwargs!r}")
+        check_algo_action_type(args.algo, args.action_type)
+        train(
+            args.action_type,
+            timesteps=args.timesteps,
+            seed=args.seed,
+            n_envs=args.n_envs,
+            out_dir=args.out,
+            log_dir=args.log_dir,
+            eval_freq=args.eval_freq,
+            n_eval_episodes=args.eval_episodes,
+            n_final_episodes=args.final_episodes,
+            hyperparams_path=args.hyperparams,
+            overrides=args.hp,
+            env_kwargs=env_kwargs,
+            progress_bar=not args.no_progress_bar,
+            command=command,
+            vec_env=args.vec_env,
+            algo=args.algo,
+        )
+    except (ValueError, json.JSONDecodeError) as exc:
+        if getattr(args, "debug", False):
+            raise
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return 2
     return 0
 
 
@@ -638,7 +597,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     add_arguments(parser)
     args = parser.parse_args(argv)
     command = "python -m agents.train " + shlex.join(list(argv) if argv is not None else sys.argv[1:])
-    return run(args, command=command)
+    return run(args, command=command, prog="python -m agents.train")
 
 
 if __name__ == "__main__":

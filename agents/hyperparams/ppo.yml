@@ -1,25 +1,25 @@
 # PPO hyperparameters for LorentzPendulum-v0, in RL Baselines3 Zoo's format (one entry per env id).
 #
-#   python -m agents.train --action-type continuous      # reads "LorentzPendulum-v0"
-#   python -m agents.train --action-type discrete        # reads "LorentzPendulumDiscrete-v0"
+#   lorentz-gym train --algo ppo --action-type continuous    # reads "LorentzPendulum-v0"
+#   lorentz-gym train --algo ppo --action-type discrete      # reads "LorentzPendulumDiscrete-v0"
 #
 # "LorentzPendulumDiscrete-v0" is LorentzPendulum-v0 with action_type="discrete"; importing
 # lorentz_gym registers both ids, so the Zoo uses them with --gym-packages lorentz_gym:
 #
 #   python -m rl_zoo3.train --algo ppo --env LorentzPendulum-v0 --gym-packages lorentz_gym \
 #       --conf-file agents/hyperparams/ppo.yml
-#   python -m rl_zoo3.train --algo ppo --env LorentzPendulumDiscrete-v0 --gym-packages lorentz_gym \
-#       --conf-file agents/hyperparams/ppo.yml
 #
-# See agents/README.md for the ablations behind these values.
+# Batched recipe (agents/README.md): 64 envs on lorentz_gym.make_sb3_vec_env x 128 steps = 8192
+# samples per update (as the earlier 16 x 512 on DummyVecEnv), minibatch 1024, 10 epochs:
+# 80 gradient steps per update instead of 160, which is where the wall time went.
 
 LorentzPendulum-v0:
-  n_envs: 16
-  n_timesteps: !!float 6e5
+  n_envs: 64
+  n_timesteps: !!float 3e6
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': True}"
-  n_steps: 512
-  batch_size: 512
+  n_steps: 128
+  batch_size: 1024
   gamma: 0.99
   gae_lambda: 0.95
   n_epochs: 10
@@ -31,12 +31,12 @@ LorentzPendulum-v0:
   policy_kwargs: "dict(log_std_init=-1.0, ortho_init=True, activation_fn=nn.Tanh, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
 
 LorentzPendulumDiscrete-v0:
-  n_envs: 16
+  n_envs: 64
   n_timesteps: !!float 3e6
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': True}"
-  n_steps: 512
-  batch_size: 512
+  n_steps: 128
+  batch_size: 1024
   gamma: 0.99
   gae_lambda: 0.95
   n_epochs: 10

@@ -10,10 +10,12 @@
   (:class:`~agents.policies.switching.EnergySwitchingPolicy`).
 * ``"optimal"``: minimum-time dynamic programming plus the same hold
   (:class:`~agents.policies.optimal.OptimalPolicy`; exposes ``min_time``).
-* ``"ppo"``: the trained PPO agent, from :func:`agents.ppo.load_ppo_policy` (imported lazily).
+* ``"ppo"``, ``"a2c"``, ``"sac"``, ``"td3"``, ``"dqn"``: the trained SB3 agents, from
+  :func:`agents.learned.load_learned_policy` (imported lazily; ``directory=DIR`` loads what
+  ``lorentz-gym train --algo NAME --out DIR`` wrote).
 
 This package imports numpy and lorentz_gym only; scipy is imported when a DP is solved,
-SB3/torch only for ``"ppo"``.
+torch only for the learned agents.
 """
 
 from __future__ import annotations
@@ -34,7 +36,8 @@ __all__ = [
     "make_policy",
 ]
 
-POLICY_NAMES = ("paper-switching", "energy-switching", "optimal", "ppo")
+LEARNED_POLICY_NAMES = ("ppo", "a2c", "sac", "td3", "dqn")
+POLICY_NAMES = ("paper-switching", "energy-switching", "optimal", *LEARNED_POLICY_NAMES)
 
 
 def make_policy(name: str, env: Any, **kwargs: Any) -> Any:
@@ -43,10 +46,10 @@ def make_policy(name: str, env: Any, **kwargs: Any) -> Any:
     ``kwargs`` go to the policy's constructor (e.g. the DP grid of ``"optimal"``).
     Unknown names raise ``ValueError`` listing :data:`POLICY_NAMES`.
     """
-    if name == "ppo":
-        from agents.ppo import load_ppo_policy
+    if name in LEARNED_POLICY_NAMES:
+        from agents.learned import load_learned_policy
 
-        return load_ppo_policy(env, **kwargs)
+        return load_learned_policy(name, env, **kwargs)
     classes = {
         "paper-switching": PaperSwitchingPolicy,
         "energy-switching": EnergySwitchingPolicy,

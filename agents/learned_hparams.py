@@ -1,0 +1,165 @@
+"""RL Baselines3 Zoo-format hyperparameter files: read an entry and turn it into SB3 arguments.
+
+One YAML per algorithm, ``agents/hyperparams/<algo>.yml``, keyed by env id as the Zoo expects:
+``LorentzPendulum-v0`` (continuous actions) and ``LorentzPendulumDiscrete-v0`` (the same env with
+``action_type="discrete"``; ``import lorentz_gym`` registers both). The Zoo's conventions are
+kept: ``n_envs``, ``n_timesteps``, ``policy``, ``normalize`` (bool or a VecNormalize kwargs dict
+string), ``policy_kwargs`` (a ``dict(...)`` string with ``nn`` in scope), ``lin_X`` linear
+schedules, ``noise_type``/``noise_std`` (action noise of the off-policy algorithms), ``train_freq``
+as an int or ``[n, "step"|"episode"]``; every other key goes to the algorithm's constructor.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from lorentz_gym import DISCRETE_ENV_ID, ENV_ID
+
+__all__ = [
+    "ENV_IDS",
+    "HYPERPARAMS_DIR",
+    "activation_name",
+    "hyperparams_path",
+    "load_hyperparams",
+    "parse_override",
+    "prepare_hyperparams",
+]
+
+#: action_type -> the env id that keys its entry in a hyperparameter file
+ENV_IDS = {"continuous": ENV_ID, "discrete": DISCRETE_ENV_ID}
+HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
+_UNSUPPORTED = ("env_wrapper", "frame_stack", "callback", "vec_env_wrapper")
+
+
+def hyperparams_path(algo: str) -> Path:
+    """The shipped hyperparameter file of ``algo`` (``agents/hyperparams/<algo>.yml``)."""
+    return HYPERPARAMS_DIR / f"{algo}.yml"
+
+
+def load_hyperparams(algo: str, action_type: str, path: str | Path | None = None) -> dict[str, Any]:
+    """The raw Zoo-format entry for ``action_type`` from ``path`` (default: the algorithm's shipped file)."""
+    import yaml
+
+    from agents.learned import check_algo_action_type
+
+    check_algo_action_type(algo, action_type)
+    path = Path(path) if path is not None else hyperparams_path(algo)
+    try:
+        with open(path, encoding="utf-8") as f:
+            data = yaml.safe_load(f)
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+        raise ValueError(f"hyperparams {path}: unreadable ({exc})") from exc
+    key = ENV_IDS[action_type]
+    if not isinstance(data, dict) or key not in data or not isinstance(data[key], dict):
+        keys = sorted(data) if isinstance(data, dict) else []
+        raise ValueError(f"hyperparams {path}: no entry {key!r} (keys: {keys})")
+    return dict(data[key])
+
+
+def _schedule(value: Any, key: str) -> Any:
+    """Zoo convention: ``lin_X`` is a linear schedule from X to 0; numbers stay constant."""
+    if isinstance(value, str):
+        if not value.startswith("lin_"):
+            raise ValueError(f"hyperparameter {key} must be a number or 'lin_<float>', got {value!r}")
+        initial = float(value[4:])
+
+        def linear(progress_remaining: float) -> float:
+            return progress_remaining * initial
+
+        return linear
+    return float(value)
+
+
+def eval_kwargs(text: str, key: str) -> dict[str, Any]:
+    """Evaluate a Zoo ``policy_kwargs`` / ``normalize`` string (only ``dict``, ``nn`` and literals in scope)."""
+    from torch import nn
+
+    try:
+        value = eval(text, {"__builtins__": {}}, {"dict": dict, "nn": nn, "True": True, "False": False})  # noqa: S307
+    except Exception as exc:  # noqa: BLE001 - any error in the user's expression
+        raise ValueError(f"hyperparameter {key}: cannot evaluate {text!r} ({exc})") from exc
+    if not isinstance(value, dict):
+        raise ValueError(f"hyperparameter {key}: expected a dict expression, got {text!r}")
+    return value
+
+
+def activation_name(policy_kwargs: dict[str, Any] | None, algo: str) -> str:
+    """``"tanh"`` or ``"relu"``: the MLP activation ``policy_kwargs`` selects (SB3's default otherwise)."""
+    from agents.learned import DEFAULT_ACTIVATION
+
+    fn = (policy_kwargs or {}).get("activation_fn")
+    if fn is None:
+        return DEFAULT_ACTIVATION[algo]
+    name = getattr(fn, "__name__", str(fn)).lower()
+    if name not in ("tanh", "relu"):
+        raise ValueError(f"policy_kwargs activation_fn must be nn.Tanh or nn.ReLU, got {name!r}")
+    return name
+
+
+def prepare_hyperparams(
+    raw: dict[str, Any], algo: str = "ppo", n_actions: int = 1
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Split a Zoo entry into (run settings, algorithm keyword arguments) like the Zoo does.
+
+    Run settings: ``n_envs``, ``n_timesteps``, ``normalize`` (None or VecNormalize kwargs),
+    ``policy``. ``n_actions`` sizes the action noise of TD3/SAC.
+    """
+    import numpy as np
+
+    hp = dict(raw)
+    for unsupported in _UNSUPPORTED:
+        if unsupported in hp:
+            raise ValueError(f"hyperparameter {unsupported!r} is not supported by agents.train")
+    if "n_timesteps" not in hp:
+        raise ValueError("hyperparameters need 'n_timesteps'")
+    settings: dict[str, Any] = {
+        "n_envs": int(hp.pop("n_envs", 1)),
+        "n_timesteps": int(float(hp.pop("n_timesteps"))),
+        "policy": hp.pop("policy", "MlpPolicy"),
+    }
+    if settings["n_envs"] < 1 or settings["n_timesteps"] < 1:
+        raise ValueError(f"n_envs and n_timesteps must be >= 1, got {settings['n_envs']}, {settings['n_timesteps']}")
+    normalize = hp.pop("normalize", False)
+    if isinstance(normalize, str):
+        normalize = eval_kwargs(normalize, "normalize")
+    elif normalize is True:
+        normalize = {}
+    elif normalize is False or normalize is None:
+        normalize = None
+    if normalize is not None and "gamma" in hp:
+        normalize.setdefault("gamma", float(hp["gamma"]))
+    settings["normalize"] = normalize
+    for key in ("learning_rate", "clip_range"):
+        if key in hp:
+            hp[key] = _schedule(hp[key], key)
+    if isinstance(hp.get("policy_kwargs"), str):
+        hp["policy_kwargs"] = eval_kwargs(hp["policy_kwargs"], "policy_kwargs")
+    if "train_freq" in hp and isinstance(hp["train_freq"], list):
+        n, unit = hp["train_freq"]
+        hp["train_freq"] = (int(n), str(unit))
+    noise_type = hp.pop("noise_type", None)
+    noise_std = float(hp.pop("noise_std", 0.1))
+    if noise_type is not None:
+        from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
+
+        cls: Callable[..., Any]
+        if noise_type == "normal":
+            cls = NormalActionNoise
+        elif noise_type == "ornstein-uhlenbeck":
+            cls = OrnsteinUhlenbeckActionNoise
+        else:
+            raise ValueError(f"noise_type must be 'normal' or 'ornstein-uhlenbeck', got {noise_type!r}")
+        hp["action_noise"] = cls(mean=np.zeros(n_actions), sigma=noise_std * np.ones(n_actions))
+    return settings, hp
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """``KEY=VALUE`` (YAML value) from ``--hp``."""
+    import yaml
+
+    if "=" not in text:
+        raise ValueError(f"--hp expects KEY=VALUE (YAML value), got {text!r}")
+    key, value = text.split("=", 1)
+    return key.strip(), yaml.safe_load(value)

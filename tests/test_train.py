@@ -1,0 +1,127 @@
+"""The training CLI for every algorithm: smoke runs, hyperparameter files, bad input."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+from agents.learned import ALGOS, trained_paths  # noqa: E402
+from agents.learned_hparams import ENV_IDS, hyperparams_path, load_hyperparams, prepare_hyperparams  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+FAST = ["--timesteps", "1024", "--n-envs", "4", "--eval-freq", "1024", "--eval-episodes", "2", "--final-episodes", "3"]
+FAST += ["--no-progress-bar"]
+#: per algorithm: overrides that keep a smoke run to a few seconds
+SMALL = {
+    "ppo": ["n_steps=128", "batch_size=256", "n_epochs=1"],
+    "a2c": ["n_steps=8"],
+    "sac": ["learning_starts=256", "gradient_steps=1", "batch_size=64"],
+    "td3": ["learning_starts=256", "gradient_steps=1", "batch_size=64"],
+    "dqn": ["learning_starts=256", "gradient_steps=1", "batch_size=64"],
+}
+NET = {"ppo": "dict(net_arch=dict(pi=[16], vf=[16]))", "a2c": "dict(net_arch=dict(pi=[16], vf=[16]))"}
+PAIRS = [(algo, t) for algo, types in ALGOS.items() for t in types]
+
+
+def _smoke_argv(algo: str, action_type: str, out: Path) -> list[str]:
+    argv = ["train", "--algo", algo, "--action-type", action_type, "--seed", "3", "--out", str(out)]
+    argv += ["--log-dir", str(out / "logs"), *FAST]
+    for hp in [*SMALL[algo], f"policy_kwargs={NET.get(algo, 'dict(net_arch=[16])')}"]:
+        argv += ["--hp", hp]
+    return argv
+
+
+@pytest.mark.parametrize(("algo", "action_type"), PAIRS)
+def test_smoke_training_every_algorithm_through_the_cli(tmp_path, algo, action_type):
+    from agents.cli import main
+    from agents.policies import make_policy
+
+    out = tmp_path / "out"
+    assert main(_smoke_argv(algo, action_type, out)) == 0
+    paths = trained_paths(algo, action_type, out)
+    assert paths["model"].is_file() and paths["manifest"].is_file() and paths["vecnormalize"].is_file()
+    manifest = json.loads(paths["manifest"].read_text())
+    assert manifest["algo"] == algo and manifest["action_type"] == action_type and manifest["seed"] == 3
+    assert manifest["command"].startswith("lorentz-gym ")
+    assert manifest["timesteps_trained"] >= 1024 and manifest["n_envs"] == 4
+    assert manifest["vec_env"].startswith("lorentz_gym.make_sb3_vec_env")
+    assert manifest["steps_per_second"] > 0 and manifest["final_eval"]["n_episodes"] == 3
+    assert [row["timesteps"] for row in manifest["periodic_eval"]][-1] == manifest["timesteps_trained"]
+    assert set(manifest["files"]) == {"model", "vecnormalize"}
+    # the numpy actor reproduces SB3's deterministic actions
+    assert manifest["numpy_vs_sb3_action_difference"] <= (1e-4 if action_type == "continuous" else 0.02)
+    if algo in ("sac", "td3", "dqn"):
+        assert manifest["replay_ratio"] == pytest.approx(1 / 4)
+    env = gym.make("LorentzPendulum-v0", action_type=action_type)
+    policy = make_policy(algo, env, directory=out)
+    obs, _ = env.reset(seed=0)
+    action, state = policy.predict(obs)
+    assert state is None and env.action_space.contains(np.asarray(action, dtype=env.action_space.dtype))
+
+
+def test_module_entry_point_and_dummy_vec_env(tmp_path):
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "agents.train", *_smoke_argv("ppo", "discrete", out)[1:], "--vec-env", "dummy"]
+    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert "[eval]" in proc.stdout
+    manifest = json.loads(trained_paths("ppo", "discrete", out)["manifest"].read_text())
+    assert manifest["command"].startswith("python -m agents.train --algo ppo --action-type discrete")
+    assert manifest["vec_env"].startswith("stable_baselines3.make_vec_env")
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--algo", "sac", "--action-type", "discrete"], "supports ['continuous']"),
+        (["--algo", "td3", "--action-type", "discrete"], "supports ['continuous']"),
+        (["--algo", "dqn", "--action-type", "continuous"], "supports ['discrete']"),
+        (["--algo", "ppo", "--action-type", "continuous", "--hp", "learning_starts=5"], "not PPO arguments"),
+        (["--algo", "ppo", "--action-type", "continuous", "--timesteps", "0"], "timesteps"),
+        (["--algo", "ppo", "--action-type", "continuous", "--env-kwargs", "[1]"], "--env-kwargs"),
+    ],
+)
+def test_bad_input_one_line_exit_2(tmp_path, capsys, argv, message):
+    from agents.cli import main
+
+    assert main(["train", *argv, "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1 and "Traceback" not in err
+    assert not (tmp_path / "o" / "logs").exists()
+
+
+def test_out_path_under_a_file_fails_before_training(tmp_path, capsys):
+    from agents.cli import main
+
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    assert main(["train", "--action-type", "continuous", "--out", str(blocker / "sub")]) == 2
+    assert "--out" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("algo", list(ALGOS))
+def test_hyperparams_zoo_format(algo):
+    assert hyperparams_path(algo).is_file()
+    for action_type in ALGOS[algo]:
+        raw = load_hyperparams(algo, action_type)
+        for required in ("n_envs", "n_timesteps", "policy", "gamma"):
+            assert required in raw, (algo, ENV_IDS[action_type], required)
+        settings, kwargs = prepare_hyperparams(raw, algo)
+        assert settings["n_timesteps"] <= 3_000_000 and settings["n_envs"] >= 16
+        assert isinstance(kwargs.get("policy_kwargs"), dict)
+        if algo in ("sac", "td3", "dqn"):
+            # the documented replay ratio: gradient steps per env step
+            ratio = kwargs["gradient_steps"] / (kwargs["train_freq"] * settings["n_envs"])
+            assert ratio == pytest.approx(1 / 8)
+    for action_type in set(ENV_IDS) - set(ALGOS[algo]):
+        with pytest.raises(ValueError, match="supported pairs"):
+            load_hyperparams(algo, action_type)
+    assert gym.spec("LorentzPendulumDiscrete-v0").kwargs["action_type"] == "discrete"
