@@ -305,7 +305,7 @@ def train(
     n_envs: int | None = None,
     out_dir: str | Path = "runs/train",
     log_dir: str | Path | None = None,
-    eval_freq: int = 50_000,
+    eval_freq: int = 100_000,
     n_eval_episodes: int = 100,
     n_final_episodes: int = 200,
     hyperparams_path: str | Path | None = None,
@@ -538,7 +538,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         default=None,
         help="TensorBoard logs and checkpoints (default runs/train-logs/<algo>-<type>-s<seed>)",
     )
-    p.add_argument("--eval-freq", type=int, default=50_000, help="env steps between evaluations (default 50000)")
+    p.add_argument("--eval-freq", type=int, default=100_000, help="env steps between evaluations (default 100000)")
     p.add_argument("--eval-episodes", type=int, default=100, help="episodes per periodic evaluation (default 100)")
     p.add_argument("--final-episodes", type=int, default=200, help="held-out episodes of the final eval (default 200)")
     p.add_argument("--hyperparams", default=None, help="Zoo-format YAML (default agents/hyperparams/<algo>.yml)")

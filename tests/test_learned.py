@@ -227,3 +227,23 @@ def test_stats_file_round_trip_and_validation(tmp_path):
     p.write_bytes(b"")
     with pytest.raises(ValueError, match=r"s\.npz"):
         read_obs_stats(p)
+
+
+def test_aggregation_known_iqm_and_interval():
+    pytest.importorskip("rliable")
+    from agents.learned_stats import aggregate_over_seeds
+
+    # 8 runs: the IQM is the mean of the middle 50% (4 values: 0.3, 0.4, 0.5, 0.6) = 0.45
+    scores = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 1.0]
+    out = aggregate_over_seeds({"x": scores, "flat": [0.9] * 5}, reps=2000)
+    x = out["x"]
+    assert x["n_runs"] == 8
+    assert x["iqm"] == pytest.approx(0.45)
+    assert x["mean"] == pytest.approx(np.mean(scores))
+    assert x["iqm_ci"][0] <= 0.45 <= x["iqm_ci"][1] and x["iqm_ci"][0] < x["iqm_ci"][1]
+    assert x["mean_ci"][0] <= x["mean"] <= x["mean_ci"][1]
+    # identical runs: a degenerate interval at the value
+    assert out["flat"]["iqm"] == pytest.approx(0.9)
+    assert out["flat"]["iqm_ci"] == pytest.approx([0.9, 0.9])
+    with pytest.raises(ValueError, match="finite"):
+        aggregate_over_seeds({"bad": [0.1, float("nan")]})

@@ -15,7 +15,7 @@
 
 LorentzPendulum-v0:
   n_envs: 64
-  n_timesteps: !!float 3e6
+  n_timesteps: !!float 1e6
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': True}"
   n_steps: 128
@@ -32,7 +32,7 @@ LorentzPendulum-v0:
 
 LorentzPendulumDiscrete-v0:
   n_envs: 64
-  n_timesteps: !!float 3e6
+  n_timesteps: !!float 1.5e6
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': True}"
   n_steps: 128
