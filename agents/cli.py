@@ -19,6 +19,8 @@ VERBS: dict[str, str] = {
     "evaluate": "agents.commands.evaluate",
     "scenarios": "agents.commands.scenarios",
     "benchmark": "agents.commands.benchmark",
+    "tune": "agents.commands.tune",
+    "sweep": "agents.commands.sweep",
 }
 
 

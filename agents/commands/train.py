@@ -1,4 +1,4 @@
-"""``lorentz-gym train``: train a PPO agent (same options as ``python -m agents.train``)."""
+"""``lorentz-gym train``: train an SB3 agent (same options as ``python -m agents.train``)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import argparse
 import shlex
 import sys
 
-HELP = "train an SB3 PPO agent (continuous or discrete alpha) with agents/hyperparams/ppo.yml"
+HELP = "train an SB3 agent (ppo, a2c, sac, td3, dqn; continuous or discrete alpha) with agents/hyperparams/<algo>.yml"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

@@ -7,7 +7,7 @@
 
 LorentzPendulum-v0:
   n_envs: 64
-  n_timesteps: !!float 3e6
+  n_timesteps: !!float 1e6
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': True}"
   n_steps: 16
@@ -23,7 +23,7 @@ LorentzPendulum-v0:
 
 LorentzPendulumDiscrete-v0:
   n_envs: 64
-  n_timesteps: !!float 3e6
+  n_timesteps: !!float 1e6
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': True}"
   n_steps: 16

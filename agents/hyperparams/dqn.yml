@@ -8,7 +8,7 @@
 
 LorentzPendulumDiscrete-v0:
   n_envs: 32
-  n_timesteps: !!float 2e6
+  n_timesteps: !!float 1.5e5
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': False}"
   buffer_size: 1000000

@@ -1,0 +1,154 @@
+"""lorentz-gym tune / sweep on Optuna: embedded storage, two workers, a killed worker, export round trip."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+optuna = pytest.importorskip("optuna")
+pytest.importorskip("stable_baselines3")
+
+ROOT = Path(__file__).resolve().parent.parent
+TINY = ["--eval-episodes", "2", "--hp", "n_envs=4", "--hp", "n_steps=64", "--hp", "batch_size=128"]
+TINY += ["--hp", "n_epochs=1"]
+
+
+def _cli(args: list[str], cwd: Path, **kw) -> subprocess.Popen:
+    cmd = [sys.executable, "-m", "agents.cli", *args]
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    return subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, **kw)
+
+
+def _trials(url: str, name: str) -> list:
+    return optuna.load_study(study_name=name, storage=url).get_trials(deepcopy=False)
+
+
+def test_tiny_study_embedded_storage_and_export_round_trip(tmp_path, monkeypatch):
+    from agents.cli import main
+    from agents.learned import trained_paths
+
+    monkeypatch.chdir(tmp_path)
+    argv = ["tune", "--algo", "ppo", "--action-type", "discrete", "--trials", "2", "--timesteps", "512"]
+    argv += ["--eval-freq", "256", *TINY, "--export", "best.yml"]
+    assert main(argv) == 0
+    db = tmp_path / "runs" / "tune" / "ppo-discrete.db"
+    assert db.is_file()
+    trials = _trials(f"sqlite:///{db}", "ppo-discrete")
+    states = [t.state for t in trials]
+    assert len(trials) == 2 and all(
+        s in (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED) for s in states
+    )
+    assert all(t.intermediate_values for t in trials)  # the periodic evaluations were reported (pruning input)
+    text = (tmp_path / "best.yml").read_text()
+    assert text.startswith("# best trial") and "LorentzPendulumDiscrete-v0:" in text
+    # the export is read unchanged by train --hyperparams
+    out = tmp_path / "trained"
+    argv = ["train", "--algo", "ppo", "--action-type", "discrete", "--hyperparams", "best.yml", "--timesteps", "512"]
+    argv += [
+        "--eval-freq",
+        "512",
+        "--eval-episodes",
+        "2",
+        "--final-episodes",
+        "2",
+        "--out",
+        str(out),
+        "--no-progress-bar",
+    ]
+    assert main(argv) == 0
+    assert trained_paths("ppo", "discrete", out)["manifest"].is_file()
+
+
+def test_two_workers_share_one_storage(tmp_path):
+    url = f"sqlite:///{tmp_path / 'shared.db'}"
+    args = ["tune", "--algo", "ppo", "--action-type", "continuous", "--trials", "4", "--timesteps", "512"]
+    args += ["--eval-freq", "256", "--storage", url, "--study", "shared", *TINY]
+    # create the study first so the two workers do not race on the schema
+    optuna.create_study(study_name="shared", storage=url, direction="maximize")
+    workers = [_cli(args, tmp_path) for _ in range(2)]
+    for w in workers:
+        _, err = w.communicate(timeout=400)
+        assert w.returncode == 0, err[-2000:]
+    trials = _trials(url, "shared")
+    finished = [t for t in trials if t.state.is_finished() and t.state != optuna.trial.TrialState.FAIL]
+    assert 4 <= len(finished) <= 5  # two workers racing at the very end may start one extra
+    assert len({t.number for t in trials}) == len(trials)
+    assert len({tuple(sorted(t.params.items())) for t in finished}) == len(finished)  # no trial run twice
+    assert not [t for t in trials if t.state == optuna.trial.TrialState.RUNNING]
+
+
+def test_killed_worker_trial_marked_failed_and_study_completes(tmp_path):
+    url = f"sqlite:///{tmp_path / 'kill.db'}"
+    common = ["--algo", "ppo", "--action-type", "continuous", "--storage", url, "--study", "kill", "--heartbeat", "1"]
+    optuna.create_study(study_name="kill", storage=url, direction="maximize")
+    slow = _cli(["tune", *common, "--trials", "1", "--timesteps", "5000000", *TINY], tmp_path, start_new_session=True)
+    deadline = time.time() + 120
+    while time.time() < deadline:
+        if any(t.state == optuna.trial.TrialState.RUNNING for t in _trials(url, "kill")):
+            break
+        time.sleep(0.5)
+    else:
+        slow.kill()
+        pytest.fail("the first worker never started a trial")
+    time.sleep(2)
+    os.kill(slow.pid, signal.SIGKILL)
+    slow.communicate(timeout=30)
+    time.sleep(3)  # past the grace period (2 heartbeats)
+    fast = _cli(["tune", *common, "--trials", "1", "--timesteps", "512", "--eval-freq", "256", *TINY], tmp_path)
+    _, err = fast.communicate(timeout=300)
+    assert fast.returncode == 0, err[-2000:]
+    trials = _trials(url, "kill")
+    states = [t.state for t in trials]
+    assert optuna.trial.TrialState.FAIL in states  # the killed worker's trial
+    assert states.count(optuna.trial.TrialState.COMPLETE) + states.count(optuna.trial.TrialState.PRUNED) >= 1
+    assert optuna.trial.TrialState.RUNNING not in states
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--storage", "not a url"], "--storage must be a URL"),
+        (["--storage", "nosuchdb://x/y"], "cannot open it"),
+        (["--timesteps", "0"], "--timesteps must be an integer >= 1"),
+    ],
+)
+def test_bad_input_one_line_exit_2(tmp_path, monkeypatch, capsys, argv, message):
+    from agents.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    base = ["tune", "--algo", "ppo", "--action-type", "continuous", "--trials", "1", "--timesteps", "512"]
+    assert main([*base, *argv]) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1
+
+
+def test_unknown_algorithm_and_pair(tmp_path, monkeypatch, capsys):
+    from agents.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit) as exc:
+        main(["tune", "--algo", "ddpg", "--action-type", "continuous", "--trials", "1", "--timesteps", "512"])
+    assert exc.value.code == 2
+    assert main(["tune", "--algo", "dqn", "--action-type", "continuous", "--trials", "1", "--timesteps", "512"]) == 2
+    assert "supports ['discrete']" in capsys.readouterr().err
+
+
+def test_search_spaces_cover_every_algorithm():
+    from agents.hyperparams.search_spaces import SEARCH_SPACES, suggest
+    from agents.learned import ALGOS
+
+    assert set(SEARCH_SPACES) == set(ALGOS)
+    for algo, types in ALGOS.items():
+        for action_type in types:
+            study = optuna.create_study()
+            trial = study.ask()
+            params = suggest(algo, trial, action_type)
+            assert "learning_rate" in params and "gamma" in params and "policy_kwargs" in params
+    with pytest.raises(ValueError, match="algo must be one of"):
+        suggest("ddpg", None, "continuous")
