@@ -41,6 +41,7 @@ import warnings
 import zipfile
 from collections.abc import Mapping
 from pathlib import Path
+from pickle import UnpicklingError  # the exception class only: nothing here unpickles
 from typing import Any
 
 import numpy as np
@@ -178,8 +179,9 @@ def read_policy_state_dict(model_path: str | Path) -> dict[str, np.ndarray]:
                 raise ValueError("no policy.pth member (not an SB3 model zip)")
             raw = archive.read("policy.pth")
         state = torch.load(io.BytesIO(raw), map_location="cpu", weights_only=True)
-    except (zipfile.BadZipFile, OSError, EOFError, RuntimeError, ValueError) as exc:
-        raise ValueError(f"model {model_path}: cannot read its weights ({exc})") from exc
+    except (zipfile.BadZipFile, OSError, EOFError, RuntimeError, ValueError, UnpicklingError) as exc:
+        # UnpicklingError: torch's weights-only reader refused an object (it never builds one)
+        raise ValueError(f"model {model_path}: cannot read its weights ({str(exc).splitlines()[0]})") from exc
     if not isinstance(state, Mapping):
         raise ValueError(f"model {model_path}: policy.pth is not a state dict")
     return {str(k): v.detach().cpu().numpy().astype(np.float64) for k, v in state.items() if hasattr(v, "detach")}

@@ -45,6 +45,8 @@ from agents.learned import ALGOS, check_algo_action_type  # noqa: E402
 from agents.learned_eval import CURVE_EVAL_SEED, evaluate_policy_success  # noqa: E402
 
 RESULTS = ROOT / "benchmarks" / "results"
+#: bootstrap resamples of the intervals
+REPS = 20_000
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -189,8 +191,8 @@ def report(runs_dir: Path, out_dir: Path) -> dict[str, Any]:
     rows = []
     for (algo, action_type), runs in groups.items():
         name = f"{algo}-{action_type}"
-        final = aggregate_over_seeds({name: [r["final"]["success_rate"] for r in runs]})[name]
-        selected = aggregate_over_seeds({name: [r["selected"]["success_rate"] for r in runs]})[name]
+        final = aggregate_over_seeds({name: [r["final"]["success_rate"] for r in runs]}, reps=REPS)[name]
+        selected = aggregate_over_seeds({name: [r["selected"]["success_rate"] for r in runs]}, reps=REPS)[name]
         ratios = [r["selected"]["median_capture_over_optimal"] for r in runs]
         rows.append(
             {
@@ -219,7 +221,7 @@ def report(runs_dir: Path, out_dir: Path) -> dict[str, Any]:
             "success (captured and held) on a fixed held-out draw of episodes (seed "
             f"{CURVE_EVAL_SEED} + i) at every periodic checkpoint; final = last checkpoint, selected = "
             "the checkpoint the trainer ships (best on its own model-selection episodes); IQM and mean over "
-            "seeds with 95% stratified-bootstrap intervals (rliable, 50 000 resamples)"
+            "seeds with 95% stratified-bootstrap intervals (rliable, 20 000 resamples)"
         ),
         "machine": {"platform": platform.platform(), "cpu_count": os.cpu_count()},
         "rows": rows,
@@ -284,7 +286,7 @@ def _markdown(rows: list[dict[str, Any]], groups: dict[tuple[str, str], list[dic
         f"{CURVE_EVAL_SEED} + i: never used for training, model selection or tuning), scored at every periodic",
         "checkpoint. *Selected* is the checkpoint the trainer ships (best on its own model-selection episodes,",
         "seeds 1 000 000 + i), *final* the last one. IQM and mean over seeds with 95% stratified-bootstrap",
-        "intervals from `rliable` (50 000 resamples). Capture / optimal: per seed, the median over the",
+        "intervals from `rliable` (20 000 resamples). Capture / optimal: per seed, the median over the",
         "successful episodes of capture time / the DP minimum time from the same start. Wall times exclude",
         "evaluations; the machine had 2 cores shared with other jobs, torch on 1 thread.",
         "",

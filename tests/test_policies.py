@@ -55,7 +55,7 @@ def test_unknown_name_lists_known():
     env = gym.make("LorentzPendulum-v0")
     with pytest.raises(ValueError, match="energy-switching"):
         make_policy("bogus", env)
-    assert set(POLICY_NAMES) == {"paper-switching", "energy-switching", "optimal", "ppo"}
+    assert set(POLICY_NAMES) == {"paper-switching", "energy-switching", "optimal", "ppo", "a2c", "sac", "td3", "dqn"}
     assert agents.make_policy is make_policy
 
 
