@@ -2,17 +2,19 @@
 
 Usage::
 
-    python benchmarks/training_throughput.py              # 3 rounds x 131 072 steps each, writes the results
-    python benchmarks/training_throughput.py --quick      # 1 round x 32 768 steps (a smoke run)
+    python benchmarks/training_throughput.py              # 3 rounds x 32 768 steps each, writes the results
+    python benchmarks/training_throughput.py --quick      # 1 round x 8 192 steps (a smoke run)
 
 *Previous* is how the PPO agents were trained before issue 12: SB3's ``DummyVecEnv`` of 16
 ``gym.make`` envs (``stable_baselines3.make_vec_env``), ``n_steps`` 512, minibatch 512, 10 epochs
 (160 gradient steps per 8 192 samples). *Batched* is ``agents/hyperparams/ppo.yml`` as shipped
 now: ``lorentz_gym.make_sb3_vec_env`` (numpy backend), its ``n_envs``/``n_steps``/``batch_size``/
-``n_epochs``. Both: VecNormalize of observations and rewards, the same 64-64 tanh networks, torch
-on one thread, no evaluations; steps/s = env steps / wall time of ``model.learn`` (rollouts and
-updates). The rounds alternate (previous, batched, previous, ...) so a load change on a shared
-machine hits both; the tables give every round and the medians. Writes
+``n_epochs``. *Batched-fast* is issue 12's untuned setting (256 envs x 32 steps, minibatch 4 096,
+5 epochs), which learns worse (agents/README.md) and shows what the update compute costs. All:
+VecNormalize of observations and rewards, the same 64-64 tanh networks, torch on one thread, no
+evaluations; steps/s = env steps / wall time of ``model.learn`` (rollouts and updates). The rounds
+alternate (previous, batched, batched-fast, previous, ...) so a load change on a shared machine
+hits all; the tables give every round and the medians. Writes
 ``benchmarks/results/training-throughput.md`` and ``.json``.
 """
 
@@ -33,6 +35,9 @@ sys.path.insert(0, str(ROOT))
 
 RESULTS = ROOT / "benchmarks" / "results"
 PREVIOUS = {"n_envs": 16, "n_steps": 512, "batch_size": 512, "n_epochs": 10, "vec_env": "dummy"}
+#: issue 12's untuned batched setting: half the epochs (half the update compute per sample); it
+#: plateaued at 56-60% success (agents/README.md), so it is measured for the trade-off, not shipped
+FAST = {"n_envs": 256, "n_steps": 32, "batch_size": 4096, "n_epochs": 5, "vec_env": "native-numpy"}
 
 
 def _configs() -> dict[str, dict[str, Any]]:
@@ -47,7 +52,7 @@ def _configs() -> dict[str, dict[str, Any]]:
         "n_epochs": kwargs["n_epochs"],
         "vec_env": "native-numpy",
     }
-    return {"previous": PREVIOUS, "batched": batched}
+    return {"previous": PREVIOUS, "batched": batched, "batched-fast": FAST}
 
 
 def measure(config: dict[str, Any], steps: int, seed: int = 0) -> float:
@@ -77,12 +82,12 @@ def measure(config: dict[str, Any], steps: int, seed: int = 0) -> float:
 def main(argv: list[str] | None = None) -> int:
     """Alternate the two configurations for ``--rounds`` rounds and write the tables."""
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--rounds", type=int, default=3, help="rounds of (previous, batched) (default 3)")
-    p.add_argument("--steps", type=int, default=131_072, help="env steps per measurement (default 131072)")
-    p.add_argument("--quick", action="store_true", help="1 round x 32768 steps")
+    p.add_argument("--rounds", type=int, default=3, help="rounds of (previous, batched, batched-fast) (default 3)")
+    p.add_argument("--steps", type=int, default=32_768, help="env steps per measurement (default 32768)")
+    p.add_argument("--quick", action="store_true", help="1 round x 8192 steps")
     p.add_argument("--out", default=str(RESULTS), help="results folder (default benchmarks/results)")
     args = p.parse_args(argv)
-    rounds, steps = (1, 32_768) if args.quick else (args.rounds, args.steps)
+    rounds, steps = (1, 8_192) if args.quick else (args.rounds, args.steps)
     if rounds < 1 or steps < 8192:
         print("training_throughput.py: error: --rounds must be >= 1 and --steps >= 8192", file=sys.stderr)
         return 2
@@ -98,7 +103,7 @@ def main(argv: list[str] | None = None) -> int:
     med = {name: statistics.median(v) for name, v in results.items()}
     ratio = med["batched"] / med["previous"]
     doc = {
-        "command": "python benchmarks/training_throughput.py" + (" --quick" if args.quick else ""),
+        "command": " ".join(["python benchmarks/training_throughput.py", *(sys.argv[1:] if argv is None else argv)]),
         "steps_per_measurement": steps,
         "rounds": rounds,
         "configs": configs,
@@ -129,9 +134,20 @@ def main(argv: list[str] | None = None) -> int:
             f"| {name} | {venv} | {cfg['n_envs']} | {cfg['n_steps']} | {cfg['batch_size']} | {cfg['n_epochs']} "
             f"| {per} | **{med[name]:,.0f}** |"
         )
-    lines += ["", f"Ratio of the medians, batched / previous: **{ratio:.1f}x**.", ""]
+    fast = med["batched-fast"] / med["previous"]
+    doc["ratio_batched_fast_over_previous"] = fast
+    (out / "training-throughput.json").write_text(json.dumps(doc, indent=1) + "\n")
+    lines += [
+        "",
+        f"Ratio of the medians, batched / previous: **{ratio:.1f}x**; batched-fast / previous: **{fast:.1f}x**.",
+        "",
+        "All three do 8 192 env steps per PPO update; previous and batched also do the same update compute",
+        "(10 epochs over 8 192 samples), so their ratio is the env stepping and per-call overhead; batched-fast",
+        "halves the epochs.",
+        "",
+    ]
     (out / "training-throughput.md").write_text("\n".join(lines))
-    print(f"ratio {ratio:.1f}x; wrote {out / 'training-throughput.md'}", flush=True)
+    print(f"ratio {ratio:.1f}x (fast {fast:.1f}x); wrote {out / 'training-throughput.md'}", flush=True)
     return 0
 
 
