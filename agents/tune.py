@@ -280,11 +280,12 @@ def run_sweep(
     extra = dict(parse_override(o) for o in overrides)
     study_name = study or f"sweep-{algo}-{action_type}"
     s = open_study(study_name, storage, 0, heartbeat)
-    done = {t.params.get("seed") for t in s.get_trials(deepcopy=False)}
+    finished = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED)
+    done = {t.params.get("seed") for t in s.get_trials(deepcopy=False, states=finished)}
     for seed in seeds:
         if seed not in done:
             s.enqueue_trial({"seed": int(seed)}, skip_if_exists=True)
-    n = len({t.params.get("seed") for t in s.get_trials(deepcopy=False)} | set(seeds))
+    n = len(done | {int(x) for x in seeds})
     args = (study_name, storage, 0, algo, action_type, n, total, eval_freq, eval_episodes, heartbeat, {}, extra)
     _run_workers((*args, hyperparams), jobs)
     return optuna.load_study(study_name=study_name, storage=s._storage)

@@ -152,3 +152,18 @@ def test_search_spaces_cover_every_algorithm():
             assert "learning_rate" in params and "gamma" in params and "policy_kwargs" in params
     with pytest.raises(ValueError, match="algo must be one of"):
         suggest("ddpg", None, "continuous")
+
+
+def test_sweep_one_trial_per_seed(tmp_path, monkeypatch):
+    from agents.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    url = f"sqlite:///{tmp_path / 'sweep.db'}"
+    argv = ["sweep", "--algo", "ppo", "--action-type", "discrete", "--seeds", "0-1", "--timesteps", "512"]
+    argv += ["--eval-freq", "256", "--storage", url, "--study", "sw", "--hp", "n_envs=4", "--hp", "n_steps=64"]
+    assert main(argv) == 0
+    trials = _trials(url, "sw")
+    assert sorted(t.params["seed"] for t in trials) == [0, 1]
+    assert all(t.state == optuna.trial.TrialState.COMPLETE for t in trials)
+    assert main(argv) == 0  # rerun: both seeds are done, nothing runs twice
+    assert len(_trials(url, "sw")) == 2
