@@ -4,11 +4,11 @@
 #
 # Replay ratio = gradient_steps / (train_freq * n_envs) = 4 / 32 = 1/8 (see sac.yml). SB3
 # counts target_update_interval in env steps (it divides by n_envs internally); epsilon decays
-# from 1 to 0.02 over the first 20% of the budget.
+# from 1 to 0.02 over the first 20% of the budget (100k of the 500k steps).
 
 LorentzPendulumDiscrete-v0:
   n_envs: 32
-  n_timesteps: !!float 1.5e5
+  n_timesteps: !!float 5e5
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': False}"
   buffer_size: 1000000
