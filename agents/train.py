@@ -143,7 +143,8 @@ def _make_eval_callback(
         """Every ``eval_freq`` env steps: deterministic evaluation, logging, best-model checkpoint.
 
         ``on_eval(row, model, vec_normalize)`` is called after each evaluation (the learning curves
-        use it); raising ``StopIteration`` there... is not supported: return normally.
+        and the tuner use it; its time counts as evaluation, not training; an exception it raises,
+        e.g. ``optuna.TrialPruned``, ends the training run).
         """
 
         def __init__(self) -> None:
@@ -188,7 +189,9 @@ def _make_eval_callback(
                 self.best_timestep = int(self.num_timesteps)
                 _save_checkpoint(self.model, vn, best_dir)
             if on_eval is not None:
+                t_hook = time.perf_counter()
                 on_eval(row, self.model, vn)
+                self.eval_wall_s += time.perf_counter() - t_hook  # not training time either
             if verbose:
                 print(
                     f"[eval] t={self.num_timesteps:>9d}  success(held)={ev['success_rate']:.3f}  "
