@@ -262,9 +262,10 @@ def _figure(groups: dict[tuple[str, str], list[dict[str, Any]]], path: Path) -> 
         ax.set_ylabel("median capture time / DP minimum time")
         ax.set_ylim(0.8, 5)
     for ax in axes[:, 0]:
-        ax.set_xlabel("env steps")
+        ax.set_xscale("log")
+        ax.set_xlabel("env steps (log scale)")
     for ax in axes[:, 1]:
-        ax.set_xlabel("training wall time (s, evaluations excluded)")
+        ax.set_xlabel("training wall time (s; see learning.md on evaluations)")
     axes[0, 0].legend(fontsize=8)
     fig.suptitle("Learning curves: one line per seed, fixed held-out draw")
     fig.tight_layout()
@@ -288,7 +289,8 @@ def _markdown(rows: list[dict[str, Any]], groups: dict[tuple[str, str], list[dic
         "seeds 1 000 000 + i), *final* the last one. IQM and mean over seeds with 95% stratified-bootstrap",
         "intervals from `rliable` (20 000 resamples). Capture / optimal: per seed, the median over the",
         "successful episodes of capture time / the DP minimum time from the same start. Wall times exclude",
-        "evaluations; the machine had 2 cores shared with other jobs, torch on 1 thread.",
+        "the trainer's model-selection evaluations (runs before commit b6e2ce6 include their learning-curve",
+        "evaluations, ~1-2 s per checkpoint); the machine had 2 cores shared with other jobs, torch on 1 thread.",
         "",
         "| algo | actions | seeds | steps | selected success IQM [95% CI] | mean [95% CI] | final success IQM [95% CI] "
         "| per-seed selected success | per-seed capture / optimal | env steps to 95% | wall s to 95% | steps/s |",
