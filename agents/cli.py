@@ -26,6 +26,8 @@ VERBS: dict[str, str] = {
     "scenarios": "agents.commands.scenarios",
     "benchmark": "agents.commands.benchmark",
     "truth": "agents.commands.truth",
+    "tune": "agents.commands.tune",
+    "sweep": "agents.commands.sweep",
 }
 
 #: exit status of a user error (argparse's)
