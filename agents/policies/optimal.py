@@ -505,7 +505,7 @@ def solve(
             False: exactly the uniform ``n_theta x n_v`` grid.
         solver: ``"numpy"`` (the reference: Jacobi iteration, sparse mat-vecs), ``"numba"`` (compiled
             Gauss-Seidel sweeps, same fixed point; see :func:`_numba_kernel`) or ``"auto"`` (numba when
-            installed).
+            installed and the grid has at least ``AUTO_NUMBA_ROWS`` node-action transitions).
             A cached solution is returned whichever solver wrote it (they agree within the 1e-3 stop).
     """
     if solver not in SOLVERS:
@@ -537,6 +537,8 @@ def solve(
 
 
 SOLVERS = ("numpy", "numba", "auto")
+#: ``solver="auto"`` compiles (numba) from this many node-action transitions (the default grid has 720 k)
+AUTO_NUMBA_ROWS = 500_000
 
 
 def _transitions(
@@ -575,8 +577,9 @@ def _value_iteration(
     config: EnvConfig, target: float, alphas: np.ndarray, grid: AnyGrid, horizon: int, solver: str = "numpy"
 ) -> tuple[np.ndarray, int]:
     """Minimum periods at every node and the iterations (numpy) or sweeps (numba) it took."""
-    if solver == "auto":
-        solver = "numba" if _numba_kernel() is not None else "numpy"
+    if solver == "auto":  # numba where its one-off compilation (seconds) pays: the default grid and up
+        big_grid = grid.n_theta * grid.n_v * alphas.size >= AUTO_NUMBA_ROWS
+        solver = "numba" if big_grid and _numba_kernel() is not None else "numpy"
     idx, w, tumble, in_target = _transitions(config, target, alphas, grid, compiled=solver == "numba")
     if solver == "numba":
         kernel = _numba_kernel()
