@@ -1,4 +1,4 @@
-"""The control benchmark: learned (PPO) vs analytic (paper's switching, energy switching) vs optimal (DP).
+"""The control benchmark: learned (PPO, A2C, SAC, TD3, DQN) vs analytic (paper's switching, energy switching) vs optimal (DP).
 
 Every policy x both action types on one scenario suite, scored by :mod:`agents.evaluate` (the
 success metric: captured and held to the episode's end), plus robustness columns on the same
@@ -50,10 +50,11 @@ from agents.evaluate import (
     resolve_rollout,
 )
 from agents.outputs import check_output_dir, write_json
+from agents.learned import ALGOS as LEARNED_ACTION_TYPES
 from agents.policies import make_policy
 from agents.scenarios import PAPER_SCENARIO, Scenario, load_scenarios, scenario_source
 
-POLICIES = ("paper-switching", "energy-switching", "optimal", "ppo")
+POLICIES = ("paper-switching", "energy-switching", "optimal", *LEARNED_ACTION_TYPES)
 ACTION_TYPES = ("continuous", "discrete")
 HORIZON_S = 12_000.0  # the registered 400 steps x 30 s
 
@@ -243,6 +244,8 @@ def run_benchmark(
             timings[f"optimal_times/{at}/dt{dt:g}"] = time.perf_counter() - t0
             _log(f"optimal times {at} dt={dt:g} s: {timings[f'optimal_times/{at}/dt{dt:g}']:.1f} s")
             for name in policies:
+                if at not in LEARNED_ACTION_TYPES.get(name, ACTION_TYPES):
+                    continue  # e.g. SAC/TD3 take continuous actions only, DQN discrete only
                 # a policy knows the nominal configuration only (action type, dt, parameters), so one
                 # object, built from the nominal env, serves every variant with this dt; the variants'
                 # hidden kwargs (obs_noise, R_scale, alpha_gain) act on the plant alone

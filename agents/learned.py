@@ -536,7 +536,11 @@ def load_learned_policy(algo: str, env: Any, directory: str | Path = TRAINED_DIR
     defaults = _default_kwargs()
     for key in ("alpha_max", "alpha_levels", "dt", "max_rate", "params"):
         value = trained.get(key, defaults.get(key))
-        if value is not None and current.get(key) != value:
+        now = current.get(key)
+        if key == "params" and isinstance(value, dict) and isinstance(now, dict):
+            # compare the fields the manifest records (fields added to SatelliteParams later keep their defaults)
+            now = {k: now.get(k) for k in value}
+        if value is not None and now != value:
             warnings.warn(
                 f"env {key}={current.get(key)!r} differs from the {algo} agent's training value {value!r}", stacklevel=2
             )

@@ -71,7 +71,7 @@ def evaluate_policy_success(
     for first in range(0, int(n_episodes), batch):
         n = min(batch, int(n_episodes) - first)
         venv = gym.make_vec(
-            "LorentzPendulum-v0", num_envs=n, vectorization_mode="vector_entry_point", backend="numpy", **kwargs
+            "LorentzPendulum-v0", num_envs=n, vectorization_mode="vector_entry_point", backend="reference", **kwargs
         )
         tol = venv.unwrapped.config.success_tolerance
         dt = venv.unwrapped.config.dt

@@ -100,7 +100,7 @@ def make_train_vec_env(n_envs: int, seed: int, env_kwargs: dict[str, Any], kind:
 
         from lorentz_gym import make_sb3_vec_env
 
-        extra = {"backend": "numpy"} if kind == "native-numpy" else {}
+        extra = {"backend": "reference"} if kind == "native-numpy" else {}
         venv = VecMonitor(make_sb3_vec_env(n_envs, seed=seed, **env_kwargs, **extra))
         return venv, "lorentz_gym.make_sb3_vec_env" + (" (numpy backend)" if extra else "")
     from stable_baselines3.common.env_util import make_vec_env

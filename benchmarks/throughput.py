@@ -5,7 +5,7 @@ Usage::
     python benchmarks/throughput.py            # full run, writes benchmarks/results/throughput.md
     python benchmarks/throughput.py --quick    # a short run (fewer repeats, N up to 4096)
 
-(a) the single env through ``gym.make`` (the default ``backend="python"`` and
+(a) the single env through ``gym.make`` (the default ``backend="reference"`` and
 ``backend="numba"``) against Gymnasium's ``Pendulum-v1``; (b) the
 native vector env at N in {1, 64, 1024, 4096, 65536} against ``SyncVectorEnv`` of our own
 env and against Gymnasium's native ``CartPoleVectorEnv``; (c) SB3 PPO's fps with
@@ -150,8 +150,8 @@ def bench_vector(ns: list[int], repeats: int, block_s: float, sync_max: int) -> 
             step = _vector_stepper(three)
             t = _time_block(step, 3) / 3
             cases[f"native ({ours.backend}, substeps=3)"] = (step, n, _calls_for(t, block_s))
-        if ours.backend != "numpy":
-            ref = gym.make_vec("LorentzPendulum-v0", num_envs=n, backend="numpy")
+        if ours.backend != "reference":
+            ref = gym.make_vec("LorentzPendulum-v0", num_envs=n, backend="reference")
             step = _vector_stepper(ref)
             t = _time_block(step, 2) / 2
             cases["native (numpy)"] = (step, n, _calls_for(t, block_s))

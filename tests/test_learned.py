@@ -112,11 +112,11 @@ def test_make_policy_directory_and_env_kinds(tmp_path, action_type):
     policy = make_policy("ppo", env, directory=tmp_path)
     assert policy.manifest["action_type"] == action_type
     assert make_policy("ppo", env.unwrapped.config, directory=tmp_path).action_type == action_type
-    venv = gym.make_vec("LorentzPendulum-v0", num_envs=3, vectorization_mode="vector_entry_point", backend="numpy")
+    venv = gym.make_vec("LorentzPendulum-v0", num_envs=3, vectorization_mode="vector_entry_point", backend="reference")
     if action_type == "continuous":
         actions, _ = make_policy("ppo", venv).predict(venv.reset(seed=0)[0])
         assert actions.shape == (3, 1)
-    sb3_env = make_sb3_vec_env(2, seed=0, action_type=action_type, backend="numpy")
+    sb3_env = make_sb3_vec_env(2, seed=0, action_type=action_type, backend="reference")
     assert make_policy("ppo", sb3_env).action_type == action_type
     with pytest.raises(FileNotFoundError, match="lorentz-gym train --algo a2c"):
         make_policy("a2c", env, directory=tmp_path)

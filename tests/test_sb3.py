@@ -27,7 +27,7 @@ from lorentz_gym.vector import INFO_KEYS  # noqa: E402
 def test_same_as_dummy_vec_env(action_type):
     n = 6
     kwargs = {"action_type": action_type, "max_episode_steps": 20}
-    ours = lorentz_gym.make_sb3_vec_env(n, seed=11, backend="numpy", **kwargs)
+    ours = lorentz_gym.make_sb3_vec_env(n, seed=11, backend="reference", **kwargs)
     dummy = DummyVecEnv([lambda: gym.make("LorentzPendulum-v0", **kwargs) for _ in range(n)])
     dummy.seed(11)
     assert isinstance(ours, VecEnv) and isinstance(ours, LorentzSB3VecEnv)
@@ -62,7 +62,7 @@ def test_same_as_dummy_vec_env(action_type):
 
 
 def test_ppo_trains_with_vec_monitor_and_vec_normalize():
-    env = VecNormalize(VecMonitor(lorentz_gym.make_sb3_vec_env(8, seed=0, max_episode_steps=64, backend="numpy")))
+    env = VecNormalize(VecMonitor(lorentz_gym.make_sb3_vec_env(8, seed=0, max_episode_steps=64, backend="reference")))
     model = PPO("MlpPolicy", env, n_steps=128, batch_size=256, n_epochs=2, seed=0, verbose=0, device="cpu")
     model.learn(total_timesteps=2048)
     assert model.num_timesteps >= 2048
@@ -74,8 +74,12 @@ def test_ppo_trains_with_vec_monitor_and_vec_normalize():
 
 
 def test_eval_callback_reads_is_success():
-    train_env = lorentz_gym.make_sb3_vec_env(4, seed=1, action_type="discrete", max_episode_steps=16, backend="numpy")
-    eval_env = lorentz_gym.make_sb3_vec_env(2, seed=2, action_type="discrete", max_episode_steps=16, backend="numpy")
+    train_env = lorentz_gym.make_sb3_vec_env(
+        4, seed=1, action_type="discrete", max_episode_steps=16, backend="reference"
+    )
+    eval_env = lorentz_gym.make_sb3_vec_env(
+        2, seed=2, action_type="discrete", max_episode_steps=16, backend="reference"
+    )
     callback = EvalCallback(eval_env, n_eval_episodes=4, eval_freq=64, verbose=0)
     model = PPO("MlpPolicy", train_env, n_steps=64, batch_size=64, n_epochs=1, seed=0, verbose=0, device="cpu")
     model.learn(total_timesteps=256, callback=callback)
@@ -94,7 +98,7 @@ def test_eval_callback_reads_is_success():
 
 
 def test_vec_env_methods():
-    env = lorentz_gym.make_sb3_vec_env(3, seed=4, backend="numpy")
+    env = lorentz_gym.make_sb3_vec_env(3, seed=4, backend="reference")
     obs = env.reset()
     assert obs.shape == (3, 8)
     assert env.get_attr("render_mode") == [None, None, None]

@@ -130,7 +130,7 @@ def test_parity_with_long_control_period(backend):
 
 def test_seeded_reset_reproduces_single_envs_and_sync_vector_env():
     n = 5
-    venv = gym.make_vec("LorentzPendulum-v0", num_envs=n, backend="numpy")
+    venv = gym.make_vec("LorentzPendulum-v0", num_envs=n, backend="reference")
     sync = gym.make_vec("LorentzPendulum-v0", num_envs=n, vectorization_mode="sync")
     o1, i1 = venv.reset(seed=42)
     o2, i2 = sync.reset(seed=42)
