@@ -49,8 +49,8 @@ from agents.evaluate import (
     observed_target,
     resolve_rollout,
 )
-from agents.outputs import check_output_dir, write_json
 from agents.learned import ALGOS as LEARNED_ACTION_TYPES
+from agents.outputs import check_output_dir, write_json
 from agents.policies import make_policy
 from agents.scenarios import PAPER_SCENARIO, Scenario, load_scenarios, scenario_source
 
