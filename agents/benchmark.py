@@ -1,4 +1,4 @@
-"""The control benchmark: learned (PPO, A2C, SAC, TD3, DQN) vs analytic (paper's switching, energy switching) vs optimal (DP).
+"""The control benchmark: learned (SB3 agents) vs analytic (paper's switching, energy switching) vs optimal (DP).
 
 Every policy x both action types on one scenario suite, scored by :mod:`agents.evaluate` (the
 success metric: captured and held to the episode's end), plus robustness columns on the same
