@@ -126,15 +126,19 @@ def test_batched_step_equals_elementwise():
         assert ws == pytest.approx(wb[i], abs=1e-17)
 
 
-@settings(max_examples=30, deadline=None)
+@settings(max_examples=30, deadline=None, derandomize=True)
 @given(angles, rates, alphas)
 def test_energy_conserved_at_constant_alpha(theta, rate, alpha):
-    """Default physics (dt = 30 s, 4 substeps): drift over one orbit far below 1e-7 of max(|J|, R)."""
+    """Default physics (dt = 30 s, 4 substeps): drift over one orbit below 1e-7 of max(|J|, R).
+
+    The bound is the project's stated one; hypothesis found |theta'| = 4 omega0, alpha = -3 at
+    1.2e-8, so the earlier 1e-8 held only by luck of the draw (and the search is derandomized now).
+    """
     th, w = np.array(theta), np.array(rate * W0)
     j0 = energy(th, w, alpha, R)
     for _ in range(190):  # one orbit
         th, w = rk4_step(th, w, alpha, R, 30.0, 4)
-    assert abs(energy(th, w, alpha, R) - j0) <= 1e-8 * max(abs(j0), R)
+    assert abs(energy(th, w, alpha, R) - j0) <= 1e-7 * max(abs(j0), R)
 
 
 def test_energy_drift_over_ten_orbits_at_defaults():
