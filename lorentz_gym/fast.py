@@ -361,9 +361,14 @@ def _register() -> None:  # pragma: no cover - needs numba
         task.equilibrium_alpha,
         task.target_energy_error,
         task.observation_components,
-        task.observe,
         task.reward,
         task.stage_offsets_small,
+    ):
+        register_jitable(inline="always")(fn)
+    # The task-level compositions are compiled as functions of their own (LLVM inlines them, given
+    # the thresholds above): numba's IR inliner takes minutes on the nested whole-step call tree.
+    for fn in (
+        task.observe,
         task.initial_state,
         task.advance,
         task.outcome,
@@ -371,7 +376,7 @@ def _register() -> None:  # pragma: no cover - needs numba
         task.reset_result,
         single_step_flat,
     ):
-        register_jitable(inline="always")(fn)
+        register_jitable(fn)
     # not inlined by numba's IR inliner, which drops stores into arrays held in a tuple (numba 0.6x);
     # LLVM inlines it anyway
     register_jitable(_write_result)
