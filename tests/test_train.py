@@ -99,12 +99,13 @@ def test_bad_input_one_line_exit_2(tmp_path, capsys, argv, message):
 
 
 def test_out_path_under_a_file_fails_before_training(tmp_path, capsys):
-    from agents.cli import main
+    from agents.cli import console
 
     blocker = tmp_path / "file"
     blocker.write_text("")
-    assert main(["train", "--action-type", "continuous", "--out", str(blocker / "sub")]) == 2
-    assert "--out" in capsys.readouterr().err
+    assert console(["train", "--action-type", "continuous", "--out", str(blocker / "sub")]) == 2
+    err = capsys.readouterr().err
+    assert "--out" in err and "Traceback" not in err
 
 
 @pytest.mark.parametrize("algo", list(ALGOS))
