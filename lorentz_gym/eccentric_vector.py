@@ -13,8 +13,6 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
-from gymnasium.utils import seeding
-from gymnasium.vector import VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from lorentz_gym.eccentric import (
@@ -31,7 +29,7 @@ from lorentz_gym.eccentric import (
 from lorentz_gym.eccentric_env import eccentric_backend
 from lorentz_gym.physics import ARRAY, TWO_PI
 from lorentz_gym.validate import finite_real
-from lorentz_gym.vector import INFO_KEYS, LorentzPendulumVectorEnv, _leaves
+from lorentz_gym.vector import INFO_KEYS, LorentzPendulumVectorEnv
 
 __all__ = ["ECC_INFO_KEYS", "LorentzPendulumEccentricVectorEnv"]
 
@@ -81,7 +79,7 @@ class LorentzPendulumEccentricVectorEnv(LorentzPendulumVectorEnv):
             self._kernel_consts = eccentric_fast.consts_array(self._ecc_consts)
             self._step_batch = self._step_eccentric_numba
         else:
-            self._step_batch = self._step_eccentric
+            self._step_batch = self._step_reference
 
     @property
     def eccentricity(self) -> float:
@@ -143,42 +141,27 @@ class LorentzPendulumEccentricVectorEnv(LorentzPendulumVectorEnv):
             sel = idx[~np.isnan(nu_opt[idx])]
             self.true_anomaly[sel] = nu_opt[sel]
 
-    def reset(
-        self,
-        *,
-        seed: int | Sequence[int | None] | None = None,
-        options: dict[str, Any] | Sequence[dict[str, Any] | None] | None = None,
-    ) -> tuple[np.ndarray, dict[str, Any]]:
-        """Reset all envs (or those in ``options["reset_mask"]``); see the class docstring."""
-        seeds = self._seed_list(seed)
-        if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
-            VectorEnv.reset(self, seed=int(seed))  # VectorEnv's own generator
-        mask, values = self._parse_options(options)
-        idx = np.flatnonzero(mask)
-        for i in idx.tolist():
-            if seeds[i] is not None or self._sub_rngs[i] is None:
-                self._sub_rngs[i], self._sub_seeds[i] = seeding.np_random(seeds[i])
-        self._draw_initial(idx, values)
-        self._autoreset[idx] = False
-        self._reset_called = True
-        noise = self._noise()[:, idx]
-        c = self._ecc_consts
+    # -- the v0 vector env's hooks, for the eccentric dynamics ------------------------------------
+    def _state(self) -> EccentricState:
+        return EccentricState(self.theta, self.theta_dot, self.target, self._energy_error, self.true_anomaly)
+
+    def _store(self, state: EccentricState) -> None:
+        super()._store(state)
+        self.true_anomaly = state.true_anomaly
+
+    def _fresh_state(self, idx: np.ndarray) -> EccentricState:
         state = eccentric_initial_state(
-            self.theta[idx], self.theta_dot[idx], self.target[idx], self.true_anomaly[idx], c, ARRAY
+            self.theta[idx], self.theta_dot[idx], self.target[idx], self.true_anomaly[idx], self._ecc_consts, ARRAY
         )
         self._energy_error[idx] = state.energy_error
         self.true_anomaly[idx] = state.true_anomaly
-        res = eccentric_reset_result(state, c, ARRAY, noise[0], noise[1])
-        obs = self._obs.copy()
-        obs[idx] = np.stack(res.obs, axis=1).astype(np.float32)
-        self._obs = obs
-        info: dict[str, Any] = {}
-        for key, column in self._info_columns(res, self.alpha[idx], self.time[idx]).items():
-            full = np.zeros(self.num_envs, dtype=column.dtype)
-            full[idx] = column
-            info[key] = full
-            info["_" + key] = mask.copy()
-        return obs, info
+        return state
+
+    def _transition(self, state: EccentricState, alpha: np.ndarray, noise_theta: Any, noise_rate: Any) -> Any:
+        return eccentric_transition(state, alpha, self._ecc_consts, ARRAY, noise_theta, noise_rate)
+
+    def _reset_outputs(self, state: EccentricState, noise_theta: Any, noise_rate: Any) -> Any:
+        return eccentric_reset_result(state, self._ecc_consts, ARRAY, noise_theta, noise_rate)
 
     # -- step ------------------------------------------------------------------------------
     def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
@@ -187,25 +170,6 @@ class LorentzPendulumEccentricVectorEnv(LorentzPendulumVectorEnv):
         for key in _EXTRA_INFO_KEYS:
             info["_" + key] = info["_theta"]
         return obs, reward, terminated, truncated, info
-
-    def _step_eccentric(self, alpha: np.ndarray, noise: np.ndarray, reset_idx: np.ndarray) -> EccentricStepResult:
-        """:func:`~lorentz_gym.eccentric.eccentric_transition` on numpy arrays; the envs in ``reset_idx`` reset."""
-        c = self._ecc_consts
-        state = EccentricState(self.theta, self.theta_dot, self.target, self._energy_error, self.true_anomaly)
-        res = eccentric_transition(state, alpha, c, ARRAY, noise[0], noise[1])
-        res = res._replace(obs=np.stack(res.obs, axis=1).astype(np.float32))
-        if len(reset_idx):
-            i = reset_idx
-            fresh = eccentric_initial_state(
-                self.theta[i], self.theta_dot[i], self.target[i], self.true_anomaly[i], c, ARRAY
-            )
-            new = eccentric_reset_result(fresh, c, ARRAY, noise[0][i], noise[1][i])
-            for column, value in zip(_leaves(res), _leaves(new), strict=True):
-                if column is not self.target:
-                    column[i] = value
-            res.obs[i] = np.stack(new.obs, axis=1)
-        self.true_anomaly = res.state.true_anomaly
-        return res
 
     @staticmethod
     def _info_columns(res: Any, alpha: np.ndarray, time: np.ndarray) -> dict[str, np.ndarray]:
@@ -217,7 +181,7 @@ class LorentzPendulumEccentricVectorEnv(LorentzPendulumVectorEnv):
 
     def _step_eccentric_numba(self, alpha: np.ndarray, noise: np.ndarray, reset_idx: np.ndarray) -> EccentricStepResult:
         """The compiled step (:func:`lorentz_gym.eccentric_fast.vector_step_kernel`), same results to ~1e-15."""
-        res = self._kernel(
+        return self._kernel(
             self._kernel_consts,
             self.theta,
             self.theta_dot,
@@ -229,8 +193,6 @@ class LorentzPendulumEccentricVectorEnv(LorentzPendulumVectorEnv):
             np.ascontiguousarray(noise[1]),
             reset_idx.astype(np.int64),
         )
-        self.true_anomaly = res.state.true_anomaly
-        return res
 
     def __getstate__(self) -> dict[str, Any]:
         state = super().__getstate__()

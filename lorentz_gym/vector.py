@@ -292,9 +292,8 @@ class LorentzPendulumVectorEnv(VectorEnv):
         self._autoreset[idx] = False
         self._reset_called = True
         noise = self._noise()[:, idx]
-        state = initial_state(self.theta[idx], self.theta_dot[idx], self.target[idx], self._consts, ARRAY)
-        self._energy_error[idx] = state.energy_error
-        res = reset_result(state, self._consts, ARRAY, noise[0], noise[1])
+        state = self._fresh_state(idx)
+        res = self._reset_outputs(state, noise[0], noise[1])
         obs = self._obs.copy()
         obs[idx] = np.stack(res.obs, axis=1).astype(np.float32)
         self._obs = obs
@@ -322,7 +321,7 @@ class LorentzPendulumVectorEnv(VectorEnv):
             reset_idx = self._no_reset
         noise = self._noise()
         res = self._step_batch(alpha, noise, reset_idx)
-        self.theta, self.theta_dot, self._energy_error = res.state.theta, res.state.theta_dot, res.state.energy_error
+        self._store(res.state)
         self.alpha = alpha
         stepping = ~resetting
         self.time += cfg.dt * stepping  # + 0.0 for the envs that were just reset
@@ -341,15 +340,36 @@ class LorentzPendulumVectorEnv(VectorEnv):
             info["_" + key] = mask
         return res.obs, res.reward, terminated, truncated, info
 
+    # -- the hooks a variant of the task (another dynamics) overrides ------------------------------
+    def _state(self) -> TaskState:
+        """The batched state the transition takes."""
+        return TaskState(self.theta, self.theta_dot, self.target, self._energy_error)
+
+    def _store(self, state: TaskState) -> None:
+        """Keep the batched state after a step."""
+        self.theta, self.theta_dot, self._energy_error = state.theta, state.theta_dot, state.energy_error
+
+    def _fresh_state(self, idx: np.ndarray) -> TaskState:
+        """The state of the freshly drawn envs ``idx`` (:func:`~lorentz_gym.task.initial_state`), stored."""
+        state = initial_state(self.theta[idx], self.theta_dot[idx], self.target[idx], self._consts, ARRAY)
+        self._energy_error[idx] = state.energy_error
+        return state
+
+    def _transition(self, state: TaskState, alpha: np.ndarray, noise_theta: Any, noise_rate: Any) -> StepResult:
+        """:func:`~lorentz_gym.task.transition` on numpy arrays."""
+        return transition(state, alpha, self._consts, ARRAY, noise_theta, noise_rate)
+
+    def _reset_outputs(self, state: TaskState, noise_theta: Any, noise_rate: Any) -> StepResult:
+        """:func:`~lorentz_gym.task.reset_result` on numpy arrays."""
+        return reset_result(state, self._consts, ARRAY, noise_theta, noise_rate)
+
     def _step_reference(self, alpha: np.ndarray, noise: np.ndarray, reset_idx: np.ndarray) -> StepResult:
-        """The reference step: :func:`~lorentz_gym.task.transition` on numpy arrays."""
-        state = TaskState(self.theta, self.theta_dot, self.target, self._energy_error)
-        res = transition(state, alpha, self._consts, ARRAY, noise[0], noise[1])
+        """The reference step: the transition on numpy arrays; the envs in ``reset_idx`` get their reset outputs."""
+        res = self._transition(self._state(), alpha, noise[0], noise[1])
         res = res._replace(obs=np.stack(res.obs, axis=1).astype(np.float32))
         if len(reset_idx):
             i = reset_idx
-            fresh = initial_state(self.theta[i], self.theta_dot[i], self.target[i], self._consts, ARRAY)
-            new = reset_result(fresh, self._consts, ARRAY, noise[0][i], noise[1][i])
+            new = self._reset_outputs(self._fresh_state(i), noise[0][i], noise[1][i])
             for column, value in zip(_leaves(res), _leaves(new), strict=True):
                 if column is not self.target:
                     column[i] = value
