@@ -90,24 +90,8 @@ def _unpacker(substeps: int) -> Any:  # pragma: no cover - needs numba
     return unpack
 
 
-def _write(res: eccentric.EccentricStepResult, i: int, out: eccentric.EccentricStepResult) -> None:
-    """Store the scalar result ``res`` as row ``i`` of the batched ``out`` (obs: (n, 10) float32)."""
-    state = res.state
-    out.state.theta[i] = state.theta
-    out.state.theta_dot[i] = state.theta_dot
-    out.state.energy_error[i] = state.energy_error
-    out.state.true_anomaly[i] = state.true_anomaly
-    out.reward[i] = res.reward
-    out.terminated[i] = res.terminated
-    out.distance[i] = res.distance
-    out.is_success[i] = res.is_success
-    out.theta_wrapped[i] = res.theta_wrapped
-    out.energy[i] = res.energy
-    out.q_over_m[i] = res.q_over_m
-    out.radius[i] = res.radius
-    obs = res.obs
-    for k in range(len(obs)):
-        out.obs[i, k] = obs[k]
+#: the writer of EccentricStepResult rows (generated from its fields, as v0's)
+_write = fast.result_writer(eccentric.EccentricStepResult, eccentric.EccentricState)
 
 
 def _register() -> None:  # pragma: no cover - needs numba

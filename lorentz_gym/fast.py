@@ -45,6 +45,7 @@ __all__ = [
     "MOD_RANGE",
     "SINGLE_STEP_FIELDS",
     "consts_array",
+    "result_writer",
     "fast_cos",
     "fast_log1p",
     "fast_sin",
@@ -520,22 +521,24 @@ def single_step_kernel(substeps: int) -> Any:
 
 
 # -- the vector env's step -------------------------------------------------------------------------
-def _write_result(res: task.StepResult, i: int, out: task.StepResult) -> None:
-    """Store the scalar StepResult ``res`` as row ``i`` of the batched ``out`` (obs: (n, 8) float32)."""
-    state = res.state
-    out.state.theta[i] = state.theta
-    out.state.theta_dot[i] = state.theta_dot
-    out.state.energy_error[i] = state.energy_error
-    out.reward[i] = res.reward
-    out.terminated[i] = res.terminated
-    out.distance[i] = res.distance
-    out.is_success[i] = res.is_success
-    out.theta_wrapped[i] = res.theta_wrapped
-    out.energy[i] = res.energy
-    out.q_over_m[i] = res.q_over_m
-    obs = res.obs
-    for k in range(len(obs)):
-        out.obs[i, k] = obs[k]
+def result_writer(result_cls: type, state_cls: type) -> Any:
+    """A function ``write(res, i, out)`` storing a scalar step result as row ``i`` of a batched one.
+
+    Generated from the NamedTuple fields (``result_cls`` with its ``state`` of ``state_cls`` first and
+    its ``obs`` last, as :class:`~lorentz_gym.task.StepResult`), so a task variant with other fields
+    gets its own writer without a hand-written copy. The target is passed through, not written.
+    """
+    lines = ["def write(res, i, out):"]
+    lines += [f"    out.state.{f}[i] = res.state.{f}" for f in state_cls._fields if f != "target"]
+    lines += [f"    out.{f}[i] = res.{f}" for f in result_cls._fields[1:-1]]
+    lines += ["    obs = res.obs", "    for k in range(len(obs)):", "        out.obs[i, k] = obs[k]"]
+    scope: dict[str, Any] = {}
+    exec(compile("\n".join(lines) + "\n", f"<lorentz_gym.fast writer of {result_cls.__name__}>", "exec"), scope)
+    return scope["write"]
+
+
+#: the writer of :class:`~lorentz_gym.task.StepResult` rows
+_write_result = result_writer(task.StepResult, task.TaskState)
 
 
 def _build_vector_step(substeps: int, taylor: bool) -> Any:  # pragma: no cover - needs numba
