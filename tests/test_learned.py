@@ -247,3 +247,23 @@ def test_aggregation_known_iqm_and_interval():
     assert out["flat"]["iqm_ci"] == pytest.approx([0.9, 0.9])
     with pytest.raises(ValueError, match="finite"):
         aggregate_over_seeds({"bad": [0.1, float("nan")]})
+
+
+def test_training_evaluation_and_lorentz_gym_evaluate_agree_on_every_episode():
+    """The trainer's evaluation and the evaluator score the same episodes with the one rule (issue 10)."""
+    from agents.policies import make_policy
+    from agents.rollouts import run_episodes
+    from agents.scenarios import Scenario
+
+    env = gym.make("LorentzPendulum-v0")
+    policy = make_policy("ppo", env)  # stateless, so both callers give it the same inputs
+    train_eval = evaluate_policy_success(lambda obs: policy.predict(obs)[0], {}, n_episodes=12, seed=321)
+    scenarios = [
+        Scenario(name=f"e{i}", theta=float(th), theta_dot=float(w), target=float(tg))
+        for i, (th, w, tg) in enumerate(train_eval["start"])
+    ]
+    episodes = run_episodes(policy, scenarios, {}, seed=321)
+    assert [e.success for e in episodes] == [bool(s) for s in train_eval["success"]]
+    assert 0 < sum(e.success for e in episodes)
+    for e, t in zip(episodes, train_eval["capture_time_s"], strict=True):
+        assert (e.capture_time_s is None and np.isnan(t)) or e.capture_time_s == pytest.approx(t)
