@@ -132,6 +132,7 @@ class EnvConfig:
             alpha_max=self.alpha_max,
             success_tolerance=self.success_tolerance,
             alpha_per_q_over_m=self.params.q_over_m_to_alpha(1.0),
+            obs_noise=self.obs_noise,
             weights=self.reward_weights.values(),
         )
 

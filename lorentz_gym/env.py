@@ -12,7 +12,7 @@ from lorentz_gym import fast
 from lorentz_gym.backends import BACKENDS, resolve_backend
 from lorentz_gym.config import EnvConfig
 from lorentz_gym.physics import SCALAR
-from lorentz_gym.task import OBS_DIM, initial_state, reset_result
+from lorentz_gym.task import OBS_DIM, TaskState, initial_state, reset_result, transition
 from lorentz_gym.validate import finite_real
 
 __all__ = ["BACKENDS", "RESET_OPTION_KEYS", "LorentzPendulumEnv", "check_reset_options"]
@@ -185,15 +185,45 @@ class LorentzPendulumEnv(gym.Env[np.ndarray, Any]):
         self._bind_step()
 
     def _bind_step(self) -> None:
-        """Choose the compute path once: the flat single step, run by Python or compiled (numba)."""
+        """Choose the compute path once: :func:`~lorentz_gym.task.transition` on floats, or compiled (numba)."""
         if self.backend == "numba":
+            self._advance = self._advance_compiled
             self._step_flat = fast.single_step_kernel(self._consts.substeps)  # compiles once per process (~10 s)
-            self._step_consts: Any = self._consts_array
-            self._xp: tuple[Any, ...] = ()
         else:
-            self._step_flat = fast.single_step_flat
-            self._step_consts = self._consts
-            self._xp = (SCALAR,)
+            self._advance = self._advance_reference
+
+    def _advance_reference(self, alpha: float, noise_theta: float, noise_rate: float) -> tuple[Any, ...]:
+        """One step of :func:`~lorentz_gym.task.transition` with ``xp=SCALAR`` (the reference path)."""
+        res = transition(
+            TaskState(self.theta, self.theta_dot, self.target, self._energy_error),
+            alpha,
+            self._consts,
+            SCALAR,
+            noise_theta,
+            noise_rate,
+        )
+        state = res.state
+        obs = np.array(res.obs, dtype=np.float32)
+        return (
+            state.theta, state.theta_dot, state.energy_error, res.reward, res.terminated, res.distance,
+            res.is_success, res.theta_wrapped, res.energy, res.q_over_m, obs,
+        )  # fmt: skip
+
+    def _advance_compiled(self, alpha: float, noise_theta: float, noise_rate: float) -> tuple[Any, ...]:
+        """The same step compiled (:func:`lorentz_gym.fast.single_step_kernel`)."""
+        obs = self._obs_buffer
+        out = self._step_flat(
+            self._consts_array,
+            self.theta,
+            self.theta_dot,
+            self.target,
+            self._energy_error,
+            alpha,
+            noise_theta,
+            noise_rate,
+            obs,
+        )
+        return (*out, obs.copy())
 
     # -- convenience views of the configuration -----------------------------------
     @property
@@ -245,20 +275,8 @@ class LorentzPendulumEnv(gym.Env[np.ndarray, Any]):
     def step(self, action: Any):
         alpha = self._alpha_gain * self._commanded_alpha(action)
         noise_theta, noise_rate = self._noise() if self._obs_noise > 0.0 else (0.0, 0.0)
-        obs = self._obs_buffer
-        theta, theta_dot, self._energy_error, r, terminated, d, success, info_theta, info_energy, q_over_m = (
-            self._step_flat(
-                self._step_consts,
-                self.theta,
-                self.theta_dot,
-                self.target,
-                self._energy_error,
-                alpha,
-                noise_theta,
-                noise_rate,
-                obs,
-                *self._xp,
-            )
+        theta, theta_dot, self._energy_error, r, terminated, d, success, info_theta, info_energy, q_over_m, obs = (
+            self._advance(alpha, noise_theta, noise_rate)
         )
         self.theta = theta
         self.theta_dot = theta_dot
@@ -277,7 +295,7 @@ class LorentzPendulumEnv(gym.Env[np.ndarray, Any]):
             "time": self.time,
             "is_success": bool(success),
         }
-        return obs.copy(), r, bool(terminated), False, info
+        return obs, r, bool(terminated), False, info
 
     def _noise(self) -> tuple[float, float]:
         """Observation noise: N(0, obs_noise) on theta (rad) and on theta_dot / omega0 (0.0, 0.0 without)."""
@@ -311,7 +329,7 @@ class LorentzPendulumEnv(gym.Env[np.ndarray, Any]):
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
         state["_renderer"] = None  # drawing resources are recreated lazily
-        for key in ("_step_flat", "_step_consts", "_xp"):  # the compute path is bound again on unpickling
+        for key in ("_advance", "_step_flat"):  # the compute path is bound again on unpickling
             state.pop(key, None)
         return state
 

@@ -362,6 +362,7 @@ def _register() -> None:  # pragma: no cover - needs numba
         task.equilibrium_alpha,
         task.target_energy_error,
         task.observation_components,
+        task._observation,
         task.reward,
         task.stage_offsets_small,
     ):
@@ -514,7 +515,9 @@ def single_step_kernel(substeps: int) -> Any:
     key = ("single", int(substeps))
     if key not in _KERNELS:
         kernel = _build_single_step(int(substeps))
-        consts = task.StepConsts(1.0, 1.0, 1.0, 1.0, int(substeps), 1.0, 1.0, 1.0, 1.0, task.RewardWeights().values())
+        consts = task.StepConsts(
+            **{name: 1.0 for name in task.StepConsts._fields},
+        )._replace(substeps=int(substeps), obs_noise=0.0, weights=task.RewardWeights().values())
         kernel(consts_array(consts), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, np.zeros(8, np.float32))  # compile now
         _KERNELS[key] = kernel
     return _KERNELS[key]

@@ -309,17 +309,20 @@ def rk4_step_sincos(
     h = dt / substeps
     half = 0.5 * h
     sixth = h / 6.0
+    # The stage accelerations are acceleration_from_sincos written out (-R s (2c + alpha), bit for bit
+    # the same): a Python call per stage costs a fifth of the single env's reference step.
+    neg_R = -R
     for k in range(substeps):
-        a1 = acceleration_from_sincos(s, c, alpha, R)
+        a1 = neg_R * s * (2.0 * c + alpha)
         w2 = theta_dot + half * a1
         s2, c2 = sincos_at(theta, half * theta_dot, s, c, xp)
-        a2 = acceleration_from_sincos(s2, c2, alpha, R)
+        a2 = neg_R * s2 * (2.0 * c2 + alpha)
         w3 = theta_dot + half * a2
         s3, c3 = sincos_at(theta, half * w2, s, c, xp)
-        a3 = acceleration_from_sincos(s3, c3, alpha, R)
+        a3 = neg_R * s3 * (2.0 * c3 + alpha)
         w4 = theta_dot + h * a3
         s4, c4 = sincos_at(theta, h * w3, s, c, xp)
-        a4 = acceleration_from_sincos(s4, c4, alpha, R)
+        a4 = neg_R * s4 * (2.0 * c4 + alpha)
         step = sixth * (theta_dot + 2.0 * (w2 + w3) + w4)
         if final_sincos or k + 1 < substeps:
             s, c = sincos_at(theta, step, s, c, xp)
@@ -356,8 +359,9 @@ def potential(theta: Any, alpha: Any, R: float, xp: Any = np) -> Any:
 
 
 def energy(theta: Any, theta_dot: Any, alpha: Any, R: float, xp: Any = np) -> Any:
-    """Energy J of eq. (26), s^-2 (per unit pitch moment of inertia)."""
-    return 0.5 * theta_dot * theta_dot + potential(theta, alpha, R, xp)
+    """Energy J of eq. (26), s^-2 (per unit pitch moment of inertia): ½θ'² + :func:`potential`."""
+    s = xp.sin(theta)  # potential() written out: this is on the single env's hot path
+    return 0.5 * theta_dot * theta_dot + R * (s * s + alpha * (1.0 - xp.cos(theta)))
 
 
 def distance(theta: Any, theta_dot: Any, target: Any, omega0: float, xp: Any = np) -> Any:

@@ -116,20 +116,30 @@ def target_energy_error(theta: Any, theta_dot: Any, target: Any, R: float, xp: A
     Zero on the target's separatrix (for targets that are saddles of alpha*);
     its sign says whether energy must be removed (> 0) or added (< 0).
     """
-    a_star = equilibrium_alpha(target, xp)
-    return (energy(theta, theta_dot, a_star, R, xp) - energy(target, 0.0 * target, a_star, R, xp)) / R
+    ct = xp.cos(target)
+    st = xp.sin(target)
+    a_star = -2.0 * ct  # equilibrium_alpha(target)
+    # J*(target, 0) = potential(target, a_star) (the kinetic term is 0), written out for speed
+    return (energy(theta, theta_dot, a_star, R, xp) - R * (st * st + a_star * (1.0 - ct))) / R
 
 
 def observation_components(
     theta: Any, theta_dot: Any, target: Any, R: float, omega0: float, max_rate: float, xp: Any = np
 ) -> tuple[Any, ...]:
     """The observation entries (see :data:`OBS_NAMES`) as an :class:`Observation`, float64."""
+    e = target_energy_error(theta, theta_dot, target, R, xp)
+    return _observation(theta, theta_dot, target, e, omega0, max_rate, xp)
+
+
+def _observation(
+    theta: Any, theta_dot: Any, target: Any, energy_error: Any, omega0: float, max_rate: float, xp: Any
+) -> Observation:
+    """:func:`observation_components` given the state's ``energy_error`` (:func:`target_energy_error`)."""
     c, s = xp.cos(theta), xp.sin(theta)
     ct, st = xp.cos(target), xp.sin(target)
     rate = xp.minimum(xp.maximum(theta_dot / omega0, -max_rate), max_rate)
-    e = xp.tanh(target_energy_error(theta, theta_dot, target, R, xp))
     # sin/cos of (theta - target) from the angle-difference identities
-    return Observation(c, s, rate, ct, st, s * ct - c * st, c * ct + s * st, e)
+    return Observation(c, s, rate, ct, st, s * ct - c * st, c * ct + s * st, xp.tanh(energy_error))
 
 
 def observation_bounds(max_rate: float) -> tuple[np.ndarray, np.ndarray]:
@@ -218,6 +228,7 @@ class StepConsts(NamedTuple):
     alpha_max: float  #: |alpha| at full continuous action (charge-use normalization)
     success_tolerance: float  #: success when the distance d <= this
     alpha_per_q_over_m: float  #: kg/C: alpha = this * q/m (eq. 19)
+    obs_noise: float  #: std of the observation noise (0: none; :func:`observe` ignores the noise then)
     weights: WeightValues  #: reward weights
 
 
@@ -246,16 +257,28 @@ def initial_state(theta: Any, theta_dot: Any, target: Any, consts: StepConsts, x
 
 
 def observe(
-    theta: Any, theta_dot: Any, target: Any, noise_theta: Any, noise_rate: Any, consts: StepConsts, xp: Any = np
+    theta: Any,
+    theta_dot: Any,
+    target: Any,
+    energy_error: Any,
+    noise_theta: Any,
+    noise_rate: Any,
+    consts: StepConsts,
+    xp: Any = np,
 ) -> Observation:
     """The observation of a state: THE one place observation noise is applied.
 
+    ``energy_error`` is the state's :func:`target_energy_error`. With ``consts.obs_noise > 0``,
     ``noise_theta`` (rad) is added to theta and ``noise_rate`` (units of omega0) to
-    theta_dot / omega0 before :func:`observation_components` (0.0 for no noise).
+    theta_dot / omega0 before :func:`observation_components` (the energy error is then that of
+    the noisy state); without observation noise both are ignored (callers pass 0.0) and the
+    result equals :func:`observation_components` of the state.
     """
-    theta_seen = theta + noise_theta
-    theta_dot_seen = theta_dot + noise_rate * consts.omega0
-    return observation_components(theta_seen, theta_dot_seen, target, consts.R, consts.omega0, consts.max_rate, xp)
+    if consts.obs_noise > 0.0:
+        theta = theta + noise_theta
+        theta_dot = theta_dot + noise_rate * consts.omega0
+        energy_error = target_energy_error(theta, theta_dot, target, consts.R, xp)
+    return _observation(theta, theta_dot, target, energy_error, consts.omega0, consts.max_rate, xp)
 
 
 def stage_offsets_small(theta_dot_abs: Any, alpha_abs: Any, consts: StepConsts) -> Any:
@@ -313,17 +336,17 @@ def outcome(
     d = distance(theta, theta_dot, target, consts.omega0, xp)
     terminated = xp.abs(theta_dot) > consts.max_rate * consts.omega0
     r = reward(d, state.energy_error, e_new, alpha, consts.alpha_max, consts.success_tolerance, consts.weights, xp)
-    r = xp.where(terminated, r - consts.weights.tumble, r)
+    r = r - consts.weights.tumble * terminated  # minus the tumbling penalty on a tumbling step
     return StepResult(
         TaskState(theta, theta_dot, target, e_new),
         r,
         terminated,
         d,
         d <= consts.success_tolerance,
-        xp.where(theta >= TWO_PI, 0.0, theta),
+        theta - TWO_PI * (theta >= TWO_PI),  # theta in [0, 2pi] (advance) to [0, 2pi)
         energy(theta, theta_dot, alpha, consts.true_R, xp),
         alpha / consts.alpha_per_q_over_m,
-        observe(theta, theta_dot, target, noise_theta, noise_rate, consts, xp),
+        observe(theta, theta_dot, target, e_new, noise_theta, noise_rate, consts, xp),
     )
 
 
@@ -361,5 +384,5 @@ def reset_result(
         xp.where(theta >= TWO_PI, 0.0, theta),
         energy(theta, theta_dot, zero, consts.true_R, xp),
         zero,
-        observe(theta, theta_dot, state.target, noise_theta, noise_rate, consts, xp),
+        observe(theta, theta_dot, state.target, state.energy_error, noise_theta, noise_rate, consts, xp),
     )
