@@ -73,6 +73,7 @@ class EnvConfig:
     R_scale: float = 1.0
     alpha_gain: float = 1.0
     obs_noise: float = 0.0
+    charge_time_constant: float = 0.0
 
     def __post_init__(self) -> None:
         def put(name: str, value: Any) -> None:
@@ -110,6 +111,7 @@ class EnvConfig:
         put("R_scale", finite_real("R_scale", self.R_scale, low=0.0, low_open=True))
         put("alpha_gain", finite_real("alpha_gain", self.alpha_gain))
         put("obs_noise", finite_real("obs_noise", self.obs_noise, low=0.0, high=MAX_OBS_NOISE))
+        put("charge_time_constant", finite_real("charge_time_constant", self.charge_time_constant, low=0.0, unit="s"))
 
     @classmethod
     def from_kwargs(cls, **kwargs: Any) -> EnvConfig:
@@ -133,6 +135,7 @@ class EnvConfig:
             success_tolerance=self.success_tolerance,
             alpha_per_q_over_m=self.params.q_over_m_to_alpha(1.0),
             obs_noise=self.obs_noise,
+            charge_time_constant=self.charge_time_constant,
             weights=self.reward_weights.values(),
         )
 
@@ -170,9 +173,9 @@ class EnvConfig:
         clipped; NaN/inf raise ``ValueError``). Discrete: ``alpha_levels[a]``.
         """
         if self.action_type == "continuous":
-            if type(action) is np.ndarray and action.shape == (1,) and action.dtype.kind == "f":  # ~4x faster
-                x = float(action[0])
-            else:
+            # the common case (a float array of shape (1,)) first: item() gives a Python float only for floats
+            x = action.item() if type(action) is np.ndarray and action.shape == (1,) else None
+            if type(x) is not float:
                 _check_numeric("action", action)
                 a = np.asarray(action, dtype=np.float64).reshape(-1)
                 if a.size != 1:

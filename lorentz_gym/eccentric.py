@@ -151,6 +151,11 @@ class EccentricConfig:
             raise ValueError(f"env must be an EnvConfig, got {self.env!r}")
         e = check_eccentricity(self.eccentricity)
         object.__setattr__(self, "eccentricity", e)
+        if self.env.charge_time_constant != 0.0:
+            raise ValueError(
+                "charge_time_constant must be 0 (allowed: 0 s) in the eccentric-orbit env: its dynamics "
+                f"apply alpha at once; got {self.env.charge_time_constant!r} s"
+            )
         params = self.env.params
         if params.r0 < MIN_PERIGEE_RADIUS:
             raise ValueError(
@@ -318,6 +323,6 @@ def eccentric_reset_result(
     state: EccentricState, consts: EccentricConsts, xp: Any = ARRAY, noise_theta: Any = 0.0, noise_rate: Any = 0.0
 ) -> EccentricStepResult:
     """The outputs of a freshly reset ``state`` (alpha 0, reward 0, not terminated): v0's plus the orbit."""
-    task_state = TaskState(state.theta, state.theta_dot, state.target, state.energy_error)
+    task_state = TaskState(state.theta, state.theta_dot, state.target, state.energy_error, 0.0 * state.energy_error)
     res = reset_result(task_state, consts.step, xp, noise_theta, noise_rate)
     return _with_orbit(res, state.true_anomaly, consts, xp)

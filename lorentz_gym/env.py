@@ -118,10 +118,11 @@ class LorentzPendulumEnv(gym.Env[np.ndarray, Any]):
       orbits) through the registration's ``TimeLimit``.
 
     ``info`` (at reset and every step; Python floats/bools): ``theta`` (rad, in
-    [0, 2pi)), ``theta_dot`` (rad/s), ``target`` (rad), ``alpha`` (applied;
-    0 at reset), ``q_over_m`` (C/kg for that alpha), ``energy`` (J of eq. 26 at
-    the applied alpha, with the plant's R, s^-2), ``distance`` (d), ``time`` (s
-    since reset), ``is_success`` (``d <= success_tolerance``).
+    [0, 2pi)), ``theta_dot`` (rad/s), ``target`` (rad), ``alpha`` (applied, at the
+    end of the step: see ``charge_time_constant``; 0 at reset), ``q_over_m`` (C/kg
+    for that alpha), ``energy`` (J of eq. 26 at the applied alpha, with the plant's
+    R, s^-2), ``distance`` (d), ``time`` (s since reset), ``is_success``
+    (``d <= success_tolerance``).
 
     ## Arguments
 
@@ -142,6 +143,13 @@ class LorentzPendulumEnv(gym.Env[np.ndarray, Any]):
       which read ``params``, do not know it (model error).
     * ``alpha_gain`` (default 1): actuator gain, applied alpha = gain * commanded.
     * ``obs_noise`` (>= 0, default 0): observation noise (see above).
+    * ``charge_time_constant`` (s, >= 0, default 0): a first-order charge lag. With tau > 0
+      the applied alpha follows the command (gain included) as
+      ``d alpha_applied / dt = (alpha_command - alpha_applied) / tau`` inside the control
+      step (integrated with the pitch in the RK4, exactly: the exponential at the stage
+      times), starting from 0 at reset; ``info["alpha"]``, the energy, ``q_over_m`` and the
+      charge cost are at the applied value at the end of the step. 0 applies the command at
+      once (the paper's model and the behaviour before this option). Not observed.
     * ``render_mode``: None, "rgb_array" or "human".
     * ``backend`` (default "reference"; :mod:`lorentz_gym.backends`): "reference" runs
       :func:`lorentz_gym.task.transition` on Python floats; "numba" (needs the ``fast`` extra)
@@ -154,7 +162,8 @@ class LorentzPendulumEnv(gym.Env[np.ndarray, Any]):
 
     ## Version History
 
-    * v0: initial version.
+    * v0: initial version. Later, backwards-compatible additions: ``charge_time_constant``
+      (default 0: unchanged behaviour).
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 15}
@@ -185,45 +194,11 @@ class LorentzPendulumEnv(gym.Env[np.ndarray, Any]):
         self._bind_step()
 
     def _bind_step(self) -> None:
-        """Choose the compute path once: :func:`~lorentz_gym.task.transition` on floats, or compiled (numba)."""
+        """Choose the compute path once: :meth:`step` runs :func:`~lorentz_gym.task.transition` on
+        floats; with ``backend="numba"`` the instance's ``step`` is the compiled one instead."""
         if self.backend == "numba":
-            self._advance = self._advance_compiled
             self._step_flat = fast.single_step_kernel(self._consts.substeps)  # compiles once per process (~10 s)
-        else:
-            self._advance = self._advance_reference
-
-    def _advance_reference(self, alpha: float, noise_theta: float, noise_rate: float) -> tuple[Any, ...]:
-        """One step of :func:`~lorentz_gym.task.transition` with ``xp=SCALAR`` (the reference path)."""
-        res = transition(
-            TaskState(self.theta, self.theta_dot, self.target, self._energy_error),
-            alpha,
-            self._consts,
-            SCALAR,
-            noise_theta,
-            noise_rate,
-        )
-        state = res.state
-        obs = np.array(res.obs, dtype=np.float32)
-        return (
-            state.theta, state.theta_dot, state.energy_error, res.reward, res.terminated, res.distance,
-            res.is_success, res.theta_wrapped, res.energy, res.q_over_m, obs,
-        )  # fmt: skip
-
-    def _advance_compiled(self, alpha: float, noise_theta: float, noise_rate: float) -> tuple[Any, ...]:
-        """The same step compiled (:func:`lorentz_gym.fast.single_step_kernel`)."""
-        obs = self._obs_buffer
-        out = self._step_flat(
-            self._consts_array,
-            self.theta,
-            self.theta_dot,
-            self.target,
-            self._energy_error,
-            alpha,
-            noise_theta,
-            noise_rate,
-            obs,
-        )
-        return (*out, obs.copy())
+            self.step = self._step_compiled  # type: ignore[method-assign]
 
     # -- convenience views of the configuration -----------------------------------
     @property
@@ -252,8 +227,7 @@ class LorentzPendulumEnv(gym.Env[np.ndarray, Any]):
             self._consts,
             SCALAR,
         )
-        self.theta, self.theta_dot, self.target, self._energy_error = state
-        self.alpha = 0.0
+        self.theta, self.theta_dot, self.target, self._energy_error, self.alpha = state
         self.time = 0.0
         noise_theta, noise_rate = self._noise()
         res = reset_result(state, self._consts, SCALAR, noise_theta, noise_rate)
@@ -273,10 +247,50 @@ class LorentzPendulumEnv(gym.Env[np.ndarray, Any]):
         return np.array(res.obs, dtype=np.float32), info
 
     def step(self, action: Any):
+        """One control step: :func:`~lorentz_gym.task.transition` on Python floats (the reference path)."""
         alpha = self._alpha_gain * self._commanded_alpha(action)
         noise_theta, noise_rate = self._noise() if self._obs_noise > 0.0 else (0.0, 0.0)
-        theta, theta_dot, self._energy_error, r, terminated, d, success, info_theta, info_energy, q_over_m, obs = (
-            self._advance(alpha, noise_theta, noise_rate)
+        before = TaskState(self.theta, self.theta_dot, self.target, self._energy_error, self.alpha)
+        res = transition(before, alpha, self._consts, SCALAR, noise_theta, noise_rate)
+        state = res.state
+        self.theta = state.theta
+        self.theta_dot = theta_dot = state.theta_dot
+        self._energy_error = state.energy_error
+        self.alpha = alpha = state.alpha  # applied (the command without a charge lag)
+        self.time += self._dt
+        if self.render_mode == "human":
+            self.render()
+        info = {  # the same keys and values as _step_compiled's
+            "theta": res.theta_wrapped,
+            "theta_dot": theta_dot,
+            "target": self.target,
+            "alpha": alpha,
+            "q_over_m": res.q_over_m,
+            "energy": res.energy,
+            "distance": res.distance,
+            "time": self.time,
+            "is_success": bool(res.is_success),
+        }
+        return np.fromiter(res.obs, np.float32, OBS_DIM), res.reward, bool(res.terminated), False, info
+
+    def _step_compiled(self, action: Any):
+        """:meth:`step` compiled (:func:`lorentz_gym.fast.single_step_kernel`): the numba path."""
+        alpha = self._alpha_gain * self._commanded_alpha(action)
+        noise_theta, noise_rate = self._noise() if self._obs_noise > 0.0 else (0.0, 0.0)
+        obs = self._obs_buffer
+        theta, theta_dot, self._energy_error, alpha, r, terminated, d, success, theta_wrapped, energy, q_over_m = (
+            self._step_flat(
+                self._consts_array,
+                self.theta,
+                self.theta_dot,
+                self.target,
+                self._energy_error,
+                self.alpha,
+                alpha,
+                noise_theta,
+                noise_rate,
+                obs,
+            )
         )
         self.theta = theta
         self.theta_dot = theta_dot
@@ -284,18 +298,18 @@ class LorentzPendulumEnv(gym.Env[np.ndarray, Any]):
         self.time += self._dt
         if self.render_mode == "human":
             self.render()
-        info = {
-            "theta": info_theta,
+        info = {  # the same keys and values as step's
+            "theta": theta_wrapped,
             "theta_dot": theta_dot,
             "target": self.target,
             "alpha": alpha,
             "q_over_m": q_over_m,
-            "energy": info_energy,
+            "energy": energy,
             "distance": d,
             "time": self.time,
             "is_success": bool(success),
         }
-        return obs, r, bool(terminated), False, info
+        return obs.copy(), r, bool(terminated), False, info
 
     def _noise(self) -> tuple[float, float]:
         """Observation noise: N(0, obs_noise) on theta (rad) and on theta_dot / omega0 (0.0, 0.0 without)."""
@@ -329,7 +343,7 @@ class LorentzPendulumEnv(gym.Env[np.ndarray, Any]):
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
         state["_renderer"] = None  # drawing resources are recreated lazily
-        for key in ("_advance", "_step_flat"):  # the compute path is bound again on unpickling
+        for key in ("step", "_step_flat"):  # the compute path is bound again on unpickling
             state.pop(key, None)
         return state
 

@@ -358,9 +358,11 @@ def _register() -> None:  # pragma: no cover - needs numba
         physics.rk4_step_sincos,
         physics.potential,
         physics.energy,
+        physics.energy_from_sincos,
         physics.distance,
         task.equilibrium_alpha,
         task.target_energy_error,
+        task._energy_error,
         task.observation_components,
         task._observation,
         task.reward,
@@ -436,6 +438,7 @@ SINGLE_STEP_FIELDS = (
     "theta",
     "theta_dot",
     "energy_error",
+    "alpha",
     "reward",
     "terminated",
     "distance",
@@ -452,6 +455,7 @@ def single_step_flat(
     theta_dot: float,
     target: float,
     energy_error: float,
+    alpha_applied: float,
     alpha: float,
     noise_theta: float,
     noise_rate: float,
@@ -465,7 +469,12 @@ def single_step_flat(
     ``xp=SCALAR`` (the reference) or compiled (:func:`single_step_kernel`).
     """
     res = task.transition(
-        task.TaskState(theta, theta_dot, target, energy_error), alpha, consts, xp, noise_theta, noise_rate
+        task.TaskState(theta, theta_dot, target, energy_error, alpha_applied),
+        alpha,
+        consts,
+        xp,
+        noise_theta,
+        noise_rate,
     )
     obs_out[:] = res.obs
     state = res.state
@@ -473,6 +482,7 @@ def single_step_flat(
         state.theta,
         state.theta_dot,
         state.energy_error,
+        state.alpha,
         res.reward,
         res.terminated,
         res.distance,
@@ -491,20 +501,42 @@ def _build_single_step(substeps: int) -> Any:  # pragma: no cover - needs numba
     step = single_step_flat
 
     @_numba().njit(nogil=True, error_model="python")
-    def single_step(p, theta, theta_dot, target, energy_error, alpha, noise_theta, noise_rate, obs_out):
+    def single_step(p, theta, theta_dot, target, energy_error, alpha_applied, alpha, noise_theta, noise_rate, obs_out):
         consts = unpack(p)
-        if small(abs(theta_dot), abs(alpha), consts):
+        if small(abs(theta_dot), max(abs(alpha), abs(alpha_applied)), consts):
             return step(
-                consts, theta, theta_dot, target, energy_error, alpha, noise_theta, noise_rate, obs_out, xp_taylor
+                consts,
+                theta,
+                theta_dot,
+                target,
+                energy_error,
+                alpha_applied,
+                alpha,
+                noise_theta,
+                noise_rate,
+                obs_out,
+                xp_taylor,
             )
-        return step(consts, theta, theta_dot, target, energy_error, alpha, noise_theta, noise_rate, obs_out, xp_direct)
+        return step(
+            consts,
+            theta,
+            theta_dot,
+            target,
+            energy_error,
+            alpha_applied,
+            alpha,
+            noise_theta,
+            noise_rate,
+            obs_out,
+            xp_direct,
+        )
 
     return single_step
 
 
 def single_step_kernel(substeps: int) -> Any:
-    """The compiled single-env step: ``f(consts_array, theta, theta_dot, target, energy_error, alpha,
-    noise_theta, noise_rate, obs_out) -> values of SINGLE_STEP_FIELDS`` (compiled on first use, cached).
+    """The compiled single-env step: ``f(consts_array, theta, theta_dot, target, energy_error, alpha_applied,
+    alpha, noise_theta, noise_rate, obs_out) -> values of SINGLE_STEP_FIELDS`` (compiled on first use, cached).
 
     :func:`single_step_flat` with libm's sin/cos/tanh/log1p, and the Taylor stage trigonometry
     where :func:`~lorentz_gym.task.stage_offsets_small` allows it (else the direct one).
@@ -518,7 +550,7 @@ def single_step_kernel(substeps: int) -> Any:
         consts = task.StepConsts(
             **{name: 1.0 for name in task.StepConsts._fields},
         )._replace(substeps=int(substeps), obs_noise=0.0, weights=task.RewardWeights().values())
-        kernel(consts_array(consts), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, np.zeros(8, np.float32))  # compile now
+        kernel(consts_array(consts), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, np.zeros(8, np.float32))  # compile now
         _KERNELS[key] = kernel
     return _KERNELS[key]
 
@@ -557,13 +589,15 @@ def _build_vector_step(substeps: int, taylor: bool) -> Any:  # pragma: no cover 
     obs_dim = task.OBS_DIM
 
     @_numba().njit(nogil=True, error_model="numpy")
-    def vector_step(p, theta, theta_dot, target, energy_error, alpha, noise_theta, noise_rate, reset_idx):
+    def vector_step(
+        p, theta, theta_dot, target, energy_error, alpha_applied, alpha, noise_theta, noise_rate, reset_idx
+    ):
         """:func:`~lorentz_gym.task.transition` for every env; the envs in ``reset_idx`` get
         :func:`~lorentz_gym.task.reset_result` of their (freshly drawn) state instead."""
         consts = unpack(p)
         n = theta.shape[0]
         out = StepResult(
-            TaskState(np.empty(n), np.empty(n), target, np.empty(n)),
+            TaskState(np.empty(n), np.empty(n), target, np.empty(n), np.empty(n)),
             np.empty(n),
             np.empty(n, dtype=np.bool_),
             np.empty(n),
@@ -575,11 +609,12 @@ def _build_vector_step(substeps: int, taylor: bool) -> Any:  # pragma: no cover 
         )
         th = np.empty(n)
         w = np.empty(n)
+        a = np.empty(n)
         for i in range(n):  # the two stages of task.transition, one loop each (both vectorize)
-            th[i], w[i] = advance(theta[i], theta_dot[i], alpha[i], consts, xp)
+            th[i], w[i], a[i] = advance(theta[i], theta_dot[i], alpha_applied[i], alpha[i], consts, xp)
         for i in range(n):
-            state = TaskState(theta[i], theta_dot[i], target[i], energy_error[i])
-            write(outcome(state, alpha[i], th[i], w[i], consts, xp, noise_theta[i], noise_rate[i]), i, out)
+            state = TaskState(theta[i], theta_dot[i], target[i], energy_error[i], alpha_applied[i])
+            write(outcome(state, a[i], th[i], w[i], consts, xp, noise_theta[i], noise_rate[i]), i, out)
         for i in reset_idx:
             state = initial_state(theta[i], theta_dot[i], target[i], consts, xp)
             write(reset_result(state, consts, xp, noise_theta[i], noise_rate[i]), i, out)
@@ -591,8 +626,8 @@ def _build_vector_step(substeps: int, taylor: bool) -> Any:  # pragma: no cover 
 def vector_step_kernel(substeps: int, taylor: bool) -> Any:
     """The compiled vector-env step (compiled on first use, then cached).
 
-    ``f(consts_array, theta, theta_dot, target, energy_error, alpha, noise_theta, noise_rate,
-    reset_idx) -> StepResult`` of arrays (``obs`` an (n, 8) float32 array). Valid when every
+    ``f(consts_array, theta, theta_dot, target, energy_error, alpha_applied, alpha, noise_theta,
+    noise_rate, reset_idx) -> StepResult`` of arrays (``obs`` an (n, 8) float32 array). Valid when every
     angle it sees is in [0, 2pi] plus a step's change below pi (``mod_two_pi_near``'s range);
     ``taylor`` only where :func:`~lorentz_gym.task.stage_offsets_small` holds for every env.
     """

@@ -54,6 +54,7 @@ __all__ = [
     "rhs",
     "rk4_step",
     "rk4_step_sincos",
+    "energy_from_sincos",
     "sincos_direct",
     "sincos_shift",
     "wrap_angle",
@@ -295,6 +296,9 @@ def rk4_step_sincos(
     xp: Any,
     sincos_at: Any,
     final_sincos: bool,
+    alpha_gap: Any = 0.0,
+    gap_decay: float = 1.0,
+    lagged: bool = False,
 ) -> tuple[Any, Any, Any, Any]:
     """THE RK4 formula: advance eq. (20) by ``dt`` seconds with ``substeps`` classic RK4 steps.
 
@@ -305,6 +309,12 @@ def rk4_step_sincos(
     not wrapped. Returns the new (theta [rad], theta_dot [rad/s], sin theta,
     cos theta); the last two only if ``final_sincos`` (else the values at the
     start of the last substep, to skip a useless evaluation).
+
+    With ``lagged``, the applied charge ratio is not held but follows ``alpha``
+    (the command) as ``alpha + alpha_gap * exp(-t / tau)`` (a first-order charge
+    lag of time constant tau, its exact solution), evaluated at each stage's
+    time: ``alpha_gap`` is (applied - command) at the start and ``gap_decay`` is
+    ``exp(-h / (2 tau))``, ``h = dt / substeps``, the decay over half a substep.
     """
     h = dt / substeps
     half = 0.5 * h
@@ -312,17 +322,24 @@ def rk4_step_sincos(
     # The stage accelerations are acceleration_from_sincos written out (-R s (2c + alpha), bit for bit
     # the same): a Python call per stage costs a fifth of the single env's reference step.
     neg_R = -R
+    alpha_start = alpha_mid = alpha_end = alpha
     for k in range(substeps):
-        a1 = neg_R * s * (2.0 * c + alpha)
+        if lagged:  # the applied alpha at the substep's start, middle and end
+            alpha_start = alpha + alpha_gap
+            alpha_gap = alpha_gap * gap_decay
+            alpha_mid = alpha + alpha_gap
+            alpha_gap = alpha_gap * gap_decay
+            alpha_end = alpha + alpha_gap
+        a1 = neg_R * s * (2.0 * c + alpha_start)
         w2 = theta_dot + half * a1
         s2, c2 = sincos_at(theta, half * theta_dot, s, c, xp)
-        a2 = neg_R * s2 * (2.0 * c2 + alpha)
+        a2 = neg_R * s2 * (2.0 * c2 + alpha_mid)
         w3 = theta_dot + half * a2
         s3, c3 = sincos_at(theta, half * w2, s, c, xp)
-        a3 = neg_R * s3 * (2.0 * c3 + alpha)
+        a3 = neg_R * s3 * (2.0 * c3 + alpha_mid)
         w4 = theta_dot + h * a3
         s4, c4 = sincos_at(theta, h * w3, s, c, xp)
-        a4 = neg_R * s4 * (2.0 * c4 + alpha)
+        a4 = neg_R * s4 * (2.0 * c4 + alpha_end)
         step = sixth * (theta_dot + 2.0 * (w2 + w3) + w4)
         if final_sincos or k + 1 < substeps:
             s, c = sincos_at(theta, step, s, c, xp)
@@ -360,8 +377,12 @@ def potential(theta: Any, alpha: Any, R: float, xp: Any = np) -> Any:
 
 def energy(theta: Any, theta_dot: Any, alpha: Any, R: float, xp: Any = np) -> Any:
     """Energy J of eq. (26), s^-2 (per unit pitch moment of inertia): ½θ'² + :func:`potential`."""
-    s = xp.sin(theta)  # potential() written out: this is on the single env's hot path
-    return 0.5 * theta_dot * theta_dot + R * (s * s + alpha * (1.0 - xp.cos(theta)))
+    return energy_from_sincos(xp.sin(theta), xp.cos(theta), theta_dot, alpha, R)
+
+
+def energy_from_sincos(s: Any, c: Any, theta_dot: Any, alpha: Any, R: float) -> Any:
+    """:func:`energy` from s = sin(theta) and c = cos(theta), s^-2 (its one formula)."""
+    return 0.5 * theta_dot * theta_dot + R * (s * s + alpha * (1.0 - c))
 
 
 def distance(theta: Any, theta_dot: Any, target: Any, omega0: float, xp: Any = np) -> Any:
@@ -383,6 +404,15 @@ def _mod_two_pi(x: Any) -> Any:
     return x % TWO_PI
 
 
+def _sincos_direct_float(
+    theta: float, offset: float, s: float, c: float, xp: Any, _sin: Any = math.sin, _cos: Any = math.cos
+) -> tuple[float, float]:
+    """:func:`sincos_direct` on Python floats with math.sin/cos bound (no namespace lookups per call:
+    the RK4 calls it 15 times per control step)."""
+    x = theta + offset
+    return _sin(x), _cos(x)
+
+
 #: Scalar numerics namespace (the ``xp`` argument): the subset of numpy's names the core and
 #: the task use, backed by :mod:`math` and builtins, plus three names of our own: ``where``
 #: (select), ``mod_two_pi`` (``x % 2pi``) and ``sincos_at`` (the RK4 stage trigonometry,
@@ -399,7 +429,7 @@ SCALAR = SimpleNamespace(
     maximum=max,
     where=_select,
     mod_two_pi=_mod_two_pi,
-    sincos_at=sincos_direct,
+    sincos_at=_sincos_direct_float,
 )
 
 #: The same namespace on numpy arrays (elementwise, broadcasting).

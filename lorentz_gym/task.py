@@ -22,7 +22,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from lorentz_gym.physics import TAYLOR_MAX_OFFSET, TWO_PI, distance, energy, rk4_step_sincos
+from lorentz_gym.physics import TAYLOR_MAX_OFFSET, TWO_PI, distance, energy_from_sincos, rk4_step_sincos
 from lorentz_gym.validate import finite_real
 
 __all__ = [
@@ -116,27 +116,29 @@ def target_energy_error(theta: Any, theta_dot: Any, target: Any, R: float, xp: A
     Zero on the target's separatrix (for targets that are saddles of alpha*);
     its sign says whether energy must be removed (> 0) or added (< 0).
     """
-    ct = xp.cos(target)
-    st = xp.sin(target)
+    return _energy_error(xp.sin(theta), xp.cos(theta), theta_dot, xp.cos(target), xp.sin(target), R)
+
+
+def _energy_error(s: Any, c: Any, theta_dot: Any, ct: Any, st: Any, R: float) -> Any:
+    """:func:`target_energy_error` from the sin/cos of theta (s, c) and of the target (st, ct)."""
     a_star = -2.0 * ct  # equilibrium_alpha(target)
-    # J*(target, 0) = potential(target, a_star) (the kinetic term is 0), written out for speed
-    return (energy(theta, theta_dot, a_star, R, xp) - R * (st * st + a_star * (1.0 - ct))) / R
+    # J*(target, 0) = potential(target, a_star): the kinetic term is 0
+    return (energy_from_sincos(s, c, theta_dot, a_star, R) - R * (st * st + a_star * (1.0 - ct))) / R
 
 
 def observation_components(
     theta: Any, theta_dot: Any, target: Any, R: float, omega0: float, max_rate: float, xp: Any = np
 ) -> tuple[Any, ...]:
     """The observation entries (see :data:`OBS_NAMES`) as an :class:`Observation`, float64."""
-    e = target_energy_error(theta, theta_dot, target, R, xp)
-    return _observation(theta, theta_dot, target, e, omega0, max_rate, xp)
+    s, c, ct, st = xp.sin(theta), xp.cos(theta), xp.cos(target), xp.sin(target)
+    e = _energy_error(s, c, theta_dot, ct, st, R)
+    return _observation(s, c, ct, st, theta_dot, e, omega0, max_rate, xp)
 
 
 def _observation(
-    theta: Any, theta_dot: Any, target: Any, energy_error: Any, omega0: float, max_rate: float, xp: Any
+    s: Any, c: Any, ct: Any, st: Any, theta_dot: Any, energy_error: Any, omega0: float, max_rate: float, xp: Any
 ) -> Observation:
-    """:func:`observation_components` given the state's ``energy_error`` (:func:`target_energy_error`)."""
-    c, s = xp.cos(theta), xp.sin(theta)
-    ct, st = xp.cos(target), xp.sin(target)
+    """:func:`observation_components` from the sin/cos of theta and of the target and the ``energy_error``."""
     rate = xp.minimum(xp.maximum(theta_dot / omega0, -max_rate), max_rate)
     # sin/cos of (theta - target) from the angle-difference identities
     return Observation(c, s, rate, ct, st, s * ct - c * st, c * ct + s * st, xp.tanh(energy_error))
@@ -214,6 +216,7 @@ class TaskState(NamedTuple):
     theta_dot: Any  #: pitch rate, rad/s
     target: Any  #: target attitude theta*, rad, in [0, 2pi)
     energy_error: Any  #: (J* - J*(theta*, 0)) / R at this state (the shaping potential's argument)
+    alpha: Any  #: charge ratio applied at this state (the command itself without a charge lag; 0 at a reset)
 
 
 class StepConsts(NamedTuple):
@@ -229,6 +232,7 @@ class StepConsts(NamedTuple):
     success_tolerance: float  #: success when the distance d <= this
     alpha_per_q_over_m: float  #: kg/C: alpha = this * q/m (eq. 19)
     obs_noise: float  #: std of the observation noise (0: none; :func:`observe` ignores the noise then)
+    charge_time_constant: float  #: s: the applied alpha follows the command with this lag (0: at once)
     weights: WeightValues  #: reward weights
 
 
@@ -253,7 +257,8 @@ def initial_state(theta: Any, theta_dot: Any, target: Any, consts: StepConsts, x
     # x % 2pi rounds up to exactly 2pi for tiny negative x
     theta = xp.where(theta >= TWO_PI, 0.0, theta)
     target = xp.where(target >= TWO_PI, 0.0, target)
-    return TaskState(theta, theta_dot, target, target_energy_error(theta, theta_dot, target, consts.R, xp))
+    energy_error = target_energy_error(theta, theta_dot, target, consts.R, xp)
+    return TaskState(theta, theta_dot, target, energy_error, 0.0 * energy_error + 0.0)  # alpha +0.0
 
 
 def observe(
@@ -264,21 +269,27 @@ def observe(
     noise_theta: Any,
     noise_rate: Any,
     consts: StepConsts,
-    xp: Any = np,
+    xp: Any,
+    s: Any,
+    c: Any,
+    ct: Any,
+    st: Any,
 ) -> Observation:
     """The observation of a state: THE one place observation noise is applied.
 
-    ``energy_error`` is the state's :func:`target_energy_error`. With ``consts.obs_noise > 0``,
+    ``energy_error`` is the state's :func:`target_energy_error` and ``s, c, ct, st`` are
+    sin and cos of theta and of the target (computed once per step by the caller). With ``consts.obs_noise > 0``,
     ``noise_theta`` (rad) is added to theta and ``noise_rate`` (units of omega0) to
     theta_dot / omega0 before :func:`observation_components` (the energy error is then that of
     the noisy state); without observation noise both are ignored (callers pass 0.0) and the
     result equals :func:`observation_components` of the state.
     """
     if consts.obs_noise > 0.0:
-        theta = theta + noise_theta
+        theta_seen = theta + noise_theta
         theta_dot = theta_dot + noise_rate * consts.omega0
-        energy_error = target_energy_error(theta, theta_dot, target, consts.R, xp)
-    return _observation(theta, theta_dot, target, energy_error, consts.omega0, consts.max_rate, xp)
+        s, c = xp.sin(theta_seen), xp.cos(theta_seen)
+        energy_error = _energy_error(s, c, theta_dot, ct, st, consts.R)
+    return _observation(s, c, ct, st, theta_dot, energy_error, consts.omega0, consts.max_rate, xp)
 
 
 def stage_offsets_small(theta_dot_abs: Any, alpha_abs: Any, consts: StepConsts) -> Any:
@@ -293,12 +304,26 @@ def stage_offsets_small(theta_dot_abs: Any, alpha_abs: Any, consts: StepConsts) 
     return consts.dt / consts.substeps * w_max <= TAYLOR_MAX_OFFSET
 
 
-def advance(theta: Any, theta_dot: Any, alpha: Any, consts: StepConsts, xp: Any = np) -> tuple[Any, Any]:
+def advance(
+    theta: Any, theta_dot: Any, alpha_applied: Any, alpha: Any, consts: StepConsts, xp: Any = np
+) -> tuple[Any, Any, Any]:
     """The dynamics of a step: RK4 of eq. (20) over ``consts.dt`` with the plant's R, theta wrapped.
 
-    ``consts.substeps`` classic RK4 steps (stage trigonometry ``xp.sincos_at``), alpha held;
-    returns (theta [rad, in [0, 2pi]], theta_dot [rad/s]).
+    ``consts.substeps`` classic RK4 steps (stage trigonometry ``xp.sincos_at``) under the
+    commanded charge ratio ``alpha``. Without a charge lag (``consts.charge_time_constant`` 0)
+    it is applied at once and held; with a time constant tau > 0 the applied value moves from
+    ``alpha_applied`` toward the command as ``d alpha_applied / dt = (alpha - alpha_applied) /
+    tau`` (the exact exponential, evaluated at the RK4 stage times). Returns (theta [rad, in
+    [0, 2pi]], theta_dot [rad/s], the applied alpha at the end of the step).
     """
+    tau = consts.charge_time_constant
+    lagged = tau > 0.0
+    gap_decay = 1.0
+    gap_end = 1.0
+    if lagged:
+        gap_decay = math.exp(-0.5 * consts.dt / (consts.substeps * tau))
+        gap_end = math.exp(-consts.dt / tau)
+    alpha_gap = alpha_applied - alpha
     th, w, _, _ = rk4_step_sincos(
         theta,
         theta_dot,
@@ -311,8 +336,12 @@ def advance(theta: Any, theta_dot: Any, alpha: Any, consts: StepConsts, xp: Any 
         xp,
         xp.sincos_at,
         False,
+        alpha_gap,
+        gap_decay,
+        lagged,
     )
-    return xp.mod_two_pi(th), w
+    alpha_end = alpha + alpha_gap * gap_end if lagged else alpha
+    return xp.mod_two_pi(th), w, alpha_end
 
 
 def outcome(
@@ -327,26 +356,31 @@ def outcome(
 ) -> StepResult:
     """Everything a step gives once the dynamics moved ``state`` to ``(theta, theta_dot)``.
 
+    ``alpha`` is the charge ratio applied at the end of the step (:func:`advance`'s third
+    value: the command itself without a charge lag); the energy, the charge cost and
+    ``q_over_m`` are at it.
+
     The energy error, the distance, the tumbling test, the reward (:func:`reward`, minus
     ``weights.tumble`` on a tumbling step), the observation of the new state
     (:func:`observe`, with the given noise) and the info quantities.
     """
     target = state.target
-    e_new = target_energy_error(theta, theta_dot, target, consts.R, xp)
+    s, c, ct, st = xp.sin(theta), xp.cos(theta), xp.cos(target), xp.sin(target)
+    e_new = _energy_error(s, c, theta_dot, ct, st, consts.R)
     d = distance(theta, theta_dot, target, consts.omega0, xp)
     terminated = xp.abs(theta_dot) > consts.max_rate * consts.omega0
     r = reward(d, state.energy_error, e_new, alpha, consts.alpha_max, consts.success_tolerance, consts.weights, xp)
     r = r - consts.weights.tumble * terminated  # minus the tumbling penalty on a tumbling step
     return StepResult(
-        TaskState(theta, theta_dot, target, e_new),
+        TaskState(theta, theta_dot, target, e_new, alpha),
         r,
         terminated,
         d,
         d <= consts.success_tolerance,
         theta - TWO_PI * (theta >= TWO_PI),  # theta in [0, 2pi] (advance) to [0, 2pi)
-        energy(theta, theta_dot, alpha, consts.true_R, xp),
+        energy_from_sincos(s, c, theta_dot, alpha, consts.true_R),
         alpha / consts.alpha_per_q_over_m,
-        observe(theta, theta_dot, target, e_new, noise_theta, noise_rate, consts, xp),
+        observe(theta, theta_dot, target, e_new, noise_theta, noise_rate, consts, xp, s, c, ct, st),
     )
 
 
@@ -361,8 +395,8 @@ def transition(
     one shape. The compiled vector kernel runs the two stages in two loops over the envs
     (one loop of the whole step does not vectorize as well); everything else calls this.
     """
-    theta, theta_dot = advance(state.theta, state.theta_dot, alpha, consts, xp)
-    return outcome(state, alpha, theta, theta_dot, consts, xp, noise_theta, noise_rate)
+    theta, theta_dot, alpha_applied = advance(state.theta, state.theta_dot, state.alpha, alpha, consts, xp)
+    return outcome(state, alpha_applied, theta, theta_dot, consts, xp, noise_theta, noise_rate)
 
 
 def reset_result(
@@ -372,8 +406,9 @@ def reset_result(
 
     What ``reset`` returns and what a NEXT_STEP autoreset step gives for the envs it resets.
     """
-    theta, theta_dot = state.theta, state.theta_dot
-    d = distance(theta, theta_dot, state.target, consts.omega0, xp)
+    theta, theta_dot, target = state.theta, state.theta_dot, state.target
+    s, c, ct, st = xp.sin(theta), xp.cos(theta), xp.cos(target), xp.sin(target)
+    d = distance(theta, theta_dot, target, consts.omega0, xp)
     zero = 0.0 * d
     return StepResult(
         state,
@@ -382,7 +417,7 @@ def reset_result(
         d,
         d <= consts.success_tolerance,
         xp.where(theta >= TWO_PI, 0.0, theta),
-        energy(theta, theta_dot, zero, consts.true_R, xp),
+        energy_from_sincos(s, c, theta_dot, zero, consts.true_R),
         zero,
-        observe(theta, theta_dot, state.target, state.energy_error, noise_theta, noise_rate, consts, xp),
+        observe(theta, theta_dot, target, state.energy_error, noise_theta, noise_rate, consts, xp, s, c, ct, st),
     )

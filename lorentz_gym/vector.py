@@ -322,7 +322,8 @@ class LorentzPendulumVectorEnv(VectorEnv):
         noise = self._noise()
         res = self._step_batch(alpha, noise, reset_idx)
         self._store(res.state)
-        self.alpha = alpha
+        # the applied alpha (the command without a charge lag; task variants without a lag have no field)
+        self.alpha = getattr(res.state, "alpha", alpha)
         stepping = ~resetting
         self.time += cfg.dt * stepping  # + 0.0 for the envs that were just reset
         self.elapsed_steps += stepping
@@ -333,7 +334,7 @@ class LorentzPendulumVectorEnv(VectorEnv):
         terminated = res.terminated
         self._autoreset = terminated | truncated
         self._obs = res.obs
-        info: dict[str, Any] = self._info_columns(res, alpha, self.time)
+        info: dict[str, Any] = self._info_columns(res, self.alpha, self.time)
         mask = np.ones(self.num_envs, dtype=np.bool_)
         mask.flags.writeable = False  # one all-True mask, shared by the keys (read-only)
         for key in INFO_KEYS:
@@ -343,7 +344,7 @@ class LorentzPendulumVectorEnv(VectorEnv):
     # -- the hooks a variant of the task (another dynamics) overrides ------------------------------
     def _state(self) -> TaskState:
         """The batched state the transition takes."""
-        return TaskState(self.theta, self.theta_dot, self.target, self._energy_error)
+        return TaskState(self.theta, self.theta_dot, self.target, self._energy_error, self.alpha)
 
     def _store(self, state: TaskState) -> None:
         """Keep the batched state after a step."""
@@ -386,7 +387,7 @@ class LorentzPendulumVectorEnv(VectorEnv):
         """
         consts = self._consts
         w_abs = float(np.abs(self.theta_dot).max())
-        a_abs = float(np.abs(alpha).max())
+        a_abs = max(float(np.abs(alpha).max()), float(np.abs(self.alpha).max()))
         # max |theta_dot| over the step <= |theta_dot| + dt R (2 + |alpha|); theta must move by < pi
         if consts.dt * (w_abs + consts.dt * consts.true_R * (2.0 + a_abs)) > math.pi:
             return self._step_reference(alpha, noise, reset_idx)
@@ -400,6 +401,7 @@ class LorentzPendulumVectorEnv(VectorEnv):
             self.theta_dot,
             self.target,
             self._energy_error,
+            self.alpha,
             alpha,
             np.ascontiguousarray(noise[0]),
             np.ascontiguousarray(noise[1]),

@@ -20,6 +20,8 @@ CONFIGS = [
     {"R_scale": 1.15, "alpha_gain": 0.9, "obs_noise": 0.02},
     {"dt": 60.0, "success_tolerance": 0.1, "max_rate": 4.0},
     {"reward_weights": {"hold": 2.0, "charge": 0.3, "distance_scale": 0.2}, "params": {"r0": 7.1e6}},
+    {"charge_time_constant": 45.0, "alpha_gain": 1.1},
+    {"charge_time_constant": 400.0, "action_type": "discrete", "obs_noise": 0.01},
 ]
 
 
@@ -78,7 +80,9 @@ def test_vector_env_is_a_thin_caller_of_transition(backend, kwargs):
     venv.reset(seed=1, options=opts)
     venv.action_space.seed(2)
     for _ in range(60):
-        before = TaskState(venv.theta.copy(), venv.theta_dot.copy(), venv.target.copy(), venv._energy_error.copy())
+        before = TaskState(
+            venv.theta.copy(), venv.theta_dot.copy(), venv.target.copy(), venv._energy_error.copy(), venv.alpha.copy()
+        )
         resetting = venv._autoreset.copy()
         actions = venv.action_space.sample()
         obs, reward, terminated, _, info = venv.step(actions)
@@ -100,20 +104,21 @@ def test_vector_env_is_a_thin_caller_of_transition(backend, kwargs):
 
 
 @needs_numba
+@pytest.mark.parametrize("charge_time_constant", [0.0, 60.0])
 @pytest.mark.parametrize("taylor", [True, False])
-def test_numba_vector_kernel_equals_transition(taylor):
-    cfg = EnvConfig(R_scale=0.9, obs_noise=0.01)
+def test_numba_vector_kernel_equals_transition(taylor, charge_time_constant):
+    cfg = EnvConfig(R_scale=0.9, obs_noise=0.01, charge_time_constant=charge_time_constant)
     consts = cfg.step_consts()
     n = 257
     rng = np.random.default_rng(9)
     state = initial_state(
         rng.uniform(0, 6.3, n), rng.uniform(-2, 2, n) * cfg.omega0, rng.uniform(0, 6.3, n), consts, ARRAY
-    )
+    )._replace(alpha=rng.uniform(-3, 3, n))
     alpha, nt, nr = rng.uniform(-3, 3, n), rng.normal(0, 0.01, n), rng.normal(0, 0.01, n)
     reset_idx = np.array([0, 17, 256], dtype=np.int64)
     out = fast.vector_step_kernel(cfg.substeps, taylor)(fast.consts_array(consts), *state, alpha, nt, nr, reset_idx)
     ref = transition(state, alpha, consts, ARRAY, nt, nr)
-    fresh = reset_result(state, consts, ARRAY, nt, nr)
+    fresh = reset_result(state._replace(alpha=0.0 * state.alpha), consts, ARRAY, nt, nr)  # a reset has alpha 0
     for k in range(n):
         want = fresh if k in reset_idx else ref
         np.testing.assert_allclose(
