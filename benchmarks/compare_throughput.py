@@ -7,7 +7,10 @@ Usage::
 The baseline's ``lorentz_gym/`` is exported with ``git archive REF`` into a temporary folder;
 one worker process per tree imports its own ``lorentz_gym`` (PYTHONPATH) and runs timed
 blocks on request, so the two are measured alternately (A, B, A, B, ...) on the same
-machine under the same load, after the same warm-up (numba compiles excluded). Cases: the
+machine under the same load, after the same warm-up (numba compiles excluded), each block timed
+in CPU seconds of its worker process (``time.process_time``), so that the time a loaded machine's
+scheduler keeps a worker waiting does not count (cache and memory-bandwidth contention still do;
+the note gives the load average). Cases: the
 single env through ``gym.make`` with each compute path, and the native vector env at
 N = 4096 with each compute path. The old spellings of the compute paths ("python",
 "numpy") are used for commits before they were renamed. The table gives medians and the
@@ -71,12 +74,12 @@ print("ready", flush=True)
 for line in sys.stdin:
     name, seconds = line.rsplit(" ", 1)
     step, per = steppers[name]
-    calls, t0 = 0, time.perf_counter()
-    while time.perf_counter() - t0 < float(seconds):
+    calls, t0 = 0, time.process_time()
+    while time.process_time() - t0 < float(seconds):
         for _ in range(50 if per == 1 else 2):
             step()
         calls += 50 if per == 1 else 2
-    print(calls * per / (time.perf_counter() - t0), flush=True)
+    print(calls * per / (time.process_time() - t0), flush=True)
 """
 
 
@@ -138,7 +141,7 @@ def main(argv: list[str] | None = None) -> int:
         f"Side by side, `python benchmarks/compare_throughput.py --baseline {args.baseline} --repeats {args.repeats}`"
         f" (this tree at {head.stdout.strip()}{' + changes' if _dirty() else ''}; load {os.getloadavg()[0]:.2f}):",
         "",
-        "| case | baseline steps/s | this tree steps/s | ratio (median of per-round ratios) |",
+        "| case | baseline steps per CPU s | this tree steps per CPU s | ratio (median of per-round ratios) |",
         "|---|---|---|---|",
     ]
     for name, r in rates.items():
