@@ -38,12 +38,11 @@ from lorentz_gym.config import EnvConfig
 from lorentz_gym.orbit import (
     OrbitConstants,
     check_eccentricity,
-    eccentric_pitch_accel,
     orbit_constants,
     orbit_radius,
-    true_anomaly_rate,
+    pitch_rates_from_sincos,
 )
-from lorentz_gym.physics import ARRAY, TWO_PI
+from lorentz_gym.physics import ARRAY, TAYLOR_MAX_OFFSET, TWO_PI
 from lorentz_gym.task import (
     OBS_NAMES,
     StepConsts,
@@ -67,6 +66,7 @@ __all__ = [
     "EccentricConfig",
     "EccentricConsts",
     "EccentricObservation",
+    "EccentricRateBounds",
     "EccentricState",
     "EccentricStepResult",
     "advance_eccentric",
@@ -74,8 +74,10 @@ __all__ = [
     "eccentric_accel",
     "eccentric_initial_state",
     "eccentric_observation_space",
+    "eccentric_rate_bounds",
     "eccentric_reset_result",
     "eccentric_transition",
+    "stage_offsets_small_eccentric",
 ]
 
 #: Default eccentricity of ``LorentzPendulumEccentric-v0``.
@@ -219,13 +221,10 @@ def eccentric_accel(theta: Any, nu: Any, alpha: Any, consts: EccentricConsts, xp
     With ``R_scale != 1`` the gravity-gradient and Lorentz terms are scaled (as v0 scales R),
     the kinematic term ``2 mu e sin nu / r^3`` of the rotating vertical is not.
     """
-    c = consts.orbit
-    a = eccentric_pitch_accel(theta, nu, alpha, c, xp)
-    if consts.R_scale == 1.0:
-        return a
-    r = orbit_radius(nu, c, xp)
-    kinematic = 2.0 * c.e * c.mu * xp.sin(nu) / (r * r * r)
-    return consts.R_scale * a + (1.0 - consts.R_scale) * kinematic
+    accel, _ = pitch_rates_from_sincos(
+        xp.sin(theta), xp.cos(theta), xp.sin(nu), xp.cos(nu), alpha, consts.orbit, consts.R_scale
+    )
+    return accel
 
 
 def _wrap(x: Any, xp: Any) -> Any:
@@ -240,34 +239,92 @@ def advance_eccentric(
     """The dynamics of an eccentric step: RK4 of (theta, theta', nu) over ``dt`` seconds, alpha held.
 
     ``consts.step.substeps`` classic RK4 steps of ``(theta', theta'', nu') = (theta_dot,
-    eccentric_accel(theta, nu, alpha), h / r(nu)^2)``; the stage angles' sin and cos are
-    evaluated directly (on the circle this is v0's :func:`~lorentz_gym.task.advance` term for term).
+    eccentric_accel(theta, nu, alpha), h / r(nu)^2)``, the right-hand side evaluated by
+    :func:`lorentz_gym.orbit.pitch_rates_from_sincos` (once per stage for both rates). The
+    stage angles' sin and cos come from ``xp.sincos_at`` for theta and nu alike, as in v0's
+    :func:`~lorentz_gym.physics.rk4_step_sincos`: evaluated directly (the reference, SCALAR and
+    ARRAY) or by angle addition from the substep's start (the compiled kernels, where
+    :func:`stage_offsets_small_eccentric` allows). On the circle this is v0's
+    :func:`~lorentz_gym.task.advance` term for term.
     Returns (theta [rad, in [0, 2pi]], theta_dot [rad/s], nu [rad, in [0, 2pi)]).
     """
     step = consts.step
     orbit = consts.orbit
-    h = step.dt / step.substeps
+    k = consts.R_scale
+    n_sub = step.substeps
+    h = step.dt / n_sub
     half = 0.5 * h
     sixth = h / 6.0
-    for _ in range(step.substeps):
-        a1 = eccentric_accel(theta, nu, alpha, consts, xp)
-        n1 = true_anomaly_rate(nu, orbit, xp)
+    at = xp.sincos_at
+    rates = pitch_rates_from_sincos
+    s, c = xp.sin(theta), xp.cos(theta)
+    sn, cn = xp.sin(nu), xp.cos(nu)
+    for i in range(n_sub):
+        a1, n1 = rates(s, c, sn, cn, alpha, orbit, k)
         w2 = theta_dot + half * a1
-        nu2 = nu + half * n1
-        a2 = eccentric_accel(theta + half * theta_dot, nu2, alpha, consts, xp)
-        n2 = true_anomaly_rate(nu2, orbit, xp)
+        s2, c2 = at(theta, half * theta_dot, s, c, xp)
+        sn2, cn2 = at(nu, half * n1, sn, cn, xp)
+        a2, n2 = rates(s2, c2, sn2, cn2, alpha, orbit, k)
         w3 = theta_dot + half * a2
-        nu3 = nu + half * n2
-        a3 = eccentric_accel(theta + half * w2, nu3, alpha, consts, xp)
-        n3 = true_anomaly_rate(nu3, orbit, xp)
+        s3, c3 = at(theta, half * w2, s, c, xp)
+        sn3, cn3 = at(nu, half * n2, sn, cn, xp)
+        a3, n3 = rates(s3, c3, sn3, cn3, alpha, orbit, k)
         w4 = theta_dot + h * a3
-        nu4 = nu + h * n3
-        a4 = eccentric_accel(theta + h * w3, nu4, alpha, consts, xp)
-        n4 = true_anomaly_rate(nu4, orbit, xp)
-        theta = theta + sixth * (theta_dot + 2.0 * (w2 + w3) + w4)
+        s4, c4 = at(theta, h * w3, s, c, xp)
+        sn4, cn4 = at(nu, h * n3, sn, cn, xp)
+        a4, n4 = rates(s4, c4, sn4, cn4, alpha, orbit, k)
+        d_theta = sixth * (theta_dot + 2.0 * (w2 + w3) + w4)
+        d_nu = sixth * (n1 + 2.0 * (n2 + n3) + n4)
+        if i + 1 < n_sub:
+            s, c = at(theta, d_theta, s, c, xp)
+            sn, cn = at(nu, d_nu, sn, cn, xp)
+        theta = theta + d_theta
         theta_dot = theta_dot + sixth * (a1 + 2.0 * (a2 + a3) + a4)
-        nu = nu + sixth * (n1 + 2.0 * (n2 + n3) + n4)
+        nu = nu + d_nu
     return xp.mod_two_pi(theta), theta_dot, _wrap(nu, xp)
+
+
+class EccentricRateBounds(NamedTuple):
+    """Bounds of the rates over an orbit, for the compiled kernels' validity checks (:func:`eccentric_rate_bounds`)."""
+
+    accel_0: float  #: |theta''| <= accel_0 + accel_1 |alpha|, rad/s^2
+    accel_1: float  #: rad/s^2 per unit |alpha|
+    nu_dot_max: float  #: max nu' (at the perigee), rad/s
+
+
+def eccentric_rate_bounds(consts: EccentricConsts) -> EccentricRateBounds:
+    """Upper bounds of |theta''| (affine in |alpha|) and of nu' anywhere on the orbit.
+
+    From :func:`lorentz_gym.orbit.pitch_rates_from_sincos`: mu/r^3 <= mu/r_p^3, |3 s c| <= 3/2,
+    |v_t s + v_r c| <= max|v_t| + max|v_r| (|v_t| largest at the perigee or the apogee,
+    |v_r| <= mu e / h), the kinematic term <= 2 e mu / r_p^3.
+    """
+    o = consts.orbit
+    r_p = o.p / (1.0 + o.e)
+    r_a = o.p / (1.0 - o.e)
+    mu_rp3 = o.mu / r_p**3
+    v_t = max(abs(o.h / r_p - o.omega_earth * r_p), abs(o.h / r_a - o.omega_earth * r_a))
+    k = abs(consts.R_scale)
+    return EccentricRateBounds(
+        mu_rp3 * (2.0 * o.e + k * 1.5),
+        mu_rp3 * k * o.k_alpha * (v_t + o.mu_over_h * o.e),
+        o.h / (r_p * r_p),
+    )
+
+
+def stage_offsets_small_eccentric(theta_dot_abs: Any, alpha_abs: Any, consts: EccentricConsts) -> Any:
+    """Whether every RK4 stage offset of theta and nu in a step stays within ``TAYLOR_MAX_OFFSET`` (rad).
+
+    The eccentric twin of :func:`lorentz_gym.task.stage_offsets_small`: the offsets are at most
+    ``h max|theta'|`` and ``h max nu'`` (``h = dt / substeps``), with ``max|theta'| <= |theta'| +
+    dt (accel_0 + accel_1 |alpha|)`` (:func:`eccentric_rate_bounds`). Where it holds, the
+    compiled vector kernel uses the stage trigonometry by angle addition.
+    """
+    b = eccentric_rate_bounds(consts)
+    dt = consts.step.dt
+    h = dt / consts.step.substeps
+    w_max = theta_dot_abs + dt * (b.accel_0 + b.accel_1 * alpha_abs)
+    return (h * w_max <= TAYLOR_MAX_OFFSET) and (h * b.nu_dot_max <= TAYLOR_MAX_OFFSET)
 
 
 def _with_orbit(res: StepResult, nu: Any, consts: EccentricConsts, xp: Any) -> EccentricStepResult:

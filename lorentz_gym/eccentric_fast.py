@@ -1,11 +1,20 @@
 """Optional numba backend of ``LorentzPendulumEccentric-v0``: the eccentric transition, compiled.
 
-Not a second copy of anything: :func:`lorentz_gym.eccentric.eccentric_transition` (and through it
-:mod:`lorentz_gym.orbit`'s right-hand side and :func:`lorentz_gym.task.outcome`) is compiled as it
-is (``register_jitable``), with :mod:`lorentz_gym.fast`'s namespace of libm functions as ``xp``
-(``fast._xp(False, False)``: libm's sin/cos/tanh/log1p, Python's float modulo, so it is valid for
-every angle, and the loop over the envs is not vectorized). The kernels add only the call
-boundary: the constants as one float64 array (:func:`consts_array`) and the loops over the envs.
+Not a second copy of anything: :func:`lorentz_gym.eccentric.advance_eccentric` (and through it
+:func:`lorentz_gym.orbit.pitch_rates_from_sincos`), :func:`lorentz_gym.task.outcome` and
+:func:`lorentz_gym.eccentric.eccentric_transition` are compiled as they are (``register_jitable``),
+with one of :mod:`lorentz_gym.fast`'s namespaces of compiled scalar functions as ``xp``. The kernels
+add only the call boundary (the constants as one float64 array, :func:`consts_array`) and the loops:
+
+* the single-env kernel uses libm's functions and Python's float modulo (``fast._xp(False, False)``),
+  valid for every angle, with the RK4 substep count read at run time (a quick compile);
+* the vector kernel is built as v0's (:func:`lorentz_gym.fast.vector_step_kernel`): the substep
+  count a compile-time constant (LLVM unrolls the RK4), the branch-free polynomial sin/cos/tanh/log1p
+  and the fmod-free ``mod_two_pi`` (``fast._xp(True, taylor)``), the stage sines and cosines of theta
+  and nu by angle addition where :func:`lorentz_gym.eccentric.stage_offsets_small_eccentric` allows,
+  and the transition split into two loops over the envs (advance, then outcome), so that both have no
+  calls and vectorize (AVX2/AVX-512). The vector env checks the angle ranges this needs and falls
+  back to the numpy path otherwise (:class:`lorentz_gym.eccentric_vector.LorentzPendulumEccentricVectorEnv`).
 """
 
 from __future__ import annotations
@@ -52,8 +61,8 @@ def _step_unpacker() -> Any:
     """``p -> StepConsts`` (the inverse of :func:`lorentz_gym.fast.consts_array`) with ``substeps`` read from ``p``.
 
     Generated from the NamedTuple fields as :func:`lorentz_gym.fast._consts_unpacker` does, but
-    ``substeps`` stays a run-time value: LLVM then does not unroll the 4-stage eccentric RK4
-    ``substeps`` times (which made the compile take minutes).
+    ``substeps`` stays a run-time value (the single-env kernel: no unrolling, a quick compile; the
+    vector kernel uses :func:`lorentz_gym.fast._consts_unpacker`'s compile-time constant).
     """
     index = {path: i for i, path in enumerate(fast.CONSTS_LEAVES)}
     weights = ", ".join(f"p[{index[('weights', name)]}]" for name in task.WeightValues._fields)
@@ -71,10 +80,13 @@ def _step_unpacker() -> Any:
     return scope["unpack"]
 
 
-def _unpacker(substeps: int) -> Any:  # pragma: no cover - needs numba
-    """A compiled ``p -> EccentricConsts`` (the inverse of :func:`consts_array`); ``substeps`` is read from ``p``."""
+def _unpacker(substeps: int, constant: bool = False) -> Any:  # pragma: no cover - needs numba
+    """A compiled ``p -> EccentricConsts`` (the inverse of :func:`consts_array`).
+
+    ``substeps`` is read from ``p``, or, with ``constant``, compiled in as ``substeps``.
+    """
     numba = fast._numba()
-    step = numba.njit(inline="always")(_step_unpacker())
+    step = numba.njit(inline="always")(fast._consts_unpacker(substeps) if constant else _step_unpacker())
     k = _N_STEP
     OrbitConstants = orbit.OrbitConstants
     Consts = EccentricConsts
@@ -107,8 +119,7 @@ def _register() -> None:  # pragma: no cover - needs numba
         register_jitable(fn)
     for fn in (
         orbit.orbit_radius,
-        orbit.true_anomaly_rate,
-        orbit.eccentric_pitch_accel,
+        orbit.pitch_rates_from_sincos,
         eccentric._wrap,
         eccentric._with_orbit,
         eccentric.eccentric_transition,
@@ -164,13 +175,16 @@ def single_step_kernel(substeps: int) -> Any:
     return _KERNELS[key]
 
 
-def _build_vector(substeps: int) -> Any:  # pragma: no cover - needs numba
+def _build_vector(substeps: int, taylor: bool) -> Any:  # pragma: no cover - needs numba
     _register()
-    xp = fast._xp(False, False)
-    unpack = _unpacker(substeps)
-    transition = eccentric.eccentric_transition
+    xp = fast._xp(True, taylor)
+    unpack = _unpacker(substeps, constant=True)
+    advance = eccentric.advance_eccentric
+    outcome = task.outcome
+    with_orbit = eccentric._with_orbit
     initial_state = eccentric.eccentric_initial_state
     reset_result = eccentric.eccentric_reset_result
+    TaskState = task.TaskState
     State = eccentric.EccentricState
     Result = eccentric.EccentricStepResult
     write = _write
@@ -178,6 +192,8 @@ def _build_vector(substeps: int) -> Any:  # pragma: no cover - needs numba
 
     @fast._numba().njit(nogil=True, error_model="numpy")
     def vector_step(p, theta, theta_dot, target, energy_error, nu, alpha, noise_theta, noise_rate, reset_idx):  # noqa: ANN001, ANN202
+        """:func:`~lorentz_gym.eccentric.eccentric_transition` for every env, as two loops (both vectorize);
+        the envs in ``reset_idx`` get :func:`~lorentz_gym.eccentric.eccentric_reset_result` instead."""
         consts = unpack(p)
         n = theta.shape[0]
         out = Result(
@@ -192,23 +208,34 @@ def _build_vector(substeps: int) -> Any:  # pragma: no cover - needs numba
             np.empty(n),
             np.empty((n, obs_dim), dtype=np.float32),
         )
+        th = np.empty(n)
+        w = np.empty(n)
+        nu1 = np.empty(n)
+        for i in range(n):  # eccentric_transition = advance_eccentric, then outcome + the orbit's outputs
+            th[i], w[i], nu1[i] = advance(theta[i], theta_dot[i], nu[i], alpha[i], consts, xp)
         for i in range(n):
-            state = State(theta[i], theta_dot[i], target[i], energy_error[i], nu[i])
-            write(transition(state, alpha[i], consts, xp, noise_theta[i], noise_rate[i]), i, out)
+            state = TaskState(theta[i], theta_dot[i], target[i], energy_error[i])
+            res = outcome(state, alpha[i], th[i], w[i], consts.step, xp, noise_theta[i], noise_rate[i])
+            write(with_orbit(res, nu1[i], consts, xp), i, out)
         for i in reset_idx:
-            state = initial_state(theta[i], theta_dot[i], target[i], nu[i], consts, xp)
-            write(reset_result(state, consts, xp, noise_theta[i], noise_rate[i]), i, out)
+            fresh = initial_state(theta[i], theta_dot[i], target[i], nu[i], consts, xp)
+            write(reset_result(fresh, consts, xp, noise_theta[i], noise_rate[i]), i, out)
         return out
 
     return vector_step
 
 
-def vector_step_kernel(substeps: int) -> Any:
+def vector_step_kernel(substeps: int, taylor: bool = False) -> Any:
     """The compiled vector-env step ``f(consts_array, theta, theta_dot, target, energy_error, nu, alpha,
-    noise_theta, noise_rate, reset_idx) -> EccentricStepResult`` of arrays (``obs`` (n, 10) float32)."""
+    noise_theta, noise_rate, reset_idx) -> EccentricStepResult`` of arrays (``obs`` (n, 10) float32).
+
+    Valid while every angle it sees is in [0, 2pi] plus a step's change below pi (theta, target and
+    nu; ``mod_two_pi_near``'s range); ``taylor`` only where
+    :func:`~lorentz_gym.eccentric.stage_offsets_small_eccentric` holds for every env.
+    """
     if not AVAILABLE:
         raise RuntimeError("numba is not installed; install the 'fast' extra: pip install lorentz-gym[fast]")
-    key = ("vector", int(substeps))
+    key = ("vector", int(substeps), bool(taylor))
     if key not in _KERNELS:
-        _KERNELS[key] = _build_vector(int(substeps))
+        _KERNELS[key] = _build_vector(int(substeps), bool(taylor))
     return _KERNELS[key]

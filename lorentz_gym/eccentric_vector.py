@@ -9,6 +9,7 @@ and the single eccentric env's observations and info; it reproduces N single env
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -23,8 +24,10 @@ from lorentz_gym.eccentric import (
     EccentricStepResult,
     eccentric_initial_state,
     eccentric_observation_space,
+    eccentric_rate_bounds,
     eccentric_reset_result,
     eccentric_transition,
+    stage_offsets_small_eccentric,
 )
 from lorentz_gym.eccentric_env import eccentric_backend
 from lorentz_gym.physics import ARRAY, TWO_PI
@@ -75,8 +78,9 @@ class LorentzPendulumEccentricVectorEnv(LorentzPendulumVectorEnv):
         if self.backend == "numba":
             from lorentz_gym import eccentric_fast
 
-            self._kernel = eccentric_fast.vector_step_kernel(self._ecc_consts.step.substeps)  # compiles once
+            self._ecc_kernels: dict[bool, Any] = {}  # taylor -> kernel, compiled on first use
             self._kernel_consts = eccentric_fast.consts_array(self._ecc_consts)
+            self._rate_bounds = eccentric_rate_bounds(self._ecc_consts)
             self._step_batch = self._step_eccentric_numba
         else:
             self._step_batch = self._step_reference
@@ -180,8 +184,27 @@ class LorentzPendulumEccentricVectorEnv(LorentzPendulumVectorEnv):
         return columns
 
     def _step_eccentric_numba(self, alpha: np.ndarray, noise: np.ndarray, reset_idx: np.ndarray) -> EccentricStepResult:
-        """The compiled step (:func:`lorentz_gym.eccentric_fast.vector_step_kernel`), same results to ~1e-15."""
-        return self._kernel(
+        """The compiled step (:func:`lorentz_gym.eccentric_fast.vector_step_kernel`), same results to ~1e-15.
+
+        The kernel is valid while theta, the target and nu stay in [0, 2pi] (reset and the step
+        keep them there) and a step changes theta and nu by less than pi; else the numpy path runs.
+        It uses the stage trigonometry by angle addition where
+        :func:`~lorentz_gym.eccentric.stage_offsets_small_eccentric` holds for every env.
+        """
+        from lorentz_gym import eccentric_fast
+
+        consts = self._ecc_consts
+        b = self._rate_bounds
+        dt = consts.step.dt
+        w_abs = float(np.abs(self.theta_dot).max())
+        a_abs = float(np.abs(alpha).max())
+        if dt * (w_abs + dt * (b.accel_0 + b.accel_1 * a_abs)) >= math.pi or dt * b.nu_dot_max >= math.pi:
+            return self._step_reference(alpha, noise, reset_idx)
+        taylor = bool(stage_offsets_small_eccentric(w_abs, a_abs, consts))
+        kernel = self._ecc_kernels.get(taylor)
+        if kernel is None:
+            kernel = self._ecc_kernels[taylor] = eccentric_fast.vector_step_kernel(consts.step.substeps, taylor)
+        return kernel(
             self._kernel_consts,
             self.theta,
             self.theta_dot,
@@ -196,7 +219,7 @@ class LorentzPendulumEccentricVectorEnv(LorentzPendulumVectorEnv):
 
     def __getstate__(self) -> dict[str, Any]:
         state = super().__getstate__()
-        state.pop("_kernel", None)
+        state.pop("_ecc_kernels", None)
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:

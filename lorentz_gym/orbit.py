@@ -44,6 +44,7 @@ __all__ = [
     "relative_velocity",
     "eccentric_pitch_accel",
     "eccentric_pitch_rhs",
+    "pitch_rates_from_sincos",
 ]
 
 
@@ -117,18 +118,30 @@ def relative_velocity(nu: Any, c: OrbitConstants, xp: Any = np) -> tuple[Any, An
     return radial_velocity(nu, c, xp), c.h / r - c.omega_earth * r
 
 
+def pitch_rates_from_sincos(
+    s: Any, co: Any, sin_nu: Any, cos_nu: Any, alpha: Any, c: OrbitConstants, torque_scale: Any = 1.0
+) -> tuple[Any, Any]:
+    """(theta'' [rad/s^2], nu' [rad/s]) of the eccentric pitch equation from the sines and cosines.
+
+    ``s``, ``co`` are sin and cos of theta, ``sin_nu``, ``cos_nu`` of the true anomaly nu. The
+    one statement of the right-hand side (module docstring): no trigonometry, one division, so
+    that the RK4 of :func:`lorentz_gym.eccentric.advance_eccentric` can get the stage sines and
+    cosines as it likes (directly, or by angle addition). ``torque_scale`` multiplies the
+    gravity-gradient and Lorentz torques, not the kinematic term ``2 e sin nu`` of the rotating
+    vertical (the plant's model error ``R_scale``; 1 is the nominal plant).
+    """
+    inv_r = (1.0 + c.e * cos_nu) / c.p
+    mu_r3 = c.mu * (inv_r * inv_r * inv_r)
+    v_t = c.h * inv_r - c.omega_earth / inv_r
+    v_r = c.mu_over_h * c.e * sin_nu
+    torque = 3.0 * s * co + c.k_alpha * alpha * (v_t * s + v_r * co)
+    return mu_r3 * (2.0 * c.e * sin_nu - torque_scale * torque), c.h * (inv_r * inv_r)
+
+
 def eccentric_pitch_accel(theta: Any, nu: Any, alpha: Any, c: OrbitConstants, xp: Any = np) -> Any:
     """theta'' (rad/s^2) on the eccentric orbit (module docstring), with theta relative to the rotating vertical."""
-    cos_nu = xp.cos(nu)
-    sin_nu = xp.sin(nu)
-    one_e = 1.0 + c.e * cos_nu
-    r = c.p / one_e
-    mu_r3 = c.mu / (r * r * r)
-    s = xp.sin(theta)
-    co = xp.cos(theta)
-    v_t = c.h / r - c.omega_earth * r
-    v_r = c.mu_over_h * c.e * sin_nu
-    return mu_r3 * (2.0 * c.e * sin_nu - 3.0 * s * co - c.k_alpha * alpha * (v_t * s + v_r * co))
+    accel, _ = pitch_rates_from_sincos(xp.sin(theta), xp.cos(theta), xp.sin(nu), xp.cos(nu), alpha, c)
+    return accel
 
 
 def eccentric_pitch_rhs(
