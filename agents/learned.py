@@ -90,11 +90,17 @@ def check_algo_action_type(algo: str, action_type: str) -> None:
         )
 
 
-def trained_paths(algo: str, action_type: str, directory: str | Path = TRAINED_DIR) -> dict[str, Path]:
-    """Paths of the model zip, observation statistics and manifest of ``algo``/``action_type`` in ``directory``."""
+def trained_paths(
+    algo: str, action_type: str, directory: str | Path = TRAINED_DIR, family: str | None = None
+) -> dict[str, Path]:
+    """Paths of the model zip, observation statistics and manifest of ``algo``/``action_type`` in ``directory``.
+
+    ``family`` names an env other than LorentzPendulum-v0's (``"eccentric"``: the agents of
+    ``LorentzPendulumEccentric-v0``, stem ``ALGO-eccentric-TYPE``).
+    """
     check_algo_action_type(algo, action_type)
     d = Path(directory)
-    stem = f"{algo}-{action_type}"
+    stem = f"{algo}-{action_type}" if family is None else f"{algo}-{family}-{action_type}"
     return {
         "model": d / f"{stem}.zip",
         "vecnormalize": d / f"{stem}.vecnormalize.npz",
@@ -489,21 +495,53 @@ def _observation_shape(cfg: Any) -> tuple[int, ...]:
     return tuple(int(n) for n in cfg.observation_space().shape)
 
 
+def ecc_observation_shape() -> tuple[int, ...]:
+    """The observation shape of ``LorentzPendulumEccentric-v0`` (10,)."""
+    from lorentz_gym.eccentric import ECC_OBS_DIM
+
+    return (ECC_OBS_DIM,)
+
+
+def _eccentric_config(env: Any) -> Any:
+    """The EccentricConfig of a ``LorentzPendulumEccentric-v0`` env (single, vector, SB3 VecEnv), else None."""
+    from lorentz_gym.eccentric import EccentricConfig
+
+    if isinstance(env, EccentricConfig):
+        return env
+    for candidate in (env, getattr(env, "unwrapped", None), getattr(env, "venv", None)):
+        cfg = getattr(candidate, "eccentric_config", None)
+        if isinstance(cfg, EccentricConfig):
+            return cfg
+    get_attr = getattr(env, "get_attr", None)
+    if callable(get_attr):  # SB3 VecEnv
+        try:
+            cfg = get_attr("eccentric_config", [0])[0]
+        except (AttributeError, IndexError):
+            return None
+        return cfg if isinstance(cfg, EccentricConfig) else None
+    return None
+
+
 def load_learned_policy(algo: str, env: Any, directory: str | Path = TRAINED_DIR) -> LearnedPolicy:
     """Load the ``algo`` agent for ``env``'s action type from ``directory`` (default: the shipped agents).
 
     Works for a single env (wrapped or not), the native vector env, SB3 VecEnvs and a bare
-    :class:`~lorentz_gym.config.EnvConfig`; the env need not be wrapped in VecNormalize. Checks
+    :class:`~lorentz_gym.config.EnvConfig`; on ``LorentzPendulumEccentric-v0`` (or a bare
+    :class:`~lorentz_gym.eccentric.EccentricConfig`) it loads that env's agents,
+    ``ALGO-eccentric-TYPE.*``; the env need not be wrapped in VecNormalize. Checks
     every file against the manifest (see the module docstring), the manifest's action type,
     observation shape and level count against the env, and warns if the env's ``alpha_max``,
     ``alpha_levels``, ``dt``, ``max_rate`` or ``params`` differ from the training ones. Raises
     ``ValueError`` for an algorithm/action type pair SB3 does not support (naming the supported ones).
     """
-    cfg = env_config(env)
+    ecc = _eccentric_config(env)  # LorentzPendulumEccentric-v0: its own agents (ALGO-eccentric-TYPE)
+    cfg = ecc.env if ecc is not None else env_config(env)
     check_algo_action_type(algo, cfg.action_type)
-    paths = trained_paths(algo, cfg.action_type, directory)
+    paths = trained_paths(algo, cfg.action_type, directory, family=None if ecc is None else "eccentric")
     if not paths["manifest"].is_file():
         hint = f"`lorentz-gym train --algo {algo} --action-type {cfg.action_type} --out {Path(directory)}`"
+        if ecc is not None:
+            hint = f"`python benchmarks/eccentric_train.py --action-type {cfg.action_type} --out {Path(directory)}`"
         if not paths["model"].is_file():
             raise FileNotFoundError(f"no {algo} agent at {paths['model']}; train one with {hint}")
         raise ValueError(f"{paths['manifest']} is missing: the model {paths['model']} cannot be checked")
@@ -512,7 +550,7 @@ def load_learned_policy(algo: str, env: Any, directory: str | Path = TRAINED_DIR
         raise ValueError(
             f"manifest {paths['manifest']}: action_type {manifest.get('action_type')!r}, env has {cfg.action_type!r}"
         )
-    obs_shape = _observation_shape(cfg)
+    obs_shape = _observation_shape(cfg) if ecc is None else ecc_observation_shape()
     if tuple(manifest.get("observation_shape") or obs_shape) != obs_shape:
         recorded = manifest.get("observation_shape")
         raise ValueError(f"manifest {paths['manifest']}: observation_shape {recorded}, env has {list(obs_shape)}")

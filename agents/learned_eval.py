@@ -45,8 +45,12 @@ def evaluate_policy_success(
     n_episodes: int = 200,
     seed: int = FINAL_EVAL_SEED,
     batch: int = 256,
+    env_id: str = "LorentzPendulum-v0",
 ) -> dict[str, Any]:
     """Roll out ``predict`` (batch of raw observations -> batch of actions) on ``n_episodes`` seeded episodes.
+
+    ``env_id``: the registered env (``LorentzPendulumEccentric-v0`` also works: its vector env
+    takes the same kwargs plus ``eccentricity``).
 
     Returns success_rate (captured and held, :func:`agents.evaluate.capture_step`),
     final_step_success_rate (the last step's ``info["is_success"]``), tumble_rate,
@@ -70,9 +74,7 @@ def evaluate_policy_success(
     starts: list[tuple[float, float, float]] = []
     for first in range(0, int(n_episodes), batch):
         n = min(batch, int(n_episodes) - first)
-        venv = gym.make_vec(
-            "LorentzPendulum-v0", num_envs=n, vectorization_mode="vector_entry_point", backend="reference", **kwargs
-        )
+        venv = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", backend="reference", **kwargs)
         tol = venv.unwrapped.config.success_tolerance
         dt = venv.unwrapped.config.dt
         obs, info = venv.reset(seed=[int(seed) + first + i for i in range(n)])

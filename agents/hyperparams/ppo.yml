@@ -46,3 +46,42 @@ LorentzPendulumDiscrete-v0:
   max_grad_norm: 0.5
   vf_coef: 0.5
   policy_kwargs: "dict(ortho_init=True, activation_fn=nn.Tanh, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
+
+# LorentzPendulumEccentric-v0 (issue 15): the fast batched recipe of issue 12 (256 envs on
+# lorentz_gym.make_sb3_eccentric_vec_env x 32 steps = 8192 samples per update, minibatch 4096,
+# 5 epochs: 10 gradient steps per update), trained at the env's default eccentricity 0.05 by
+#   python benchmarks/eccentric_train.py --action-type continuous|discrete
+# (lorentz-gym train is LorentzPendulum-v0's trainer; these keys are read by that script).
+LorentzPendulumEccentric-v0:
+  n_envs: 256
+  n_timesteps: !!float 3e6
+  policy: 'MlpPolicy'
+  normalize: "{'norm_obs': True, 'norm_reward': True}"
+  n_steps: 32
+  batch_size: 4096
+  gamma: 0.99
+  gae_lambda: 0.95
+  n_epochs: 5
+  ent_coef: 0.0
+  learning_rate: lin_5e-4
+  clip_range: 0.2
+  max_grad_norm: 0.5
+  vf_coef: 0.5
+  policy_kwargs: "dict(log_std_init=-1.0, ortho_init=True, activation_fn=nn.Tanh, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
+
+LorentzPendulumEccentricDiscrete-v0:
+  n_envs: 256
+  n_timesteps: !!float 3e6
+  policy: 'MlpPolicy'
+  normalize: "{'norm_obs': True, 'norm_reward': True}"
+  n_steps: 32
+  batch_size: 4096
+  gamma: 0.99
+  gae_lambda: 0.95
+  n_epochs: 5
+  ent_coef: 0.0
+  learning_rate: lin_5e-4
+  clip_range: 0.2
+  max_grad_norm: 0.5
+  vf_coef: 0.5
+  policy_kwargs: "dict(ortho_init=True, activation_fn=nn.Tanh, net_arch=dict(pi=[64, 64], vf=[64, 64]))"

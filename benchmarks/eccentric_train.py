@@ -1,0 +1,292 @@
+"""Train the PPO agents of ``LorentzPendulumEccentric-v0`` (shipped as ``agents/trained/ppo-eccentric-*``).
+
+Usage::
+
+    python benchmarks/eccentric_train.py --action-type continuous|discrete [--timesteps N] [--seed S]
+        [--eccentricity E] [--out DIR] [--eval-freq N] [--eval-episodes N] [--final-episodes N]
+        [--backend reference|numba] [--no-progress-bar]
+
+``lorentz-gym train`` is LorentzPendulum-v0's trainer; this script is the same recipe on the
+eccentric env: SB3 PPO with the Zoo-format entry ``LorentzPendulumEccentric-v0`` /
+``LorentzPendulumEccentricDiscrete-v0`` of ``agents/hyperparams/ppo.yml`` (the fast batched recipe,
+256 envs on :func:`lorentz_gym.make_sb3_eccentric_vec_env`), torch on one thread, a periodic
+deterministic evaluation on held-out seeded episodes of the eccentric env through the project's
+one success rule (:func:`agents.learned_eval.evaluate_policy_success`), the best checkpoint
+shipped. It writes, into ``--out`` (default ``agents/trained``), the files
+:func:`agents.learned.trained_paths` names with ``family="eccentric"``: ``ppo-eccentric-TYPE.zip``,
+``.vecnormalize.npz`` (plain arrays) and ``.manifest.json`` (command, seed, versions, hyperparameters,
+evaluations, SHA-256 of the files), so that ``agents.make_policy("ppo", env)`` loads them on a
+``LorentzPendulumEccentric-v0`` env.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shlex
+import shutil
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.learned import load_learned_policy_from_files, sha256_of, trained_paths, write_obs_stats
+from agents.learned_eval import FINAL_EVAL_SEED, PERIODIC_EVAL_SEED, evaluate_policy_success, summary
+from agents.learned_hparams import activation_name, hyperparams_path, prepare_hyperparams
+from agents.train import _git_state, _jsonable, _self_check, _StatsOnly, _versions, _zero
+from lorentz_gym import ECCENTRIC_DISCRETE_ENV_ID, ECCENTRIC_ENV_ID
+from lorentz_gym.eccentric import DEFAULT_ECCENTRICITY, ECC_OBS_DIM, EccentricConfig
+
+__all__ = ["ECC_ENV_IDS", "load_eccentric_hyperparams", "train_eccentric"]
+
+#: action_type -> the env id keying its entry in agents/hyperparams/ppo.yml
+ECC_ENV_IDS = {"continuous": ECCENTRIC_ENV_ID, "discrete": ECCENTRIC_DISCRETE_ENV_ID}
+
+
+def load_eccentric_hyperparams(action_type: str, path: str | Path | None = None) -> dict[str, Any]:
+    """The raw Zoo-format PPO entry of the eccentric env id for ``action_type`` (``ValueError`` if absent)."""
+    import yaml
+
+    if action_type not in ECC_ENV_IDS:
+        raise ValueError(f"action_type must be one of {sorted(ECC_ENV_IDS)}, got {action_type!r}")
+    path = Path(path) if path is not None else hyperparams_path("ppo")
+    with open(path, encoding="utf-8") as f:
+        data = yaml.safe_load(f)
+    key = ECC_ENV_IDS[action_type]
+    if not isinstance(data, dict) or not isinstance(data.get(key), dict):
+        raise ValueError(f"hyperparams {path}: no entry {key!r}")
+    return dict(data[key])
+
+
+def _predictor(model: Any, vec_normalize: Any) -> Any:
+    def predict(obs: np.ndarray) -> np.ndarray:
+        o = vec_normalize.normalize_obs(obs) if vec_normalize is not None else obs
+        return model.predict(o, deterministic=True)[0]
+
+    return predict
+
+
+def train_eccentric(
+    action_type: str,
+    timesteps: int | None = None,
+    seed: int = 0,
+    eccentricity: float = DEFAULT_ECCENTRICITY,
+    out_dir: str | Path = "agents/trained",
+    log_dir: str | Path | None = None,
+    eval_freq: int = 250_000,
+    n_eval_episodes: int = 100,
+    n_final_episodes: int = 200,
+    backend: str = "reference",
+    progress_bar: bool = True,
+    command: str | None = None,
+) -> dict[str, Any]:
+    """Train PPO on ``LorentzPendulumEccentric-v0`` at ``eccentricity``; write the agent files, return the manifest."""
+    env_kwargs: dict[str, Any] = {"action_type": action_type, "eccentricity": float(eccentricity)}
+    cfg = EccentricConfig.from_kwargs(**env_kwargs)  # validates before any work
+    for name, value in (("eval_freq", eval_freq), ("n_eval_episodes", n_eval_episodes)):
+        if int(value) < 1:
+            raise ValueError(f"{name} must be >= 1, got {value!r}")
+    raw = load_eccentric_hyperparams(action_type)
+    settings, algo_kwargs = prepare_hyperparams(raw, "ppo", n_actions=1)
+    n_envs = int(settings["n_envs"])
+    total = int(timesteps if timesteps is not None else settings["n_timesteps"])
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = trained_paths("ppo", action_type, out, family="eccentric")
+    default_logs = Path("runs") / "train-logs" / f"ppo-eccentric-{action_type}-s{seed}"
+    logs = Path(log_dir) if log_dir is not None else default_logs
+    best_dir = logs / "best"
+    shutil.rmtree(best_dir, ignore_errors=True)
+    best_dir.mkdir(parents=True, exist_ok=True)
+
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.utils import set_random_seed
+    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+
+    from lorentz_gym import make_sb3_eccentric_vec_env
+
+    torch.set_num_threads(1)
+    set_random_seed(seed)
+    git_state = _git_state()
+    venv: Any = VecMonitor(make_sb3_eccentric_vec_env(n_envs, seed=seed, backend=backend, **env_kwargs))
+    venv.action_space.seed(seed)
+    vec_normalize = None
+    if settings["normalize"] is not None:
+        venv = vec_normalize = VecNormalize(venv, **settings["normalize"])
+    model = PPO(settings["policy"], venv, seed=seed, device="cpu", verbose=0, **algo_kwargs)
+
+    def evaluate(predict: Any, n: int, first_seed: int) -> dict[str, Any]:
+        return evaluate_policy_success(predict, env_kwargs, n, first_seed, batch=n, env_id=ECCENTRIC_ENV_ID)
+
+    class EvalCallback(BaseCallback):
+        """Every ``eval_freq`` env steps: held-out success evaluation and the best checkpoint."""
+
+        def __init__(self) -> None:
+            super().__init__()
+            self.next = eval_freq
+            self.best = -1.0
+            self.best_timestep = 0
+            self.history: list[dict[str, Any]] = []
+            self.eval_wall_s = 0.0
+            self.t0 = time.perf_counter()
+
+        def _on_step(self) -> bool:
+            if self.num_timesteps >= self.next:
+                while self.next <= self.num_timesteps:
+                    self.next += eval_freq
+                self.run_eval()
+            return True
+
+        def run_eval(self) -> None:
+            t = time.perf_counter()
+            ev = evaluate(_predictor(self.model, vec_normalize), n_eval_episodes, PERIODIC_EVAL_SEED)
+            self.eval_wall_s += time.perf_counter() - t
+            row = {
+                "timesteps": int(self.num_timesteps),
+                "train_wall_time_s": round(time.perf_counter() - self.t0 - self.eval_wall_s, 2),
+                **summary(ev),
+            }
+            self.history.append(row)
+            better = ev["success_rate"] >= self.best
+            if better:
+                self.best, self.best_timestep = ev["success_rate"], int(self.num_timesteps)
+                self.model.save(best_dir / "best_model.zip")
+                if vec_normalize is not None:
+                    rms = vec_normalize.obs_rms
+                    clip, eps = vec_normalize.clip_obs, vec_normalize.epsilon
+                    write_obs_stats(best_dir / "best_obs_stats.npz", rms.mean, rms.var, clip, eps)
+            print(
+                f"[eval] t={self.num_timesteps:>9d}  success={ev['success_rate']:.3f}  "
+                f"tumble={ev['tumble_rate']:.3f}  capture={ev['median_capture_time_s']:.0f}s  "
+                f"wall={row['train_wall_time_s']:.0f}s" + ("  *best*" if better else ""),
+                flush=True,
+            )
+
+    callback = EvalCallback()
+    print(
+        f"training PPO ({action_type}) on {ECCENTRIC_ENV_ID} e={eccentricity}: {total} steps, seed {seed}", flush=True
+    )
+    t0 = time.time()
+    model.learn(total_timesteps=total, callback=callback, progress_bar=progress_bar)
+    train_wall = time.time() - t0 - callback.eval_wall_s
+    if not callback.history or callback.history[-1]["timesteps"] != model.num_timesteps:
+        callback.run_eval()
+    venv.close()
+
+    shutil.copyfile(best_dir / "best_model.zip", paths["model"])
+    if vec_normalize is not None:
+        shutil.copyfile(best_dir / "best_obs_stats.npz", paths["vecnormalize"])
+    files = {
+        name: {"path": p.name, "bytes": p.stat().st_size, "sha256": sha256_of(p)}
+        for name, p in paths.items()
+        if name != "manifest" and p.exists()
+    }
+    if command is None:
+        command = "python benchmarks/eccentric_train.py " + shlex.join(sys.argv[1:])
+    manifest: dict[str, Any] = {
+        "algo": "ppo",
+        "env_id": ECCENTRIC_ENV_ID,
+        "hyperparams_key": ECC_ENV_IDS[action_type],
+        "hyperparams_file": str(hyperparams_path("ppo")),
+        "action_type": action_type,
+        "observation_shape": [ECC_OBS_DIM],
+        "n_actions": len(cfg.env.alpha_levels) if action_type == "discrete" else 1,
+        "activation": activation_name(algo_kwargs.get("policy_kwargs"), "ppo"),
+        "env_kwargs": env_kwargs,
+        "command": command,
+        "seed": seed,
+        "n_envs": n_envs,
+        "timesteps_requested": total,
+        "timesteps_trained": int(model.num_timesteps),
+        "train_wall_time_s": round(train_wall, 1),
+        "periodic_eval_wall_time_s": round(callback.eval_wall_s, 1),
+        "steps_per_second": round(model.num_timesteps / max(train_wall, 1e-9), 1),
+        "vec_env": f"lorentz_gym.make_sb3_eccentric_vec_env ({backend} backend)",
+        "hyperparams": raw,
+        "normalize": settings["normalize"],
+        "best_checkpoint": {
+            "timesteps": callback.best_timestep,
+            "periodic_eval_success_rate": callback.best,
+            "periodic_eval_episodes": n_eval_episodes,
+            "periodic_eval_seed": PERIODIC_EVAL_SEED,
+        },
+        "periodic_eval": callback.history,
+        "versions": _versions(),
+        "git": git_state,
+        "files": files,
+    }
+    paths["manifest"].write_text(json.dumps(_jsonable(manifest), indent=2) + "\n")
+
+    shipped = load_learned_policy_from_files(
+        paths["model"], paths["vecnormalize"] if vec_normalize is not None else None, paths["manifest"]
+    )
+    custom = {"learning_rate": 0.0, "lr_schedule": _zero, "clip_range": _zero}
+    best = PPO.load(best_dir / "best_model.zip", device="cpu", custom_objects=custom)
+    gap = _self_check(best, _StatsOnly(shipped) if vec_normalize is not None else None, shipped, action_type)
+    if gap > (1e-4 if action_type == "continuous" else 0.02):
+        raise RuntimeError(f"the numpy policy differs from SB3's on random observations ({gap})")
+    final = evaluate(lambda o: shipped.predict(o)[0], n_final_episodes, FINAL_EVAL_SEED)
+    manifest["numpy_vs_sb3_action_difference"] = gap
+    manifest["final_eval"] = {
+        "description": (
+            f"deterministic policy on {n_final_episodes} held-out episodes of {ECCENTRIC_ENV_ID} at "
+            f"eccentricity {eccentricity} (default start/target/true-anomaly distribution), episode i reset "
+            f"with seed {FINAL_EVAL_SEED} + i; success = captured and held to the episode's end"
+        ),
+        **summary(final),
+    }
+    paths["manifest"].write_text(json.dumps(_jsonable(manifest), indent=2) + "\n")
+    fe = manifest["final_eval"]
+    print(
+        f"final held-out eval ({n_final_episodes} episodes): success={fe['success_rate']:.3f}  "
+        f"median capture={fe['median_capture_time_s']:.0f}s  train wall {train_wall:.0f}s "
+        f"({manifest['steps_per_second']:.0f} steps/s); wrote {paths['model']}",
+        flush=True,
+    )
+    return _jsonable(manifest)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--action-type", choices=sorted(ECC_ENV_IDS), required=True)
+    p.add_argument("--timesteps", type=int, default=None, help="env steps (default: the YAML's n_timesteps)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--eccentricity", type=float, default=DEFAULT_ECCENTRICITY)
+    p.add_argument("--out", default="agents/trained")
+    p.add_argument("--log-dir", default=None)
+    p.add_argument("--eval-freq", type=int, default=250_000)
+    p.add_argument("--eval-episodes", type=int, default=100)
+    p.add_argument("--final-episodes", type=int, default=200)
+    p.add_argument("--backend", choices=("reference", "numba"), default="reference")
+    p.add_argument("--no-progress-bar", action="store_true")
+    args = p.parse_args(argv)
+    if args.timesteps is not None and args.timesteps < 1:
+        p.error("--timesteps must be >= 1")
+    command = "python benchmarks/eccentric_train.py " + shlex.join(list(argv) if argv is not None else sys.argv[1:])
+    try:
+        train_eccentric(
+            args.action_type,
+            args.timesteps,
+            args.seed,
+            args.eccentricity,
+            args.out,
+            args.log_dir,
+            args.eval_freq,
+            args.eval_episodes,
+            args.final_episodes,
+            args.backend,
+            not args.no_progress_bar,
+            command,
+        )
+    except ValueError as exc:
+        print(f"eccentric_train: error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
