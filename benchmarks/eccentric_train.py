@@ -34,7 +34,7 @@ import numpy as np
 
 from agents.learned import load_learned_policy_from_files, sha256_of, trained_paths, write_obs_stats
 from agents.learned_eval import FINAL_EVAL_SEED, PERIODIC_EVAL_SEED, evaluate_policy_success, summary
-from agents.learned_hparams import activation_name, hyperparams_path, prepare_hyperparams
+from agents.learned_hparams import activation_name, hyperparams_path, parse_override, prepare_hyperparams
 from agents.train import _git_state, _jsonable, _self_check, _StatsOnly, _versions, _zero
 from lorentz_gym import ECCENTRIC_DISCRETE_ENV_ID, ECCENTRIC_ENV_ID
 from lorentz_gym.eccentric import DEFAULT_ECCENTRICITY, ECC_OBS_DIM, EccentricConfig
@@ -81,6 +81,7 @@ def train_eccentric(
     backend: str = "reference",
     progress_bar: bool = True,
     command: str | None = None,
+    overrides: tuple[str, ...] = (),
 ) -> dict[str, Any]:
     """Train PPO on ``LorentzPendulumEccentric-v0`` at ``eccentricity``; write the agent files, return the manifest."""
     env_kwargs: dict[str, Any] = {"action_type": action_type, "eccentricity": float(eccentricity)}
@@ -89,6 +90,9 @@ def train_eccentric(
         if int(value) < 1:
             raise ValueError(f"{name} must be >= 1, got {value!r}")
     raw = load_eccentric_hyperparams(action_type)
+    for text in overrides:  # KEY=VALUE, a YAML value (as lorentz-gym train --hp)
+        key, value = parse_override(text)
+        raw[key] = value
     settings, algo_kwargs = prepare_hyperparams(raw, "ppo", n_actions=1)
     n_envs = int(settings["n_envs"])
     total = int(timesteps if timesteps is not None else settings["n_timesteps"])
@@ -207,6 +211,7 @@ def train_eccentric(
         "steps_per_second": round(model.num_timesteps / max(train_wall, 1e-9), 1),
         "vec_env": f"lorentz_gym.make_sb3_eccentric_vec_env ({backend} backend)",
         "hyperparams": raw,
+        "hyperparams_overrides": list(overrides),
         "normalize": settings["normalize"],
         "best_checkpoint": {
             "timesteps": callback.best_timestep,
@@ -262,6 +267,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--eval-episodes", type=int, default=100)
     p.add_argument("--final-episodes", type=int, default=200)
     p.add_argument("--backend", choices=("reference", "numba"), default="reference")
+    p.add_argument("--hp", action="append", default=[], metavar="KEY=VALUE", help="override a YAML hyperparameter")
     p.add_argument("--no-progress-bar", action="store_true")
     args = p.parse_args(argv)
     if args.timesteps is not None and args.timesteps < 1:
@@ -281,6 +287,7 @@ def main(argv: list[str] | None = None) -> int:
             args.backend,
             not args.no_progress_bar,
             command,
+            tuple(args.hp),
         )
     except ValueError as exc:
         print(f"eccentric_train: error: {exc}", file=sys.stderr)

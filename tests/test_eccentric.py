@@ -387,3 +387,98 @@ def test_sb3_adapter():
         from lorentz_gym.eccentric_sb3 import LorentzEccentricSB3VecEnv
 
         LorentzEccentricSB3VecEnv(gym.make_vec("LorentzPendulum-v0", num_envs=2))
+
+
+# -- the right-hand side from sines and cosines, its bounds, the compiled stage trigonometry ------------
+def _rhs_written_out(theta, nu, alpha, params, e, r_scale=1.0):
+    """The eccentric pitch equation as docs/eccentric.md writes it (independent of lorentz_gym.orbit's algebra)."""
+    p = params.r0 * (1.0 + e)
+    h = math.sqrt(params.mu * p)
+    r = p / (1.0 + e * math.cos(nu))
+    mu_r3 = params.mu / r**3
+    v_t = h / r - params.omega_earth * r
+    v_r = params.mu / h * e * math.sin(nu)
+    torques = -1.5 * math.sin(2.0 * theta) - 1.5 / params.v_rel * alpha * (
+        v_t * math.sin(theta) + v_r * math.cos(theta)
+    )
+    return mu_r3 * (2.0 * e * math.sin(nu) + r_scale * torques), h / r**2
+
+
+@pytest.mark.parametrize("e", [0.0, 0.05, 0.3])
+@pytest.mark.parametrize("r_scale", [1.0, 0.8])
+def test_rates_from_sincos_are_the_documented_equation(e, r_scale):
+    from lorentz_gym.eccentric import eccentric_accel
+    from lorentz_gym.orbit import orbit_constants, pitch_rates_from_sincos, true_anomaly_rate
+    from lorentz_gym.physics import SCALAR
+
+    rng = np.random.default_rng(3)
+    consts = EccentricConfig.from_kwargs(eccentricity=e, R_scale=r_scale).consts()
+    c = orbit_constants(P, e)
+    for theta, nu, alpha in rng.uniform([-7, -7, -3], [7, 7, 3], (50, 3)):
+        want_a, want_n = _rhs_written_out(theta, nu, alpha, P, e, r_scale)
+        a, n = pitch_rates_from_sincos(math.sin(theta), math.cos(theta), math.sin(nu), math.cos(nu), alpha, c, r_scale)
+        assert abs(a - want_a) <= 1e-14 * R and abs(n - want_n) <= 1e-14 * W0
+        assert abs(eccentric_accel(theta, nu, alpha, consts, SCALAR) - want_a) <= 1e-14 * R
+        assert abs(true_anomaly_rate(nu, c, SCALAR) - want_n) <= 1e-14 * W0
+
+
+@pytest.mark.parametrize("e", [0.0, 0.1, 0.6])
+@pytest.mark.parametrize("r_scale", [1.0, 1.3, 0.5])
+def test_rate_bounds_hold(e, r_scale):
+    from lorentz_gym.eccentric import eccentric_rate_bounds
+    from lorentz_gym.orbit import orbit_constants, pitch_rates_from_sincos
+
+    consts = EccentricConfig.from_kwargs(eccentricity=e, R_scale=r_scale).consts()
+    b = eccentric_rate_bounds(consts)
+    c = orbit_constants(P, e)
+    th, nu = np.meshgrid(np.linspace(0, 2 * math.pi, 181), np.linspace(0, 2 * math.pi, 181))
+    worst = 0.0
+    for alpha in (-3.0, -1.0, 0.0, 2.0, 3.0):
+        a, n = pitch_rates_from_sincos(np.sin(th), np.cos(th), np.sin(nu), np.cos(nu), alpha, c, r_scale)
+        bound = b.accel_0 + b.accel_1 * abs(alpha)
+        assert np.all(np.abs(a) <= bound * (1 + 1e-12))
+        assert np.all(n <= b.nu_dot_max * (1 + 1e-12))
+        worst = max(worst, float(np.max(np.abs(a)) / bound))
+    assert worst > 0.5  # the bound is not vacuous
+
+
+@pytest.mark.skipif(not fast.AVAILABLE, reason="needs numba (the fast extra)")
+@pytest.mark.parametrize("taylor", [True, False])
+def test_vector_kernel_matches_the_numpy_transition(taylor):
+    # the compiled vector step (both stage trigonometries) against eccentric_transition on numpy arrays
+    from lorentz_gym import eccentric_fast
+    from lorentz_gym.eccentric import (
+        EccentricState,
+        eccentric_initial_state,
+        eccentric_transition,
+        stage_offsets_small_eccentric,
+    )
+    from lorentz_gym.physics import ARRAY
+
+    n = 64
+    rng = np.random.default_rng(11)
+    consts = EccentricConfig.from_kwargs(eccentricity=0.1, R_scale=1.1, obs_noise=0.01).consts()
+    w_max = 2.0 if taylor else 40.0  # in omega0; above ~25 a stage offset can exceed TAYLOR_MAX_OFFSET
+    start = eccentric_initial_state(
+        rng.uniform(0, 2 * math.pi, n),
+        rng.uniform(-w_max, w_max, n) * W0,
+        rng.uniform(0, 2 * math.pi, n),
+        rng.uniform(0, 2 * math.pi, n),
+        consts,
+        ARRAY,
+    )
+    alpha = rng.uniform(-3, 3, n)
+    noise = rng.normal(0, 0.01, (2, n))
+    assert bool(stage_offsets_small_eccentric(np.abs(start.theta_dot).max(), 3.0, consts)) == taylor
+    kernel = eccentric_fast.vector_step_kernel(consts.step.substeps, taylor)
+    got = kernel(
+        eccentric_fast.consts_array(consts), *[np.ascontiguousarray(x) for x in start], alpha, noise[0], noise[1],
+        np.zeros(0, dtype=np.int64),
+    )  # fmt: skip
+    want = eccentric_transition(EccentricState(*start), alpha, consts, ARRAY, noise[0], noise[1])
+    for name in ("theta", "theta_dot", "energy_error", "true_anomaly"):
+        np.testing.assert_allclose(getattr(got.state, name), getattr(want.state, name), rtol=1e-12, atol=1e-13 * W0)
+    for name in ("reward", "distance", "theta_wrapped", "energy", "q_over_m", "radius"):
+        np.testing.assert_allclose(getattr(got, name), getattr(want, name), rtol=1e-11, atol=1e-20)
+    assert np.array_equal(got.terminated, want.terminated) and np.array_equal(got.is_success, want.is_success)
+    _assert_obs_close(got.obs, np.stack(want.obs, axis=1).astype(np.float32))
