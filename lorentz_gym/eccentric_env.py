@@ -13,13 +13,10 @@ from lorentz_gym.eccentric import (
     DEFAULT_ECCENTRICITY,
     ECC_OBS_DIM,
     EccentricConfig,
-    EccentricState,
-    EccentricStepResult,
     check_eccentric_reset_options,
     eccentric_initial_state,
     eccentric_observation_space,
     eccentric_reset_result,
-    eccentric_transition,
 )
 from lorentz_gym.env import LorentzPendulumEnv
 from lorentz_gym.physics import SCALAR, TWO_PI
@@ -123,35 +120,23 @@ class LorentzPendulumEccentricEnv(LorentzPendulumEnv):
         self.observation_space = eccentric_observation_space(self.config.max_rate)
 
     def _bind_step(self) -> None:
-        """Choose the compute path once: :func:`~lorentz_gym.eccentric.eccentric_transition` on Python
-        floats, or compiled (:func:`lorentz_gym.eccentric_fast.single_step_kernel`)."""
-        self._step_flat = None
-        self._step_consts = self._ecc_consts
-        self._xp = (SCALAR,)
+        """Choose the compute path once: :func:`lorentz_gym.eccentric_fast.single_step_flat` run by Python
+        (the reference) or compiled (:func:`lorentz_gym.eccentric_fast.single_step_kernel`), as v0 does."""
+        from lorentz_gym import eccentric_fast
+
+        self._obs_buffer = np.zeros(ECC_OBS_DIM, dtype=np.float32)
         if self.backend == "numba":
-            from lorentz_gym import eccentric_fast
-
-            self._kernel = eccentric_fast.single_step_kernel(self._ecc_consts.step.substeps)  # compiles once
-            self._kernel_consts = eccentric_fast.consts_array(self._ecc_consts)
-            self._obs_buffer = np.zeros(ECC_OBS_DIM, dtype=np.float32)
-            self._transition = self._transition_numba
+            self._step_flat = eccentric_fast.single_step_kernel(self._ecc_consts.step.substeps)  # compiles once
+            self._step_consts = eccentric_fast.consts_array(self._ecc_consts)
+            self._xp = ()
         else:
-            self._transition = self._transition_reference
-
-    def _transition_reference(self, state: EccentricState, alpha: float, noise_theta: float, noise_rate: float):
-        return eccentric_transition(state, alpha, self._ecc_consts, SCALAR, noise_theta, noise_rate)
-
-    def _transition_numba(self, state: EccentricState, alpha: float, noise_theta: float, noise_rate: float):
-        obs = self._obs_buffer
-        th, w, e_err, nu, r, te, d, success, th_wrapped, energy, q_over_m, radius = self._kernel(
-            self._kernel_consts, *state, alpha, noise_theta, noise_rate, obs
-        )
-        state_after = EccentricState(th, w, state.target, e_err, nu)
-        return EccentricStepResult(state_after, r, te, d, success, th_wrapped, energy, q_over_m, radius, obs)
+            self._step_flat = eccentric_fast.single_step_flat
+            self._step_consts = self._ecc_consts
+            self._xp = (SCALAR,)
 
     def __getstate__(self) -> dict[str, Any]:
         state = super().__getstate__()
-        for key in ("_kernel", "_transition"):  # bound again on unpickling
+        for key in ("_step_flat", "_step_consts", "_xp"):  # bound again on unpickling
             state.pop(key, None)
         return state
 
@@ -190,15 +175,34 @@ class LorentzPendulumEccentricEnv(LorentzPendulumEnv):
     def step(self, action: Any):
         alpha = self._alpha_gain * self._commanded_alpha(action)
         noise_theta, noise_rate = self._noise() if self._obs_noise > 0.0 else (0.0, 0.0)
-        state = EccentricState(self.theta, self.theta_dot, self.target, self._energy_error, self.true_anomaly)
-        res = self._transition(state, alpha, noise_theta, noise_rate)
-        self.theta, self.theta_dot, _, self._energy_error, self.true_anomaly = res.state
-        self.radius = res.radius
+        obs = self._obs_buffer
+        (theta, theta_dot, self._energy_error, nu, r, terminated, d, success, info_theta, info_energy, q_over_m,
+         radius) = self._step_flat(
+            self._step_consts, self.theta, self.theta_dot, self.target, self._energy_error, self.true_anomaly,
+            alpha, noise_theta, noise_rate, obs, *self._xp,
+        )  # fmt: skip
+        self.theta = theta
+        self.theta_dot = theta_dot
+        self.true_anomaly = nu
+        self.radius = radius
         self.alpha = alpha
         self.time += self._dt
         if self.render_mode == "human":
             self.render()
-        return np.array(res.obs, dtype=np.float32), res.reward, bool(res.terminated), False, self._info(res, alpha)
+        info = {
+            "theta": info_theta,
+            "theta_dot": theta_dot,
+            "target": self.target,
+            "alpha": alpha,
+            "q_over_m": q_over_m,
+            "energy": info_energy,
+            "distance": d,
+            "time": self.time,
+            "is_success": bool(success),
+            "true_anomaly": nu,
+            "radius": radius,
+        }
+        return obs.copy(), r, bool(terminated), False, info
 
     def _info(self, res: Any, alpha: float) -> dict[str, Any]:
         """v0's info keys plus ``true_anomaly`` (rad) and ``radius`` (m), Python floats/bools."""

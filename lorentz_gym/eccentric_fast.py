@@ -6,8 +6,10 @@ Not a second copy of anything: :func:`lorentz_gym.eccentric.advance_eccentric` (
 with one of :mod:`lorentz_gym.fast`'s namespaces of compiled scalar functions as ``xp``. The kernels
 add only the call boundary (the constants as one float64 array, :func:`consts_array`) and the loops:
 
-* the single-env kernel uses libm's functions and Python's float modulo (``fast._xp(False, False)``),
-  valid for every angle, with the RK4 substep count read at run time (a quick compile);
+* the single-env kernel is :func:`single_step_flat` (the single env's step on both paths) with libm's
+  functions and Python's float modulo (``fast._xp(False, ...)``), valid for every angle, the stage
+  trigonometry by angle addition where :func:`lorentz_gym.eccentric.stage_offsets_small_eccentric`
+  holds (else direct), and the RK4 substep count read at run time (a quick compile);
 * the vector kernel is built as v0's (:func:`lorentz_gym.fast.vector_step_kernel`): the substep
   count a compile-time constant (LLVM unrolls the RK4), the branch-free polynomial sin/cos/tanh/log1p
   and the fmod-free ``mod_two_pi`` (``fast._xp(True, taylor)``), the stage sines and cosines of theta
@@ -26,7 +28,14 @@ import numpy as np
 from lorentz_gym import eccentric, fast, orbit, task
 from lorentz_gym.eccentric import ECC_OBS_DIM, EccentricConsts
 
-__all__ = ["AVAILABLE", "SINGLE_STEP_FIELDS", "consts_array", "single_step_kernel", "vector_step_kernel"]
+__all__ = [
+    "AVAILABLE",
+    "SINGLE_STEP_FIELDS",
+    "consts_array",
+    "single_step_flat",
+    "single_step_kernel",
+    "vector_step_kernel",
+]
 
 #: True when numba is importable (the ``fast`` extra).
 AVAILABLE = fast.AVAILABLE
@@ -115,13 +124,15 @@ def _register() -> None:  # pragma: no cover - needs numba
 
     # the RK4 is compiled as its own functions, not inlined into the kernels by numba's IR
     # inliner (16 inlined stages take minutes to compile); LLVM inlines what pays
-    for fn in (eccentric.eccentric_accel, eccentric.advance_eccentric):
+    for fn in (eccentric.eccentric_accel, eccentric.advance_eccentric, single_step_flat):
         register_jitable(fn)
     for fn in (
         orbit.orbit_radius,
         orbit.pitch_rates_from_sincos,
         eccentric._wrap,
         eccentric._with_orbit,
+        eccentric.eccentric_rate_bounds,
+        eccentric.stage_offsets_small_eccentric,
         eccentric.eccentric_transition,
         eccentric.eccentric_initial_state,
         eccentric.eccentric_reset_result,
@@ -131,35 +142,64 @@ def _register() -> None:  # pragma: no cover - needs numba
     _REGISTERED = True
 
 
+def single_step_flat(
+    consts: EccentricConsts,
+    theta: float,
+    theta_dot: float,
+    target: float,
+    energy_error: float,
+    nu: float,
+    alpha: float,
+    noise_theta: float,
+    noise_rate: float,
+    obs_out: np.ndarray,
+    xp: Any,
+) -> tuple[Any, ...]:
+    """:func:`~lorentz_gym.eccentric.eccentric_transition` on floats, flattened for a cheap call boundary.
+
+    Writes the observation into ``obs_out`` (float32, length 10) and returns the values named by
+    :data:`SINGLE_STEP_FIELDS`. The single env's step for both backends, as v0's
+    :func:`lorentz_gym.fast.single_step_flat`: run by Python with ``xp=SCALAR`` (the reference) or
+    compiled (:func:`single_step_kernel`).
+    """
+    state = eccentric.EccentricState(theta, theta_dot, target, energy_error, nu)
+    res = eccentric.eccentric_transition(state, alpha, consts, xp, noise_theta, noise_rate)
+    obs = res.obs
+    for k in range(len(obs)):
+        obs_out[k] = obs[k]
+    s = res.state
+    return (
+        s.theta,
+        s.theta_dot,
+        s.energy_error,
+        s.true_anomaly,
+        res.reward,
+        res.terminated,
+        res.distance,
+        res.is_success,
+        res.theta_wrapped,
+        res.energy,
+        res.q_over_m,
+        res.radius,
+    )
+
+
 def _build_single(substeps: int) -> Any:  # pragma: no cover - needs numba
     _register()
-    xp = fast._xp(False, False)
+    xp_direct = fast._xp(False, False)
+    xp_taylor = fast._xp(False, True)
     unpack = _unpacker(substeps)
-    transition = eccentric.eccentric_transition
-    State = eccentric.EccentricState
+    small = eccentric.stage_offsets_small_eccentric
+    step = single_step_flat
 
     @fast._numba().njit(nogil=True, error_model="python")
     def single_step(p, theta, theta_dot, target, energy_error, nu, alpha, noise_theta, noise_rate, obs_out):  # noqa: ANN001, ANN202
         consts = unpack(p)
-        res = transition(State(theta, theta_dot, target, energy_error, nu), alpha, consts, xp, noise_theta, noise_rate)
-        obs = res.obs
-        for k in range(len(obs)):
-            obs_out[k] = obs[k]
-        s = res.state
-        return (
-            s.theta,
-            s.theta_dot,
-            s.energy_error,
-            s.true_anomaly,
-            res.reward,
-            res.terminated,
-            res.distance,
-            res.is_success,
-            res.theta_wrapped,
-            res.energy,
-            res.q_over_m,
-            res.radius,
-        )
+        if small(abs(theta_dot), abs(alpha), consts):  # the stage trigonometry by angle addition where valid
+            return step(consts, theta, theta_dot, target, energy_error, nu, alpha, noise_theta, noise_rate, obs_out,
+                        xp_taylor)  # fmt: skip
+        return step(consts, theta, theta_dot, target, energy_error, nu, alpha, noise_theta, noise_rate, obs_out,
+                    xp_direct)  # fmt: skip
 
     return single_step
 
