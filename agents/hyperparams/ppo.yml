@@ -47,11 +47,14 @@ LorentzPendulumDiscrete-v0:
   vf_coef: 0.5
   policy_kwargs: "dict(ortho_init=True, activation_fn=nn.Tanh, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
 
-# LorentzPendulumEccentric-v0 (issue 15): the fast batched recipe of issue 12 (256 envs on
-# lorentz_gym.make_sb3_eccentric_vec_env x 32 steps = 8192 samples per update, minibatch 4096,
-# 5 epochs: 10 gradient steps per update), trained at the env's default eccentricity 0.05 by
+# LorentzPendulumEccentric-v0 (issue 15), trained at the env's default eccentricity 0.05 by
 #   python benchmarks/eccentric_train.py --action-type continuous|discrete
 # (lorentz-gym train is LorentzPendulum-v0's trainer; these keys are read by that script).
+# Continuous: the fast batched recipe of issue 12 (256 envs on lorentz_gym.make_sb3_eccentric_vec_env x 32
+# steps = 8192 samples per update, minibatch 4096, 5 epochs: 10 gradient steps per update), 3M steps.
+# Discrete: that recipe plateaus at 25-26 % held-out success (seeds 0 and 1, 3M steps, 200 episodes: 29.5 %
+# and 30.5 %); the LorentzPendulum-v0 recipe (64 envs x 128 steps, minibatch 1024, 10 epochs) reaches 83.5 %
+# in 1.5M steps (seed 0), so the discrete entry is that recipe.
 LorentzPendulumEccentric-v0:
   n_envs: 256
   n_timesteps: !!float 3e6
@@ -70,15 +73,15 @@ LorentzPendulumEccentric-v0:
   policy_kwargs: "dict(log_std_init=-1.0, ortho_init=True, activation_fn=nn.Tanh, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
 
 LorentzPendulumEccentricDiscrete-v0:
-  n_envs: 256
-  n_timesteps: !!float 3e6
+  n_envs: 64
+  n_timesteps: !!float 1.5e6
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': True}"
-  n_steps: 32
-  batch_size: 4096
+  n_steps: 128
+  batch_size: 1024
   gamma: 0.99
   gae_lambda: 0.95
-  n_epochs: 5
+  n_epochs: 10
   ent_coef: 0.0
   learning_rate: lin_5e-4
   clip_range: 0.2
