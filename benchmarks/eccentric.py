@@ -20,6 +20,10 @@ The policies, continuous and discrete:
   t sqrt(R(nu) / R_p) with alpha v_t / v_rel: the policy sees the rate rescaled by
   sqrt(R_p / R(nu)) (and the energy error recomputed from it) and its alpha is divided by
   v_t / v_rel (:class:`LocalEnergyAdapter`);
+* ``local-energy-switching + feedforward``: the same, with alpha solved so that the eccentric
+  torques equal the local circle's *and* cancel the orbit's forcing (the ``2 e sin nu`` term of the
+  rotating vertical and the radial-velocity Lorentz term) wherever the Lorentz torque has the authority
+  (``LocalEnergyAdapter(feedforward=True)``; the circle's alpha / (v_t / v_rel) near theta = 0, pi);
 * ``ppo (circle)``: the shipped PPO agents of LorentzPendulum-v0, fed v0's 8 entries;
 * ``ppo-eccentric``: the shipped agents trained on this env at e = 0.05
   (``benchmarks/eccentric_train.py``), loaded by ``agents.make_policy("ppo", env)``.
@@ -57,7 +61,13 @@ __all__ = ["BENCH_SEED", "LocalEnergyAdapter", "POLICIES", "run_benchmark", "wil
 #: first episode seed of this benchmark (the trainer's periodic / final / curve seeds start at 1e6, 1e7, 2e7)
 BENCH_SEED = 30_000_000
 #: the rows: name -> (description, builder(action_type, eccentric config) -> predict)
-POLICIES = ("energy-switching", "local-energy-switching", "ppo (circle)", "ppo-eccentric")
+POLICIES = (
+    "energy-switching",
+    "local-energy-switching",
+    "local-energy-switching + feedforward",
+    "ppo (circle)",
+    "ppo-eccentric",
+)
 ACTION_TYPES = ("continuous", "discrete")
 
 
@@ -106,10 +116,11 @@ class LocalEnergyAdapter:
     eccentric observations (n, 10).
     """
 
-    def __init__(self, policy: Any, config: EnvConfig, orbit: OrbitConstants) -> None:
+    def __init__(self, policy: Any, config: EnvConfig, orbit: OrbitConstants, feedforward: bool = False) -> None:
         self.policy = policy
         self.config = config
         self.orbit = orbit
+        self.feedforward = feedforward
         self.levels = np.asarray(config.alpha_levels, dtype=np.float64)
 
     def _local(self, cos_nu: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -119,6 +130,24 @@ class LocalEnergyAdapter:
         r_p = o.p / (1.0 + o.e)
         v_t = o.h / r - o.omega_earth * r
         return (r_p / r) ** 3, v_t / self.config.params.v_rel
+
+    def _cancel_forcing(
+        self, alpha_c: np.ndarray, theta: np.ndarray, cos_nu: np.ndarray, sin_nu: np.ndarray, fallback: np.ndarray
+    ) -> np.ndarray:
+        """The alpha whose eccentric torque equals the circle's ``-R(nu) alpha_c sin theta`` plus cancels the forcing.
+
+        Solves ``-(3/2) alpha (v_t s + v_r c) / v_rel + 2 e sin nu = -(3/2) alpha_c s`` (torques per
+        mu / r^3); where ``|v_t s + v_r c|`` is below 5 % of v_rel (near theta = 0, pi: the Lorentz
+        torque has no authority there) it keeps ``fallback``.
+        """
+        o = self.orbit
+        r = o.p / (1.0 + o.e * cos_nu)
+        v_t = o.h / r - o.omega_earth * r
+        v_r = o.mu_over_h * o.e * sin_nu
+        arm = (v_t * np.sin(theta) + v_r * np.cos(theta)) / self.config.params.v_rel
+        ok = np.abs(arm) > 0.05
+        want = alpha_c * np.sin(theta) + (4.0 / 3.0) * o.e * sin_nu
+        return np.where(ok, want / np.where(ok, arm, 1.0), fallback)
 
     def predict(
         self, observation: np.ndarray, state: Any = None, episode_start: Any = None, deterministic: bool = True
@@ -131,9 +160,14 @@ class LocalEnergyAdapter:
         circle = np.stack(observation_components(theta, w_circle, target, cfg.R, cfg.omega0, cfg.max_rate, np), 1)
         action, state = self.policy.predict(circle.astype(np.float32), state, episode_start, deterministic)
         if cfg.action_type == "discrete":
-            alpha = self.levels[np.asarray(action, dtype=np.int64)] / v_ratio
+            alpha_c = self.levels[np.asarray(action, dtype=np.int64)]
+        else:
+            alpha_c = np.asarray(action, dtype=np.float64)[:, 0] * cfg.alpha_max
+        alpha = alpha_c / v_ratio
+        if self.feedforward:
+            alpha = self._cancel_forcing(alpha_c, theta, obs[:, OBS_DIM], obs[:, OBS_DIM + 1], alpha)
+        if cfg.action_type == "discrete":
             return np.abs(alpha[:, None] - self.levels).argmin(axis=1).astype(np.int64), state
-        alpha = np.asarray(action, dtype=np.float64)[:, 0] * cfg.alpha_max / v_ratio
         return (np.clip(alpha, -cfg.alpha_max, cfg.alpha_max) / cfg.alpha_max).astype(np.float32)[:, None], state
 
 
@@ -145,6 +179,9 @@ def _predictor(name: str, action_type: str, ecc: EccentricConfig) -> Callable[[n
         return _Stateful(make_policy("energy-switching", ecc.env), _circle_obs)
     if name == "local-energy-switching":
         return _Stateful(LocalEnergyAdapter(make_policy("energy-switching", ecc.env), ecc.env, ecc.consts().orbit))
+    if name == "local-energy-switching + feedforward":
+        policy = make_policy("energy-switching", ecc.env)
+        return _Stateful(LocalEnergyAdapter(policy, ecc.env, ecc.consts().orbit, feedforward=True))
     if name == "ppo (circle)":
         return _Stateful(make_policy("ppo", ecc.env), _circle_obs)
     if name == "ppo-eccentric":
@@ -255,7 +292,9 @@ def main(argv: list[str] | None = None) -> int:
         except ValueError as exc:
             p.error(str(exc))
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    command = "python benchmarks/eccentric.py " + shlex.join(list(argv) if argv is not None else sys.argv[1:])
+    command = " ".join(
+        ["python benchmarks/eccentric.py", shlex.join(list(argv) if argv is not None else sys.argv[1:])]
+    ).strip()
     t0 = time.perf_counter()
     rows = run_benchmark(tuple(args.eccentricities), args.n, args.seed, tuple(args.policies), not args.no_progress)
     meta = {

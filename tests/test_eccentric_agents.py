@@ -114,13 +114,15 @@ def test_trainer_cli_bad_input_is_one_line_exit_2(capsys):
     assert err.count("\n") == 1 and "eccentricity" in err
 
 
+@pytest.mark.parametrize("feedforward", [False, True])
 @pytest.mark.parametrize("action_type", ACTION_TYPES)
-def test_local_energy_adapter_is_the_circle_policy_on_the_physical_circle(action_type):
-    # e = 0 with the physical v_rel: R(nu) = R and v_t = v_rel, so the adapter changes nothing
+def test_local_energy_adapter_is_the_circle_policy_on_the_physical_circle(action_type, feedforward):
+    # e = 0 with the physical v_rel: R(nu) = R, v_t = v_rel, no forcing, so the adapter changes nothing
     bench = _load_benchmark_module("eccentric")
     ecc = EccentricConfig.from_kwargs(eccentricity=0.0, action_type=action_type, params=SatelliteParams.physical())
     base = make_policy("energy-switching", ecc.env)
-    adapter = bench.LocalEnergyAdapter(make_policy("energy-switching", ecc.env), ecc.env, ecc.consts().orbit)
+    orbit = ecc.consts().orbit
+    adapter = bench.LocalEnergyAdapter(make_policy("energy-switching", ecc.env), ecc.env, orbit, feedforward)
     venv = gym.make_vec(ECCENTRIC_ENV_ID, num_envs=16, **ecc.to_kwargs())
     obs, _ = venv.reset(seed=5)
     state_a = state_b = None
@@ -164,3 +166,21 @@ def test_benchmark_rows_and_files(tmp_path):
     assert bench.wilson_interval(0, 10)[0] == 0.0 and bench.wilson_interval(10, 10)[1] == 1.0
     with pytest.raises(SystemExit):
         bench.main(["--eccentricities", "1.2", "--out", str(out)])
+
+
+def test_feedforward_cancels_the_forcing():
+    # where the Lorentz torque has authority, the adapter's alpha makes the eccentric torques the circle's
+    from lorentz_gym.orbit import pitch_rates_from_sincos
+
+    bench = _load_benchmark_module("eccentric")
+    ecc = EccentricConfig.from_kwargs(eccentricity=0.1, alpha_max=50.0)
+    orbit = ecc.consts().orbit
+    adapter = bench.LocalEnergyAdapter(None, ecc.env, orbit, feedforward=True)
+    rng = np.random.default_rng(2)
+    theta, nu, alpha_c = rng.uniform(0.4, 2.7, 50), rng.uniform(0, 2 * np.pi, 50), rng.uniform(-2, 2, 50)
+    alpha = adapter._cancel_forcing(alpha_c, theta, np.cos(nu), np.sin(nu), np.full(50, np.nan))
+    assert np.all(np.isfinite(alpha))
+    accel, _ = pitch_rates_from_sincos(np.sin(theta), np.cos(theta), np.sin(nu), np.cos(nu), alpha, orbit)
+    r = orbit.p / (1 + orbit.e * np.cos(nu))
+    circle = -(orbit.mu / r**3) * 1.5 * (np.sin(2 * theta) + alpha_c * np.sin(theta))
+    np.testing.assert_allclose(accel, circle, rtol=1e-9, atol=1e-12 * ecc.env.R)
