@@ -52,9 +52,9 @@ LorentzPendulumDiscrete-v0:
 # (lorentz-gym train is LorentzPendulum-v0's trainer; these keys are read by that script).
 # Continuous: the fast batched recipe of issue 12 (256 envs on lorentz_gym.make_sb3_eccentric_vec_env x 32
 # steps = 8192 samples per update, minibatch 4096, 5 epochs: 10 gradient steps per update), 3M steps.
-# Discrete: that recipe plateaus at 25-26 % held-out success (seeds 0 and 1, 3M steps, 200 episodes: 29.5 %
-# and 30.5 %); the LorentzPendulum-v0 recipe (64 envs x 128 steps, minibatch 1024, 10 epochs) reaches 83.5 %
-# in 1.5M steps (seed 0), so the discrete entry is that recipe.
+# Discrete: that recipe plateaus (seeds 0 and 1, 3M steps: 25-26 % on the periodic evaluation, 29.5 % and
+# 30.5 % on 200 held-out episodes); the LorentzPendulum-v0 recipe (64 envs x 128 steps, minibatch 1024,
+# 10 epochs) reaches 83.5 % held-out in 1.5M steps (seed 0), so the discrete entry is that recipe.
 LorentzPendulumEccentric-v0:
   n_envs: 256
   n_timesteps: !!float 3e6
