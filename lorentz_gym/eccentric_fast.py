@@ -254,7 +254,7 @@ def _build_vector(substeps: int, taylor: bool) -> Any:  # pragma: no cover - nee
         for i in range(n):  # eccentric_transition = advance_eccentric, then outcome + the orbit's outputs
             th[i], w[i], nu1[i] = advance(theta[i], theta_dot[i], nu[i], alpha[i], consts, xp)
         for i in range(n):
-            state = TaskState(theta[i], theta_dot[i], target[i], energy_error[i])
+            state = TaskState(theta[i], theta_dot[i], target[i], energy_error[i], alpha[i])
             res = outcome(state, alpha[i], th[i], w[i], consts.step, xp, noise_theta[i], noise_rate[i])
             write(with_orbit(res, nu1[i], consts, xp), i, out)
         for i in reset_idx:
