@@ -503,33 +503,10 @@ def _build_single_step(substeps: int) -> Any:  # pragma: no cover - needs numba
     @_numba().njit(nogil=True, error_model="python")
     def single_step(p, theta, theta_dot, target, energy_error, alpha_applied, alpha, noise_theta, noise_rate, obs_out):
         consts = unpack(p)
-        if small(abs(theta_dot), max(abs(alpha), abs(alpha_applied)), consts):
-            return step(
-                consts,
-                theta,
-                theta_dot,
-                target,
-                energy_error,
-                alpha_applied,
-                alpha,
-                noise_theta,
-                noise_rate,
-                obs_out,
-                xp_taylor,
-            )
-        return step(
-            consts,
-            theta,
-            theta_dot,
-            target,
-            energy_error,
-            alpha_applied,
-            alpha,
-            noise_theta,
-            noise_rate,
-            obs_out,
-            xp_direct,
-        )
+        args = (consts, theta, theta_dot, target, energy_error, alpha_applied, alpha, noise_theta, noise_rate, obs_out)
+        if small(abs(theta_dot), max(abs(alpha), abs(alpha_applied)), consts):  # two calls: the xp differ in type
+            return step(*args, xp_taylor)
+        return step(*args, xp_direct)
 
     return single_step
 
