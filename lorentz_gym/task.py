@@ -387,12 +387,13 @@ def outcome(
 def transition(
     state: TaskState, alpha: Any, consts: StepConsts, xp: Any = np, noise_theta: Any = 0.0, noise_rate: Any = 0.0
 ) -> StepResult:
-    """THE task step: hold the applied charge ratio ``alpha`` for ``consts.dt`` seconds.
+    """THE task step: command the charge ratio ``alpha`` for ``consts.dt`` seconds.
 
     :func:`advance` (the dynamics) then :func:`outcome` (energy error, distance, tumbling,
     reward, the observation with the given noise, the info quantities). ``alpha`` is the
-    applied value (after the actuator gain); ``state`` and ``alpha`` are floats or arrays of
-    one shape. The compiled vector kernel runs the two stages in two loops over the envs
+    commanded value after the actuator gain: applied at once, or through the charge lag
+    (``consts.charge_time_constant``) from ``state.alpha``; ``state`` and ``alpha`` are
+    floats or arrays of one shape. The compiled vector kernel runs the two stages in two loops over the envs
     (one loop of the whole step does not vectorize as well); everything else calls this.
     """
     theta, theta_dot, alpha_applied = advance(state.theta, state.theta_dot, state.alpha, alpha, consts, xp)
