@@ -174,13 +174,26 @@ def test_optimal_refuses_settings_it_cannot_serve():
         make_policy("optimal", EnvConfig.from_kwargs(success_tolerance=0.001), n_theta=20000, n_v=400)
 
 
-@pytest.mark.parametrize("action_type", ["continuous", "discrete"])
-def test_numba_solver_agrees_with_numpy(action_type):
+@pytest.mark.parametrize(
+    ("action_type", "fit_grid", "env_kwargs"),
+    [
+        ("continuous", True, {}),  # a tensor grid (the 150 x 100 base refined about the target)
+        ("discrete", True, {}),
+        ("continuous", False, {}),  # the uniform grid (its own compiled stencil, the default grid's kind)
+        ("discrete", False, {"dt": 60.0}),
+        ("continuous", True, {"max_rate": 12.0}),  # geometric rate cells beyond 6 omega0
+    ],
+)
+def test_numba_solver_agrees_with_numpy(action_type, fit_grid, env_kwargs):
     """The compiled Gauss-Seidel solve reaches the reference Jacobi iteration's fixed point."""
     pytest.importorskip("numba")
-    cfg = EnvConfig.from_kwargs(action_type=action_type)
-    ref = solve(cfg, PAPER_TARGET, n_theta=150, n_v=100, use_cache=False, solver="numpy")
-    fast = solve(cfg, PAPER_TARGET, n_theta=150, n_v=100, use_cache=False, solver="numba")
+    cfg = EnvConfig.from_kwargs(action_type=action_type, **env_kwargs)
+    # the uniform grid needs cells fine enough for nodes in the 0.05 target disk
+    n_theta, n_v = (150, 100) if fit_grid else (300, 200)
+    kw = {"n_theta": n_theta, "n_v": n_v, "use_cache": False, "fit_grid": fit_grid}
+    ref = solve(cfg, PAPER_TARGET, solver="numpy", **kw)
+    fast = solve(cfg, PAPER_TARGET, solver="numba", **kw)
+    assert type(ref.grid).__name__ == ("TensorGrid" if fit_grid else "Grid")
     reach_ref, reach_fast = ref.steps < ref.horizon - 1, fast.steps < fast.horizon - 1
     np.testing.assert_array_equal(reach_ref, reach_fast)
     diff = np.abs(ref.steps - fast.steps)[reach_ref]

@@ -72,7 +72,7 @@ import numpy as np
 from agents.policies.base import Policy
 from agents.policies.switching import EnergySwitchingPolicy
 from lorentz_gym.config import EnvConfig
-from lorentz_gym.physics import distance, rk4_step, wrap_angle
+from lorentz_gym.physics import TAYLOR_MAX_OFFSET, distance, rk4_step, wrap_angle
 from lorentz_gym.task import equilibrium_alpha
 
 __all__ = [
@@ -542,35 +542,120 @@ AUTO_NUMBA_ROWS = 500_000
 
 
 def _transitions(
-    config: EnvConfig, target: float, alphas: np.ndarray, grid: AnyGrid, compiled: bool = False
+    config: EnvConfig, target: float, alphas: np.ndarray, grid: AnyGrid
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The semi-Lagrangian transitions: stencil indices ``(n_a * n, 4)`` int32, weights float32, tumbling
-    rows ``(n_a * n,)`` and the target nodes ``(n,)``; rows action-major (row ``a * n + node``).
+    """The reference semi-Lagrangian transitions: stencil indices ``(n_a * n, 4)`` int32, weights float32,
+    tumbling rows ``(n_a * n,)`` and the target nodes ``(n,)``; rows action-major (row ``a * n + node``).
 
-    ``compiled``: the one RK4 formula compiled by :mod:`lorentz_gym.fast` (its ``rk4_batch_kernel``,
-    direct stage trigonometry) instead of numpy's :func:`~lorentz_gym.physics.rk4_step`.
+    Foot points from numpy's :func:`~lorentz_gym.physics.rk4_step` (the core's RK4), stencils from
+    :meth:`Grid.stencil` / :meth:`TensorGrid.stencil`.
     """
     omega0 = config.omega0
     th, v = grid.nodes()
-    if compiled:
-        from lorentz_gym.fast import rk4_batch_kernel
-
-        shape = (alphas.size, *th.shape)
-        th1, td1 = rk4_batch_kernel(config.substeps, False)(
-            np.broadcast_to(th, shape).ravel(),
-            np.broadcast_to(v * omega0, shape).ravel(),
-            np.repeat(alphas, th.size).astype(np.float64),
-            config.R,
-            config.dt,
-        )
-        th1, td1 = th1.reshape(shape), td1.reshape(shape)
-    else:
-        th1, td1 = rk4_step(th[None], v[None] * omega0, alphas[:, None, None], config.R, config.dt, config.substeps)
+    th1, td1 = rk4_step(th[None], v[None] * omega0, alphas[:, None, None], config.R, config.dt, config.substeps)
     v1 = td1 / omega0
     tumble = (np.abs(v1) > config.max_rate).reshape(-1)
-    idx, w = grid.stencil(th1, v1)
     in_target = (distance(th, v * omega0, target, omega0) <= config.success_tolerance).reshape(-1)
+    idx, w = grid.stencil(th1, v1)
     return idx.reshape(-1, 4).astype(np.int32), w.reshape(-1, 4).astype(np.float32), tumble, in_target
+
+
+def _compact_transitions(
+    config: EnvConfig, target: float, alphas: np.ndarray, grid: AnyGrid
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The compiled solver's transitions, 12 bytes per node-action instead of 32.
+
+    Rows action-major (row ``a * n + node``): ``base`` int32, the flat index ``i0 * n_v + j0`` of the
+    foot point's lower-left node (``-1``: tumbling), and its bilinear fractions ``fa`` (theta) and
+    ``fb`` (v) as float32; the other three stencil nodes follow from the grid's layout (``i0 + 1``
+    wraps in theta, ``j0 + 1 <= n_v - 1``). Plus the target nodes ``(n,)``. The foot points come
+    from :mod:`lorentz_gym.fast`'s compiled RK4 (``rk4_batch_kernel``, the core's formula, with the Taylor
+    stage trigonometry where the stage offsets are within ``TAYLOR_MAX_OFFSET``, as the env's kernels do), the
+    fractions from the same arithmetic as :meth:`Grid.stencil` / :meth:`TensorGrid.stencil`.
+    """
+    from lorentz_gym.fast import rk4_batch_kernel
+
+    omega0 = config.omega0
+    th, v = grid.nodes()
+    m = alphas.size * th.size
+    # the Taylor stage trigonometry where every stage offset is small (the bound of
+    # lorentz_gym.task.stage_offsets_small, with the grid's largest rate and alpha), else sin/cos directly
+    w_max = float(np.abs(v).max()) * omega0 + config.dt * config.R * (2.0 + float(np.abs(alphas).max()))
+    taylor = config.dt / config.substeps * w_max <= TAYLOR_MAX_OFFSET
+    th1, td1 = rk4_batch_kernel(config.substeps, taylor)(
+        np.tile(th.reshape(-1), alphas.size),
+        np.tile((v * omega0).reshape(-1), alphas.size),
+        np.repeat(alphas, th.size).astype(np.float64),
+        config.R,
+        config.dt,
+    )
+    base = np.empty(m, dtype=np.int32)
+    fa = np.empty(m, dtype=np.float32)
+    fb = np.empty(m, dtype=np.float32)
+    uniform, tensor = _stencil_kernels()
+    if isinstance(grid, Grid):
+        uniform(th1, td1 / omega0, grid.n_theta, grid.n_v, float(grid.v_max), float(config.max_rate), base, fa, fb)
+    else:
+        tensor(th1, td1 / omega0, grid.theta_nodes, grid.v_nodes, float(config.max_rate), base, fa, fb)
+    in_target = (distance(th, v * omega0, target, omega0) <= config.success_tolerance).reshape(-1)
+    return base, fa, fb, in_target
+
+
+_STENCILS: list[Any] = []
+
+
+def _stencil_kernels() -> tuple[Any, Any]:
+    """The compiled compact stencils (uniform grid, tensor grid), compiled once per process (needs numba).
+
+    The same arithmetic as :meth:`Grid.stencil` and :meth:`TensorGrid.stencil`, one foot point at a
+    time, writing the lower-left node (``-1`` where ``|v| > max_rate``: tumbling) and the two fractions.
+    """
+    if _STENCILS:
+        return _STENCILS[0]
+    import numba
+
+    @numba.njit(cache=False, nogil=True)
+    def uniform(theta, v, n_theta, n_v, v_max, max_rate, base, fa, fb):  # pragma: no cover - compiled
+        d_theta = TWO_PI / n_theta
+        d_v = 2.0 * v_max / n_v
+        top = n_v - 1 - 1e-9
+        for k in range(theta.size):
+            if abs(v[k]) > max_rate:
+                base[k] = -1
+                fa[k] = 0.0
+                fb[k] = 0.0
+                continue
+            fi = (theta[k] % TWO_PI) / d_theta
+            f0 = math.floor(fi)
+            i0 = int(f0) % n_theta
+            fj = min(max((v[k] + v_max) / d_v - 0.5, 0.0), top)
+            j0 = int(math.floor(fj))
+            base[k] = i0 * n_v + j0
+            fa[k] = fi - f0
+            fb[k] = fj - j0
+
+    @numba.njit(cache=False, nogil=True)
+    def tensor(theta, v, tn, vn, max_rate, base, fa, fb):  # pragma: no cover - compiled
+        nt, nv = tn.size, vn.size
+        for k in range(theta.size):
+            if abs(v[k]) > max_rate:
+                base[k] = -1
+                fa[k] = 0.0
+                fb[k] = 0.0
+                continue
+            th = theta[k] % TWO_PI
+            i1 = np.searchsorted(tn, th, side="right")
+            lo = tn[nt - 1] - TWO_PI if i1 == 0 else tn[i1 - 1]
+            hi = tn[0] + TWO_PI if i1 == nt else tn[i1]
+            i0 = (i1 - 1) % nt
+            vc = min(max(v[k], vn[0]), vn[nv - 1])
+            j0 = min(max(np.searchsorted(vn, vc, side="right") - 1, 0), nv - 2)
+            base[k] = i0 * nv + j0
+            fa[k] = min(max((th - lo) / (hi - lo), 0.0), 1.0)
+            fb[k] = min(max((vc - vn[j0]) / (vn[j0 + 1] - vn[j0]), 0.0), 1.0)
+
+    _STENCILS.append((uniform, tensor))
+    return uniform, tensor
 
 
 def _value_iteration(
@@ -580,14 +665,34 @@ def _value_iteration(
     if solver == "auto":  # numba where its one-off compilation (seconds) pays: the default grid and up
         big_grid = grid.n_theta * grid.n_v * alphas.size >= AUTO_NUMBA_ROWS
         solver = "numba" if big_grid and _numba_kernel() is not None else "numpy"
-    idx, w, tumble, in_target = _transitions(config, target, alphas, grid, compiled=solver == "numba")
     if solver == "numba":
         kernel = _numba_kernel()
         if kernel is None:
             raise ValueError("solver='numba' needs numba (pip install numba); solver='numpy' or 'auto' work without")
+        base, fa, fb, in_target = _compact_transitions(config, target, alphas, grid)
+        th_nodes, v_nodes = grid.nodes()
+        th_nodes, v_nodes = th_nodes[:, 0], v_nodes[0]
+        # the sweeps start at the target's theta column (the values spread from there)
+        i_start = int(np.argmin(np.abs(wrap_angle(th_nodes - target))))
         steps = np.zeros(grid.n_theta * grid.n_v, dtype=np.float32)
-        it = int(kernel(idx, w, tumble, in_target, alphas.size, float(horizon), steps, horizon, 1e-3))
+        it = int(
+            kernel(
+                base,
+                fa,
+                fb,
+                in_target,
+                alphas.size,
+                grid.n_v,
+                v_nodes > 0.0,
+                i_start,
+                float(horizon),
+                steps,
+                horizon,
+                1e-3,
+            )
+        )
         return steps.reshape(grid.n_theta, grid.n_v), it
+    idx, w, tumble, in_target = _transitions(config, target, alphas, grid)
     return _iterate_numpy(idx, w, tumble, in_target, alphas.size, grid, horizon)
 
 
@@ -628,11 +733,14 @@ _KERNEL: list[Any] = []
 def _numba_kernel() -> Any:
     """The compiled Gauss-Seidel kernel, or None without numba (compiled once per process).
 
-    In-place sweeps over the nodes in storage order, alternately forward and backward, each node's
-    Bellman equation solved exactly for its own value (``T_k = (1 + sum_others w T) / (1 - w_self)``:
-    slow nodes near the equilibria, whose successor lies in their own cell, would otherwise rise by
-    one period per sweep). Same fixed point as the Jacobi iteration; ~55 sweeps instead of ~310
-    iterations on the default grid.
+    In-place sweeps on the compact transitions of :func:`_compact_transitions`. Each sweep visits the
+    nodes in the order the values spread backward in time along ``theta' = v``: first the ``v > 0``
+    rows with theta descending, then the ``v < 0`` rows with theta ascending, both cyclically from the
+    target's theta column (a node's successor, one period later at ``theta + v dt``, is then mostly
+    already updated in the same sweep). Each node's Bellman equation is solved exactly for its own
+    value (``T_k = (1 + sum_others w T) / (1 - w_self)``: slow nodes near the equilibria, whose
+    successor lies in their own cell, would otherwise rise by one period per sweep). Same fixed point
+    as the Jacobi iteration of :func:`_iterate_numpy`; stops when a sweep changes no node by ``tol``.
     """
     if _KERNEL:
         return _KERNEL[0]
@@ -643,38 +751,107 @@ def _numba_kernel() -> Any:
         return None
 
     @numba.njit(cache=False, nogil=True)
-    def gauss_seidel(idx, w, tumble, in_target, n_a, big, steps, max_sweeps, tol):  # pragma: no cover
+    def predecessors(base, n, n_v):  # pragma: no cover - compiled
+        # the reverse graph (CSR): for each node, the nodes whose foot-point stencil (any action) holds it
+        ptr = np.zeros(n + 1, dtype=np.int64)
+        for r in range(base.size):
+            k0 = np.int64(base[r])
+            if k0 < 0:
+                continue
+            k1 = k0 + n_v if k0 + n_v < n else k0 + n_v - n
+            ptr[k0 + 1] += 1
+            ptr[k1 + 1] += 1
+            ptr[k0 + 2] += 1
+            ptr[k1 + 2] += 1
+        for k in range(n):
+            ptr[k + 1] += ptr[k]
+        fill = ptr[:-1].copy()
+        pred = np.empty(ptr[n], dtype=np.int32)
+        for r in range(base.size):
+            k0 = np.int64(base[r])
+            if k0 < 0:
+                continue
+            k1 = k0 + n_v if k0 + n_v < n else k0 + n_v - n
+            node = r % n
+            for t in (k0, k1, k0 + 1, k1 + 1):
+                pred[fill[t]] = node
+                fill[t] += 1
+        return ptr, pred
+
+    @numba.njit(cache=False, nogil=True)
+    def gauss_seidel(
+        base, fa, fb, in_target, n_a, n_v, positive, i_start, big, steps, max_sweeps, tol
+    ):  # pragma: no cover
         n = steps.size
+        n_theta = n // n_v
+        ptr, pred = predecessors(base, n, n_v)
+        # a node is re-evaluated only when a node of its stencils changed since its last evaluation
+        # (otherwise the result would be the same value): the same iterates as evaluating every node
+        dirty = np.ones(n, dtype=np.bool_)
         for sweep in range(max_sweeps):
             change = 0.0
-            for kk in range(n):
-                k = kk if sweep % 2 == 0 else n - 1 - kk  # alternate the sweep direction
-                if in_target[k]:
-                    steps[k] = 0.0
-                    continue
-                best = big
-                for a in range(n_a):
-                    r = a * n + k
-                    if tumble[r]:
-                        continue
-                    # T_k = 1 + w_self T_k + sum_others w T: solved for T_k (a slow node's own cell)
-                    w_self = 0.0
-                    rest = 0.0
-                    for c in range(4):
-                        if idx[r, c] == k:
-                            w_self += w[r, c]
+            for half in range(2):
+                for ii in range(n_theta):
+                    # v > 0: theta descending from the target; v < 0: ascending from it
+                    i = (i_start - ii) % n_theta if half == 0 else (i_start + ii) % n_theta
+                    for j in range(n_v):
+                        if positive[j] != (half == 0):
+                            continue
+                        k = i * n_v + j
+                        if not dirty[k]:
+                            continue
+                        dirty[k] = False
+                        best = big
+                        if in_target[k]:
+                            best = 0.0
                         else:
-                            rest += w[r, c] * steps[idx[r, c]]
-                    if w_self >= 1.0 - 1e-6:
-                        continue
-                    q = (1.0 + rest) / (1.0 - w_self)
-                    if q < best:
-                        best = q
-                new = min(best, big)
-                d = abs(new - steps[k])
-                if d > change:
-                    change = d
-                steps[k] = new
+                            for a in range(n_a):
+                                r = a * n + k
+                                k0 = base[r]
+                                if k0 < 0:  # tumbling
+                                    continue
+                                k1 = k0 + n_v
+                                if k1 >= n:  # theta wraps
+                                    k1 -= n
+                                p = fa[r]
+                                q = fb[r]
+                                # T_k = 1 + w_self T_k + sum_others w T, solved for T_k (a slow node's own
+                                # cell); written out (a helper function or a tuple loop here runs 3x slower)
+                                w_self = 0.0
+                                rest = 0.0
+                                w = (1.0 - p) * (1.0 - q)
+                                if k0 == k:
+                                    w_self += w
+                                else:
+                                    rest += w * steps[k0]
+                                w = p * (1.0 - q)
+                                if k1 == k:
+                                    w_self += w
+                                else:
+                                    rest += w * steps[k1]
+                                w = (1.0 - p) * q
+                                if k0 + 1 == k:
+                                    w_self += w
+                                else:
+                                    rest += w * steps[k0 + 1]
+                                w = p * q
+                                if k1 + 1 == k:
+                                    w_self += w
+                                else:
+                                    rest += w * steps[k1 + 1]
+                                if w_self >= 1.0 - 1e-6:
+                                    continue
+                                t = (1.0 + rest) / (1.0 - w_self)
+                                if t < best:
+                                    best = t
+                        new = np.float32(min(best, big))
+                        if new != steps[k]:
+                            d = abs(np.float64(new) - np.float64(steps[k]))
+                            if d > change:
+                                change = d
+                            steps[k] = new
+                            for e in range(ptr[k], ptr[k + 1]):
+                                dirty[pred[e]] = True
             if change < tol:
                 return sweep + 1
         return max_sweeps
