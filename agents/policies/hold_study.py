@@ -115,6 +115,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--grid", type=int, nargs=2, default=None, help="optimal: n_theta n_v (default 600 400)")
     ap.add_argument("--r-hold", type=float, default=None, help="energy-switching: hold radius (default 0.3)")
     ap.add_argument("--approach-energy", type=float, default=None, help="energy-switching: e_ref on the good branch")
+    ap.add_argument(
+        "--no-braking",
+        action="store_true",
+        help="energy-switching: the separatrix approach of before (no braking curve)",
+    )
+    ap.add_argument("--braking-fraction", type=float, default=None, help="energy-switching: kappa of the curve")
+    ap.add_argument("--braking-gain", type=float, default=None, help="energy-switching: g_min of the curve")
     ap.add_argument("--vs-optimal", action="store_true", help="also: median capture / DP minimum time")
     ap.add_argument("--env-kwargs", default="{}", help='JSON: env settings the policy knows, e.g. {"max_rate": 40}')
     args = ap.parse_args(argv)
@@ -142,6 +149,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         pk.update(
             {k: v for k, v in (("r_hold", args.r_hold), ("approach_energy", args.approach_energy)) if v is not None}
         )
+        if args.no_braking:
+            pk["braking"] = False
+        if args.braking_fraction is not None:
+            pk["braking_fraction"] = args.braking_fraction
+        if args.braking_gain is not None:
+            pk["braking_gain"] = args.braking_gain
     out = {
         "policy": args.policy,
         "action_type": args.action_type,

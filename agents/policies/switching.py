@@ -268,10 +268,14 @@ class EnergySwitchingPolicy(Policy):
         s_pole: float = 0.25,
         r_hold: float = 0.3,
         approach_energy: float = 0.0,
+        braking: bool = True,
+        braking_fraction: float = 0.85,
+        braking_gain: float = 0.8,
         hold: HoldController | None = None,
     ) -> None:
         super().__init__(config)
         self.approach_energy = approach_energy
+        self.braking, self.braking_fraction, self.braking_gain = braking, braking_fraction, braking_gain
         self.e_band, self.vs_band = e_band, vs_band
         self.pole_e_band, self.pole_vs_band = pole_e_band, pole_vs_band
         self.margin, self.s_pole, self.r_hold = margin, s_pole, r_hold
@@ -346,6 +350,54 @@ class EnergySwitchingPolicy(Policy):
             in_hold.astype(np.float64),
         )
 
+    def braking_arc(
+        self,
+        theta: np.ndarray,
+        theta_dot: np.ndarray,
+        target: np.ndarray,
+        direction: np.ndarray,
+        to_target: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(in the approach zone, alpha there): accelerate, then ride a braking curve into the target.
+
+        Zone: ``theta*`` lies ahead in the direction of motion within the same half-turn (no 0 or pi
+        between). ``alpha_b`` is the bound that decelerates the motion into ``theta*``, ``alpha_a``
+        the other one. The curve is the energy level of ``alpha_c = alpha* + kappa (alpha_b - alpha*)``
+        through the target, ``sigma = (J_alpha_c(theta, theta_dot) - J_alpha_c(theta*, 0)) / R = 0``:
+        ``alpha_c`` keeps sigma constant, so the curve ends at rest on ``theta*``, and any alpha
+        changes it at ``d sigma / dtau = v sin theta (alpha_c - alpha)`` (up with ``alpha_a``, down with
+        ``alpha_b``). ``kappa = braking_fraction < 1`` leaves ``alpha_b`` authority to spare, so the
+        curve is held under an actuator weaker than the model. Rule (one-step predictions of the
+        nominal model): the alpha that brings the next sigma to 0, i.e. ``alpha_a`` until the curve
+        is near, then on the curve (continuous: interpolated between ``alpha_b`` and ``alpha_a``,
+        sigma's change over a step being linear in alpha to first order; discrete: the level whose
+        prediction lands nearest it). Bang-bang with one switch, the minimum-time structure of the
+        last arc.
+        """
+        R = self.R
+        s = np.sin(target)
+        a_star = equilibrium_alpha(target)
+        ahead = direction * s > 0.0  # the motion runs toward theta*, with sin theta* of this sign
+        alpha_b = np.where(ahead, self.alpha_max, self.alpha_min)
+        alpha_a = np.where(ahead, self.alpha_min, self.alpha_max)
+        alpha_c = a_star + self.braking_fraction * (self.braking_gain * alpha_b - a_star)
+        to_pole = np.minimum((direction * (0.0 - theta)) % TWO_PI, (direction * (math.pi - theta)) % TWO_PI)
+        zone = (to_target < to_pole) & (theta_dot != 0.0)
+        j_end = energy(target, 0.0 * target, alpha_c, R)
+        if self.levels is not None:  # the level whose one-step prediction lands nearest the curve
+            lv = self.levels[None, :]
+            th1, td1 = self.predict_next(theta[:, None], theta_dot[:, None], lv)
+            sig1 = (energy(th1, td1, alpha_c[:, None], R) - j_end[:, None]) / R
+            return zone, self.levels[np.abs(sig1).argmin(axis=1)]
+        th_b, td_b = self.predict_next(theta, theta_dot, alpha_b)
+        th_a, td_a = self.predict_next(theta, theta_dot, alpha_a)
+        sig_b = (energy(th_b, td_b, alpha_c, R) - j_end) / R
+        sig_a = (energy(th_a, td_a, alpha_c, R) - j_end) / R
+        with np.errstate(divide="ignore", invalid="ignore"):
+            frac = np.clip(-sig_b / (sig_a - sig_b), 0.0, 1.0)
+        frac = np.where(sig_b >= 0.0, 0.0, np.where(sig_a <= 0.0, 1.0, frac))
+        return zone, alpha_b + frac * (alpha_a - alpha_b)
+
     def capture_alpha(
         self, theta: np.ndarray, theta_dot: np.ndarray, target: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
@@ -369,6 +421,8 @@ class EnergySwitchingPolicy(Policy):
         alpha_saddle = self.quantize(
             self.energy_law(theta, v, a_star, e - e_ref, self.brake_saddle, self.e_band, self.vs_band), a_star
         )
+        if self.braking:
+            alpha_saddle = np.where(*self.braking_arc(theta, theta_dot, target, direction, to_target), alpha_saddle)
 
         # -- targets near 0 / pi: energy about the centre-making alpha_c --------------
         alpha_c = np.where(c > 0.0, self.alpha_max, self.alpha_min)
