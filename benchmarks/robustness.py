@@ -81,12 +81,12 @@ def _make_env(kwargs: Mapping[str, Any]) -> Any:
     return gym.make("LorentzPendulum-v0", max_episode_steps=int(round(HORIZON_S / dt)), **kwargs)
 
 
-def axis_available(kwarg: str) -> str | None:
-    """None when the env takes ``kwarg``, else the reason (the env's own error message)."""
+def axis_available(kwarg: str, value: float) -> str | None:
+    """None when the env takes ``kwarg=value``, else the reason (the env's own error message)."""
     from lorentz_gym.config import EnvConfig
 
     try:
-        EnvConfig.from_kwargs(**{kwarg: 0.0 if kwarg != "dt" else NOMINAL_DT})
+        EnvConfig.from_kwargs(**{kwarg: value})
     except (TypeError, ValueError) as exc:
         return f"{type(exc).__name__}: {exc}"
     return None
@@ -363,7 +363,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     check_output_dir(args.out_dir)
     scenarios = load_scenarios(args.scenarios)
     spec = {a[0]: a for a in AXES}
-    skipped = {k: why for k in args.axes if (why := axis_available(spec[k][1])) is not None}
+    skipped = {k: why for k in args.axes if (why := axis_available(spec[k][1], spec[k][4])) is not None}
     axes = [k for k in args.axes if k not in skipped]
     if not axes:
         ap.error(f"no axis can run: {skipped}")
