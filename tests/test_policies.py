@@ -210,3 +210,58 @@ def test_energy_switching_memory():
     assert abs(again[0, 0]) > abs(state[0, 0])  # the offset keeps integrating
     _, fresh = policy.predict(obs, state=again, episode_start=[True])
     np.testing.assert_array_equal(fresh, state)  # episode_start resets the row
+
+
+def _arc_sigma(policy, theta, theta_dot, target):
+    """sigma of the braking curve (policy's alpha_c) for a state moving toward the target from below."""
+    a_star = -2.0 * math.cos(target)
+    direction = math.copysign(1.0, theta_dot)
+    alpha_b = policy.alpha_max if direction * math.sin(target) > 0 else policy.alpha_min
+    alpha_c = a_star + policy.braking_fraction * (policy.braking_gain * alpha_b - a_star)
+    return (energy(theta, theta_dot, alpha_c, policy.R) - energy(target, 0.0, alpha_c, policy.R)) / policy.R
+
+
+def test_braking_arc_lands_on_the_curve_and_rides_it():
+    """Continuous: accelerate until the next step would cross the braking curve, land on it, ride it to rest."""
+    cfg = EnvConfig.from_kwargs()
+    policy = EnergySwitchingPolicy(cfg)
+    env = gym.make("LorentzPendulum-v0")
+    omega0 = cfg.omega0
+    target, theta0, rate0 = 4.874, 3.93, 1.59  # theta* ahead within the half-turn (pi, 2 pi): the zone
+    obs, _ = env.reset(options={"theta": theta0, "theta_dot": rate0 * omega0, "target": target})
+    state, sig, alphas, dist = None, [], [], []
+    for k in range(60):
+        action, state = policy.predict(obs, state=state, episode_start=np.array([k == 0]))
+        u = env.unwrapped
+        sig.append(_arc_sigma(policy, u.theta, u.theta_dot, target))
+        alphas.append(float(action[0]) * cfg.alpha_max)
+        obs, _, _, _, info = env.step(action)
+        dist.append(info["distance"])
+    sig, alphas, dist = np.array(sig), np.array(alphas), np.array(dist)
+    assert sig[0] < -0.5 and alphas[0] == cfg.alpha_max  # far below the curve: full acceleration
+    on = np.nonzero(np.abs(sig) < 1e-2)[0]  # sigma started at -1: 1 % of it
+    assert on.size and on[0] <= 8  # it lands on the curve within a few steps (a first-order one-step deadbeat)
+    # while riding it the energy level stays on the curve and the state comes to rest on the target
+    k0 = on[0]
+    k1 = int(np.argmax(dist <= 2 * cfg.success_tolerance))
+    assert k1 > k0 + 10 and np.abs(sig[k0:k1]).max() < 1e-2
+    assert alphas[k0:k1].min() > -cfg.alpha_max and alphas[k0:k1].max() < 0.0  # braking with authority to spare
+    assert (dist[k1:] <= cfg.success_tolerance).sum() > 0 and dist[-1] <= cfg.success_tolerance
+
+
+@pytest.mark.parametrize("action_type", ACTION_TYPES)
+@pytest.mark.parametrize("gain", [0.8, 1.0, 1.2])
+def test_braking_arc_is_faster_and_survives_the_actuator_error(action_type, gain):
+    """The braking arc captures sooner than riding the separatrix, nominal and with +-20 % actuator gain."""
+    env = gym.make("LorentzPendulum-v0", action_type=action_type, alpha_gain=gain)
+    nominal = EnvConfig.from_kwargs(action_type=action_type)
+    omega0 = nominal.omega0
+    for theta, rate, target in [(3.93, 1.59, 4.874), (5.468, -0.853, 3.790), (PAPER_START[0], None, PAPER_TARGET)]:
+        theta_dot = PAPER_START[1] if rate is None else rate * omega0
+        caps = {}
+        for braking in (True, False):
+            policy = EnergySwitchingPolicy(nominal, braking=braking)
+            success, capture, dist = run_episode(policy, env, theta, theta_dot, target)
+            assert success, (braking, theta, rate, target, dist.min(), dist[-1])
+            caps[braking] = capture
+        assert caps[True] < caps[False], (theta, rate, target, caps)

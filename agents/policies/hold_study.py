@@ -122,6 +122,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     ap.add_argument("--braking-fraction", type=float, default=None, help="energy-switching: kappa of the curve")
     ap.add_argument("--braking-gain", type=float, default=None, help="energy-switching: g_min of the curve")
+    ap.add_argument("--r-arc", type=float, default=None, help="energy-switching: arc-to-hold radius (tolerances)")
     ap.add_argument("--vs-optimal", action="store_true", help="also: median capture / DP minimum time")
     ap.add_argument("--env-kwargs", default="{}", help='JSON: env settings the policy knows, e.g. {"max_rate": 40}')
     args = ap.parse_args(argv)
@@ -155,6 +156,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             pk["braking_fraction"] = args.braking_fraction
         if args.braking_gain is not None:
             pk["braking_gain"] = args.braking_gain
+        if args.r_arc is not None:
+            pk["r_arc"] = args.r_arc
     out = {
         "policy": args.policy,
         "action_type": args.action_type,

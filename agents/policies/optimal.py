@@ -989,7 +989,7 @@ class OptimalPolicy(Policy):
         bias = np.atleast_1d(np.asarray(bias, dtype=np.float64))
         d = np.hypot(wrap_angle(theta - target), theta_dot / self.omega0)
         captured = d <= self.config.success_tolerance
-        held, new_bias, in_region = self.capture.step(theta, theta_dot, target, bias)
+        held, new_bias, in_region = self.capture.step(theta, theta_dot, target, bias, final_approach=False)
         hold = captured | ((np.asarray(engaged) > 0.5) & (in_region > 0.5))
         out = np.empty(theta.shape)
         if (~hold).any():

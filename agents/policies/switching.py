@@ -239,6 +239,13 @@ class EnergySwitchingPolicy(Policy):
     moving away. Targets within ``0.6 success_tolerance`` of the pole settle on
     the pole itself (``d -> |theta* - pole|``).
 
+    *Approach zone* (``braking``, default on; saddle targets): where ``theta*`` lies ahead in the
+    direction of motion within the same half-turn, the last arc is bang-bang with one switch:
+    accelerate with one alpha bound, then ride the braking curve (the energy level through
+    ``(theta*, 0)`` of a braking alpha that a 20 % weaker actuator still delivers, with 15 % to
+    spare) to rest on the target; see :meth:`braking_arc`. It replaces riding the separatrix into
+    the saddle (exponentially slow) by a finite-time arrival.
+
     ``approach_energy`` (default 0) is ``e_ref`` on the good branch: above 0 the motion passes
     the saddle with a rate ``sqrt(2 approach_energy)`` instead of riding the separatrix into it
     (a studied variant, see the README: faster only with a larger ``r_hold``, and less robust).
@@ -271,11 +278,13 @@ class EnergySwitchingPolicy(Policy):
         braking: bool = True,
         braking_fraction: float = 0.85,
         braking_gain: float = 0.8,
+        r_arc: float = 2.0,
         hold: HoldController | None = None,
     ) -> None:
         super().__init__(config)
         self.approach_energy = approach_energy
         self.braking, self.braking_fraction, self.braking_gain = braking, braking_fraction, braking_gain
+        self.r_arc = r_arc
         self.e_band, self.vs_band = e_band, vs_band
         self.pole_e_band, self.pole_vs_band = pole_e_band, pole_vs_band
         self.margin, self.s_pole, self.r_hold = margin, s_pole, r_hold
@@ -327,26 +336,35 @@ class EnergySwitchingPolicy(Policy):
         Memoryless: the hold acts with integrator bias 0 (its PD part); :meth:`step` carries the bias.
         """
         theta = np.asarray(theta, dtype=np.float64)
-        capture, in_hold = self.capture_alpha(theta, theta_dot, target)
-        return np.where(in_hold, self.hold(theta, theta_dot, np.asarray(target, dtype=np.float64)), capture)
+        capture, in_hold, on_arc = self._capture(theta, theta_dot, target)
+        return np.where(in_hold & ~on_arc, self.hold(theta, theta_dot, np.asarray(target, dtype=np.float64)), capture)
 
     def step(
-        self, theta: np.ndarray, theta_dot: np.ndarray, target: np.ndarray, bias: np.ndarray
+        self,
+        theta: np.ndarray,
+        theta_dot: np.ndarray,
+        target: np.ndarray,
+        bias: np.ndarray,
+        final_approach: bool = True,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(alpha, new integrator bias, in-hold flag as 0/1) for one control period; batched.
+        """(alpha, new integrator bias, in-hold-region flag as 0/1) for one control period; batched.
 
-        The hold's integrator runs only while the state is in the hold region; outside it
-        the bias is kept (frozen) for the next entry.
+        The hold acts in the hold region, except (``final_approach``) on the braking arc until
+        ``d <= r_arc success_tolerance``: the arc brings the state to rest on the target in finite
+        time, where the hold's own transient from the region's edge takes ~1.3 tau. The hold's
+        integrator runs only while the hold acts; otherwise the bias is kept (frozen) for the next entry.
+        ``final_approach=False`` (the optimal policy's use): the hold acts in the whole region.
         """
         theta = np.asarray(theta, dtype=np.float64)
         theta_dot = np.asarray(theta_dot, dtype=np.float64)
         target = np.asarray(target, dtype=np.float64)
         bias = np.asarray(bias, dtype=np.float64)
-        capture, in_hold = self.capture_alpha(theta, theta_dot, target)
+        capture, in_hold, on_arc = self._capture(theta, theta_dot, target)
+        use = in_hold & ~on_arc if final_approach else in_hold
         held, new_bias = self.hold.step(theta, theta_dot, target, bias)
         return (
-            np.where(in_hold, held, capture),
-            np.where(in_hold, new_bias, bias),
+            np.where(use, held, capture),
+            np.where(use, new_bias, bias),
             in_hold.astype(np.float64),
         )
 
@@ -362,17 +380,19 @@ class EnergySwitchingPolicy(Policy):
 
         Zone: ``theta*`` lies ahead in the direction of motion within the same half-turn (no 0 or pi
         between). ``alpha_b`` is the bound that decelerates the motion into ``theta*``, ``alpha_a``
-        the other one. The curve is the energy level of ``alpha_c = alpha* + kappa (alpha_b - alpha*)``
-        through the target, ``sigma = (J_alpha_c(theta, theta_dot) - J_alpha_c(theta*, 0)) / R = 0``:
-        ``alpha_c`` keeps sigma constant, so the curve ends at rest on ``theta*``, and any alpha
-        changes it at ``d sigma / dtau = v sin theta (alpha_c - alpha)`` (up with ``alpha_a``, down with
-        ``alpha_b``). ``kappa = braking_fraction < 1`` leaves ``alpha_b`` authority to spare, so the
-        curve is held under an actuator weaker than the model. Rule (one-step predictions of the
-        nominal model): the alpha that brings the next sigma to 0, i.e. ``alpha_a`` until the curve
-        is near, then on the curve (continuous: interpolated between ``alpha_b`` and ``alpha_a``,
-        sigma's change over a step being linear in alpha to first order; discrete: the level whose
-        prediction lands nearest it). Bang-bang with one switch, the minimum-time structure of the
-        last arc.
+        the other one. The curve is the energy level through the target of
+        ``alpha_c = alpha* + kappa (g_min alpha_b - alpha*)``,
+        ``sigma = (J_alpha_c(theta, theta_dot) - J_alpha_c(theta*, 0)) / R = 0``: ``alpha_c`` keeps
+        sigma constant, so the curve ends at rest on ``theta*``, and any alpha changes it at
+        ``d sigma / dtau = v sin theta (alpha_c - alpha)`` (up with ``alpha_a``, down with ``alpha_b``).
+        ``g_min = braking_gain`` (0.8): the braking an actuator 20 % weaker than the model still
+        delivers (the applied ``g alpha_b`` stays beyond ``alpha_c`` for ``g >= g_min``);
+        ``kappa = braking_fraction`` (0.85) leaves 15 % of it to spare for R errors and the
+        discretization. Rule (one-step predictions of the nominal model): the alpha that brings the
+        next sigma to 0, i.e. ``alpha_a`` until the curve is near, then on the curve (continuous:
+        interpolated between ``alpha_b`` and ``alpha_a``, sigma's change over a step being linear in
+        alpha to first order; discrete: the level whose prediction lands nearest it). Bang-bang with
+        one switch, the minimum-time structure of the last arc.
         """
         R = self.R
         s = np.sin(target)
@@ -402,6 +422,13 @@ class EnergySwitchingPolicy(Policy):
         self, theta: np.ndarray, theta_dot: np.ndarray, target: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
         """(the capture law's alpha, whether the state is in the hold region); batched."""
+        alpha, in_hold, _ = self._capture(theta, theta_dot, target)
+        return alpha, in_hold
+
+    def _capture(
+        self, theta: np.ndarray, theta_dot: np.ndarray, target: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(the capture law's alpha, in the hold region, on the braking arc short of ``r_arc`` tolerances)."""
         theta = np.asarray(theta, dtype=np.float64)
         theta_dot = np.asarray(theta_dot, dtype=np.float64)
         target = np.asarray(target, dtype=np.float64)
@@ -421,8 +448,10 @@ class EnergySwitchingPolicy(Policy):
         alpha_saddle = self.quantize(
             self.energy_law(theta, v, a_star, e - e_ref, self.brake_saddle, self.e_band, self.vs_band), a_star
         )
+        on_arc = np.zeros(theta.shape, dtype=bool)
         if self.braking:
-            alpha_saddle = np.where(*self.braking_arc(theta, theta_dot, target, direction, to_target), alpha_saddle)
+            on_arc, alpha_arc = self.braking_arc(theta, theta_dot, target, direction, to_target)
+            alpha_saddle = np.where(on_arc, alpha_arc, alpha_saddle)
 
         # -- targets near 0 / pi: energy about the centre-making alpha_c --------------
         alpha_c = np.where(c > 0.0, self.alpha_max, self.alpha_min)
@@ -441,7 +470,7 @@ class EnergySwitchingPolicy(Policy):
         d = np.hypot(wrap_angle(theta - target), v)
         # near 0 / pi the control gain -R sin(theta) changes sign across the centre: hold only on theta*'s side
         r_hold = np.where(pole, np.where(settle, 0.0, np.minimum(self.r_hold, 0.5 * delta)), self.r_hold)
-        return alpha, d <= r_hold
+        return alpha, d <= r_hold, on_arc & ~pole & (d > self.r_arc * self.config.success_tolerance)
 
 
 class PaperSwitchingPolicy(Policy):
