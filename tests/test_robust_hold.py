@@ -179,3 +179,59 @@ def test_memory_rows_are_independent(name):
     np.testing.assert_array_equal(reset[1], policy.predict(obs[1])[1][0])  # row 1 restarts: one step's bias
     assert abs(reset[0, 0]) > abs(state[0, 0])  # rows 0 and 2 keep integrating
     assert abs(reset[2, 0]) > abs(state[2, 0])
+
+
+def _robustness_module():
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "robustness.py"
+    spec = importlib.util.spec_from_file_location("robustness_benchmark", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_robustness_sweep_writes_tables_figure_and_json(tmp_path):
+    """A small sweep (2 scenarios, the gain and dt axes, energy-switching): every point, both action types."""
+    import json
+
+    pytest.importorskip("matplotlib")
+    mod = _robustness_module()
+    scen = tmp_path / "two.json"
+    scen.write_text(
+        json.dumps(
+            {
+                "scenarios": [
+                    {"name": "paper", "theta": math.pi, "theta_dot": 0.0015, "target": 5.0 * math.pi / 3.0},
+                    {"name": "rot", "theta": 3.93, "theta_dot": 1.59 * 1.3478e-3, "target": 4.874},
+                ]
+            }
+        )
+    )
+    out = tmp_path / "out"
+    rc = mod.main(
+        ["--scenarios", str(scen), "--axes", "gain", "dt", "--policies", "energy-switching", "--out-dir", str(out)]
+    )
+    assert rc == 0
+    res = json.loads((out / "robustness.json").read_text())
+    assert (out / "robustness.png").stat().st_size > 1000
+    md = (out / "robustness.md").read_text()
+    assert "Success (%) vs actuator gain" in md and "Success (%) vs control period" in md
+    for at in ("continuous", "discrete"):
+        runs = res["runs"][f"energy-switching/{at}"]
+        assert [p["value"] for p in runs["gain"]] == [0.7, 0.8, 0.9, 1.0, 1.1, 1.2, 1.3]
+        assert [p["value"] for p in runs["dt"]] == [15.0, 30.0, 60.0, 120.0]
+        assert all(p["episodes"] == 2 for p in runs["gain"] + runs["dt"])
+        nominal = next(p for p in runs["gain"] if p["value"] == 1.0)
+        assert nominal["success_rate"] == 1.0 and nominal["env_kwargs"] == {"action_type": at}
+        assert nominal["median_capture_over_optimal"] is not None  # the nominal runs get the DP yardstick
+        assert next(p for p in runs["gain"] if p["value"] == 0.7)["env_kwargs"]["alpha_gain"] == 0.7
+    assert set(res["dp_accuracy"]) == set()  # the optimal policy was not run
+
+
+def test_robustness_axis_probe_names_a_missing_env_option():
+    mod = _robustness_module()
+    assert mod.axis_available("alpha_gain", 1.0) is None
+    why = mod.axis_available("no_such_option", 0.0)
+    assert why is not None and "no_such_option" in why
