@@ -172,6 +172,9 @@ def test_optimal_refuses_settings_it_cannot_serve():
         make_policy("optimal", EnvConfig.from_kwargs(dt=0.5), **GRID)
     with pytest.raises(ValueError, match="success_tolerance=0.001"):
         make_policy("optimal", EnvConfig.from_kwargs(success_tolerance=0.001), n_theta=20000, n_v=400)
+    many = tuple(np.linspace(-3.0, 3.0, 61))  # the default 600 x 400 grid x 61 levels: 14.6 M transitions
+    with pytest.raises(ValueError, match="61 alpha levels.*fewer alpha_levels"):
+        make_policy("optimal", EnvConfig.from_kwargs(action_type="discrete", alpha_levels=many))
 
 
 @pytest.mark.parametrize(

@@ -287,7 +287,9 @@ def grid_for(config: EnvConfig, target: float, n_theta: int = 600, n_v: int = 40
     core = min(v_max, RATE_CORE)
     h_theta, h_v = TWO_PI / n_theta, 2.0 * core / n_v
     fine_theta, fine_v = tol / THETA_CELLS_PER_TOL, tol / RATE_CELLS_PER_TOL
+    n_actions = len(config.alpha_levels) if config.action_type == "discrete" else 3
     if h_theta <= fine_theta and h_v <= fine_v and v_max <= RATE_CORE:
+        _check_rows(config, n_theta, n_v, n_theta, n_v, n_actions)
         return Grid(int(n_theta), int(n_v), v_max)
     th = np.arange(n_theta) * h_theta
     v = -core + (np.arange(n_v) + 0.5) * h_v
@@ -303,14 +305,21 @@ def grid_for(config: EnvConfig, target: float, n_theta: int = 600, n_v: int = 40
             outer.append(edge)
         outer = np.array(outer)
         v = np.concatenate([-outer[::-1], v[(v > -core) & (v < core)], outer])
-    rows = th.size * v.size * (len(config.alpha_levels) if config.action_type == "discrete" else 3)
-    if rows > MAX_ROWS:
-        raise ValueError(
-            f"the optimal policy cannot serve success_tolerance={tol:g} with max_rate={v_max:g} on a "
-            f"{n_theta} x {n_v} base grid: its DP grid would need {th.size} x {v.size} nodes x actions = {rows:,} "
-            f"transitions (at most {MAX_ROWS:,}); use a larger success_tolerance or a smaller max_rate"
-        )
+    _check_rows(config, n_theta, n_v, th.size, v.size, n_actions)
     return TensorGrid(th, v, v_max)
+
+
+def _check_rows(config: EnvConfig, n_theta: int, n_v: int, nodes_theta: int, nodes_v: int, n_actions: int) -> None:
+    """``ValueError`` naming the settings when the grid's node-action transitions exceed ``MAX_ROWS``."""
+    rows = nodes_theta * nodes_v * n_actions
+    if rows > MAX_ROWS:
+        levels = f"{n_actions} alpha levels" if config.action_type == "discrete" else "3 actions"
+        raise ValueError(
+            f"the optimal policy cannot serve success_tolerance={config.success_tolerance:g} with "
+            f"max_rate={config.max_rate:g} and {levels} on a {n_theta} x {n_v} base grid: its DP grid would need "
+            f"{nodes_theta} x {nodes_v} nodes x {n_actions} actions = {rows:,} transitions (at most {MAX_ROWS:,}); "
+            "use a larger success_tolerance, a smaller max_rate or fewer alpha_levels"
+        )
 
 
 def horizon_for(config: EnvConfig) -> int:
