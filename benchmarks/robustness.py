@@ -275,10 +275,15 @@ def plot(res: Mapping[str, Any], path: Path) -> Path:
 
     spec = {a[0]: a for a in AXES}
     axes = res["axes"]
-    fig, panels = plt.subplots(1, len(axes), figsize=(3.4 * len(axes), 3.6), sharey=True, squeeze=False)
+    ncols = min(3, len(axes))
+    nrows = -(-len(axes) // ncols)
+    fig, grid = plt.subplots(nrows, ncols, figsize=(4.0 * ncols, 3.3 * nrows + 1.0), sharey=True, squeeze=False)
+    panels = grid.reshape(-1)
+    for ax in panels[len(axes) :]:
+        ax.set_visible(False)
     names = sorted({pa.split("/")[0] for pa in res["runs"]})
     colours = {n: plt.get_cmap("tab10")(i % 10) for i, n in enumerate(names)}
-    for ax, key in zip(panels[0], axes, strict=True):
+    for ax, key in zip(panels[: len(axes)], axes, strict=True):
         for pa, runs in res["runs"].items():
             if key not in runs:
                 continue
@@ -297,10 +302,11 @@ def plot(res: Mapping[str, Any], path: Path) -> Path:
         ax.axvline(spec[key][4], color="0.8", lw=0.8, zorder=0)
         ax.set_ylim(-3, 103)
         ax.grid(alpha=0.3)
-    panels[0][0].set_ylabel("success (%)")
-    handles, labels = panels[0][0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=min(6, len(labels)), fontsize=7, frameon=False)
-    fig.tight_layout(rect=(0, 0.16, 1, 1))
+    for row in grid:
+        row[0].set_ylabel("success (%)")
+    handles, labels = panels[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=min(5, len(labels)), fontsize=7, frameon=False)
+    fig.tight_layout(rect=(0, 0.9 / (3.3 * nrows + 1.0), 1, 1))
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
