@@ -12,7 +12,7 @@ from lorentz_gym import fast
 from lorentz_gym.backends import BACKENDS, resolve_backend
 from lorentz_gym.config import EnvConfig
 from lorentz_gym.physics import SCALAR
-from lorentz_gym.task import OBS_DIM, initial_state, reset_result
+from lorentz_gym.task import OBS_DIM, TaskState, initial_state, reset_result, transition
 from lorentz_gym.validate import finite_real
 
 __all__ = ["BACKENDS", "RESET_OPTION_KEYS", "LorentzPendulumEnv", "check_reset_options"]
@@ -118,10 +118,11 @@ class LorentzPendulumEnv(gym.Env[np.ndarray, Any]):
       orbits) through the registration's ``TimeLimit``.
 
     ``info`` (at reset and every step; Python floats/bools): ``theta`` (rad, in
-    [0, 2pi)), ``theta_dot`` (rad/s), ``target`` (rad), ``alpha`` (applied;
-    0 at reset), ``q_over_m`` (C/kg for that alpha), ``energy`` (J of eq. 26 at
-    the applied alpha, with the plant's R, s^-2), ``distance`` (d), ``time`` (s
-    since reset), ``is_success`` (``d <= success_tolerance``).
+    [0, 2pi)), ``theta_dot`` (rad/s), ``target`` (rad), ``alpha`` (applied, at the
+    end of the step: see ``charge_time_constant``; 0 at reset), ``q_over_m`` (C/kg
+    for that alpha), ``energy`` (J of eq. 26 at the applied alpha, with the plant's
+    R, s^-2), ``distance`` (d), ``time`` (s since reset), ``is_success``
+    (``d <= success_tolerance``).
 
     ## Arguments
 
@@ -142,6 +143,13 @@ class LorentzPendulumEnv(gym.Env[np.ndarray, Any]):
       which read ``params``, do not know it (model error).
     * ``alpha_gain`` (default 1): actuator gain, applied alpha = gain * commanded.
     * ``obs_noise`` (>= 0, default 0): observation noise (see above).
+    * ``charge_time_constant`` (s, >= 0, default 0): a first-order charge lag. With tau > 0
+      the applied alpha follows the command (gain included) as
+      ``d alpha_applied / dt = (alpha_command - alpha_applied) / tau`` inside the control
+      step (integrated with the pitch in the RK4, exactly: the exponential at the stage
+      times), starting from 0 at reset; ``info["alpha"]``, the energy, ``q_over_m`` and the
+      charge cost are at the applied value at the end of the step. 0 applies the command at
+      once (the paper's model and the behaviour before this option). Not observed.
     * ``render_mode``: None, "rgb_array" or "human".
     * ``backend`` (default "reference"; :mod:`lorentz_gym.backends`): "reference" runs
       :func:`lorentz_gym.task.transition` on Python floats; "numba" (needs the ``fast`` extra)
@@ -154,7 +162,8 @@ class LorentzPendulumEnv(gym.Env[np.ndarray, Any]):
 
     ## Version History
 
-    * v0: initial version.
+    * v0: initial version. Later, backwards-compatible additions: ``charge_time_constant``
+      (default 0: unchanged behaviour).
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 15}
@@ -185,15 +194,11 @@ class LorentzPendulumEnv(gym.Env[np.ndarray, Any]):
         self._bind_step()
 
     def _bind_step(self) -> None:
-        """Choose the compute path once: the flat single step, run by Python or compiled (numba)."""
+        """Choose the compute path once: :meth:`step` runs :func:`~lorentz_gym.task.transition` on
+        floats; with ``backend="numba"`` the instance's ``step`` is the compiled one instead."""
         if self.backend == "numba":
             self._step_flat = fast.single_step_kernel(self._consts.substeps)  # compiles once per process (~10 s)
-            self._step_consts: Any = self._consts_array
-            self._xp: tuple[Any, ...] = ()
-        else:
-            self._step_flat = fast.single_step_flat
-            self._step_consts = self._consts
-            self._xp = (SCALAR,)
+            self.step = self._step_compiled  # type: ignore[method-assign]
 
     # -- convenience views of the configuration -----------------------------------
     @property
@@ -222,8 +227,7 @@ class LorentzPendulumEnv(gym.Env[np.ndarray, Any]):
             self._consts,
             SCALAR,
         )
-        self.theta, self.theta_dot, self.target, self._energy_error = state
-        self.alpha = 0.0
+        self.theta, self.theta_dot, self.target, self._energy_error, self.alpha = state
         self.time = 0.0
         noise_theta, noise_rate = self._noise()
         res = reset_result(state, self._consts, SCALAR, noise_theta, noise_rate)
@@ -243,21 +247,49 @@ class LorentzPendulumEnv(gym.Env[np.ndarray, Any]):
         return np.array(res.obs, dtype=np.float32), info
 
     def step(self, action: Any):
+        """One control step: :func:`~lorentz_gym.task.transition` on Python floats (the reference path)."""
+        alpha = self._alpha_gain * self._commanded_alpha(action)
+        noise_theta, noise_rate = self._noise() if self._obs_noise > 0.0 else (0.0, 0.0)
+        before = TaskState(self.theta, self.theta_dot, self.target, self._energy_error, self.alpha)
+        res = transition(before, alpha, self._consts, SCALAR, noise_theta, noise_rate)
+        state = res.state
+        self.theta = state.theta
+        self.theta_dot = theta_dot = state.theta_dot
+        self._energy_error = state.energy_error
+        self.alpha = alpha = state.alpha  # applied (the command without a charge lag)
+        self.time += self._dt
+        if self.render_mode == "human":
+            self.render()
+        info = {  # the same keys and values as _step_compiled's
+            "theta": res.theta_wrapped,
+            "theta_dot": theta_dot,
+            "target": self.target,
+            "alpha": alpha,
+            "q_over_m": res.q_over_m,
+            "energy": res.energy,
+            "distance": res.distance,
+            "time": self.time,
+            "is_success": bool(res.is_success),
+        }
+        return np.fromiter(res.obs, np.float32, OBS_DIM), res.reward, bool(res.terminated), False, info
+
+    def _step_compiled(self, action: Any):
+        """:meth:`step` compiled (:func:`lorentz_gym.fast.single_step_kernel`): the numba path."""
         alpha = self._alpha_gain * self._commanded_alpha(action)
         noise_theta, noise_rate = self._noise() if self._obs_noise > 0.0 else (0.0, 0.0)
         obs = self._obs_buffer
-        theta, theta_dot, self._energy_error, r, terminated, d, success, info_theta, info_energy, q_over_m = (
+        theta, theta_dot, self._energy_error, alpha, r, terminated, d, success, theta_wrapped, energy, q_over_m = (
             self._step_flat(
-                self._step_consts,
+                self._consts_array,
                 self.theta,
                 self.theta_dot,
                 self.target,
                 self._energy_error,
+                self.alpha,
                 alpha,
                 noise_theta,
                 noise_rate,
                 obs,
-                *self._xp,
             )
         )
         self.theta = theta
@@ -266,13 +298,13 @@ class LorentzPendulumEnv(gym.Env[np.ndarray, Any]):
         self.time += self._dt
         if self.render_mode == "human":
             self.render()
-        info = {
-            "theta": info_theta,
+        info = {  # the same keys and values as step's
+            "theta": theta_wrapped,
             "theta_dot": theta_dot,
             "target": self.target,
             "alpha": alpha,
             "q_over_m": q_over_m,
-            "energy": info_energy,
+            "energy": energy,
             "distance": d,
             "time": self.time,
             "is_success": bool(success),
@@ -311,7 +343,7 @@ class LorentzPendulumEnv(gym.Env[np.ndarray, Any]):
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
         state["_renderer"] = None  # drawing resources are recreated lazily
-        for key in ("_step_flat", "_step_consts", "_xp"):  # the compute path is bound again on unpickling
+        for key in ("step", "_step_flat"):  # the compute path is bound again on unpickling
             state.pop(key, None)
         return state
 
