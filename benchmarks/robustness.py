@@ -218,8 +218,8 @@ def axis_table(res: Mapping[str, Any], key: str) -> str:
 def target_table(res: Mapping[str, Any]) -> str:
     """Nominal success, capture / optimal and the issue's columns (+-10 % gain, +-10 % R, noise 0.01)."""
     cols = [c for c in TARGET_COLUMNS if c[0] in res["axes"]]
-    head = "| policy, action type | nominal | median capture / optimal | " + " | ".join(f"{k} {v:g}" for k, v in cols)
-    lines = [head + " | worst |", "|---" * (len(cols) + 4) + "|"]
+    head = "| policy, action type | nominal | median capture / optimal | " + "".join(f"{k} {v:g} | " for k, v in cols)
+    lines = [head + "worst |", "|---" * (len(cols) + 4) + "|"]
     first = res["axes"][0]
     nominal_value = {a[0]: a[4] for a in AXES}[first]
     for pa, runs in res["runs"].items():
@@ -230,8 +230,8 @@ def target_table(res: Mapping[str, Any]) -> str:
         worst = f"{100 * min(rates):.0f}" if rates else "-"
         lines.append(
             f"| {pa} | {_pct(nom)} | {'-' if ratio is None else f'{ratio:.2f}'} | "
-            + " | ".join(_pct(c) for c in cells)
-            + f" | {worst} |"
+            + "".join(f"{_pct(c)} | " for c in cells)
+            + f"{worst} |"
         )
     return "\n".join(lines)
 
