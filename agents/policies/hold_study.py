@@ -5,7 +5,9 @@ the vector env (``gym.make_vec``, ``reset(seed=S)``: env i draws its default sta
 seed S + i) for each plant column (nominal, actuator gain ``alpha_gain``, ``R_scale``, ``obs_noise``), the
 policy's memory passed back with ``episode_start`` (SB3's convention), and prints JSON: per column the
 success rate (captured and held ``d <= success_tolerance`` from some step to the end of the 400-step
-episode, not tumbled) and the median capture step (1-based). ``--hold-w/--hold-zeta/--hold-p`` set the
+episode, not tumbled), the median capture step (1-based), and over the second half of the episodes the fraction
+of steps inside the tolerance and the median of each episode's largest distance (a hold that keeps leaving the
+tolerance counts as a success whenever its last step happens to be inside). ``--hold-w/--hold-zeta/--hold-p`` set the
 :class:`~agents.policies.switching.HoldController` poles (``--hold-w 0.8 --hold-p 0`` is the PD hold the
 policies had before issue 14); ``--env-kwargs`` sets what the policy knows (``success_tolerance``, ``max_rate``);
 for ``optimal`` each column also reports the DP's accuracy (median capture step / value at the start).
@@ -78,10 +80,12 @@ def run_column(
         values = [oracle.min_time(a, b, c) for a, b, c in zip(th0, td0, tg0, strict=True)]
     state, start = None, np.ones(n, bool)
     alive, last_out = np.ones(n, bool), np.zeros(n, int)
+    dist = np.zeros((steps, n))
     for k in range(1, steps + 1):
         actions, state = policy.predict(obs, state=state, episode_start=start)
         start[:] = False
         obs, _, terminated, _, info = envs.step(actions)
+        dist[k - 1] = info["distance"]
         last_out = np.where(alive & (info["distance"] > tol), k, last_out)
         alive &= ~np.asarray(terminated)
     success = alive & (last_out < steps)
@@ -90,6 +94,9 @@ def run_column(
         "success_rate": float(success.mean()),
         "median_capture_step": float(np.median(last_out[success] + 1)) if success.any() else None,
         "episodes": n,
+        # the second half of the episodes (not tumbled): how much of it is inside the tolerance, and the largest d
+        "in_tolerance_second_half": float((dist[steps // 2 :, alive] <= tol).mean()) if alive.any() else None,
+        "median_max_d_second_half": float(np.median(dist[steps // 2 :, alive].max(axis=0))) if alive.any() else None,
     }
     if values is not None:
         periods = [None if t is None else t / nominal.dt for t in values]
