@@ -25,6 +25,9 @@ MAX_EPISODE_STEPS = 400
 #: the pitch task on an eccentric orbit (``eccentricity`` kwarg, default 0.05; lorentz_gym.eccentric)
 ECCENTRIC_ENV_ID = "LorentzPendulumEccentric-v0"
 ECCENTRIC_DISCRETE_ENV_ID = "LorentzPendulumEccentricDiscrete-v0"
+#: the pitch task on the rigid 3-D dumbbell in the tilted, rotating dipole (``dipole_tilt`` kwarg, deg;
+#: lorentz_gym.spatial); ``action_type`` as v0's, no native vector env
+SPATIAL_ENV_ID = "LorentzDumbbell3D-v0"
 
 __all__ = [
     "DISCRETE_ENV_ID",
@@ -32,6 +35,7 @@ __all__ = [
     "ECCENTRIC_ENV_ID",
     "ENV_ID",
     "MAX_EPISODE_STEPS",
+    "SPATIAL_ENV_ID",
     "EnvConfig",
     "LorentzPendulumEnv",
     "RewardWeights",
@@ -42,7 +46,7 @@ __all__ = [
 
 
 def _register() -> None:
-    """Register ``LorentzPendulum-v0``, ``LorentzPendulumDiscrete-v0`` and their eccentric ids; idempotent."""
+    """Register v0, its discrete id, the eccentric ids and ``LorentzDumbbell3D-v0``; idempotent."""
     for env_id, kwargs in ((ENV_ID, {}), (DISCRETE_ENV_ID, {"action_type": "discrete"})):
         if env_id in registry:
             continue
@@ -62,6 +66,12 @@ def _register() -> None:
             vector_entry_point="lorentz_gym.eccentric_vector:LorentzPendulumEccentricVectorEnv",
             max_episode_steps=MAX_EPISODE_STEPS,
             kwargs=kwargs,
+        )
+    if SPATIAL_ENV_ID not in registry:
+        register(
+            id=SPATIAL_ENV_ID,
+            entry_point="lorentz_gym.spatial_env:LorentzDumbbell3DEnv",
+            max_episode_steps=MAX_EPISODE_STEPS,
         )
 
 
