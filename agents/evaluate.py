@@ -29,9 +29,9 @@ from agents.rollouts import (
     BACKENDS,
     ENV_ID,
     ROLLOUTS,
-    _config_kwargs,
     _make_env,
     batch_matches_rows,
+    env_config,
     resolve_rollout,
     run_episodes,
 )
@@ -64,16 +64,15 @@ MAX_DP_TARGETS_QUIET = 64
 
 
 # -- the yardstick --------------------------------------------------------------------------------
-def observed_target(target: float, env_kwargs: Mapping[str, Any] | None = None) -> float:
+def observed_target(target: float, env_kwargs: Mapping[str, Any] | None = None, env_id: str = ENV_ID) -> float:
     """The target (rad, in [0, 2 pi)) as a policy decodes it from the env's float32 observation.
 
     Observations carry cos and sin of the target in float32, so a policy sees the scenario's target to
     ~1e-7 rad; the optimal policy solves its dynamic program for this value.
     """
-    from lorentz_gym.config import EnvConfig
     from lorentz_gym.task import decode_observation, observation_components
 
-    cfg = EnvConfig.from_kwargs(**_config_kwargs(env_kwargs))
+    cfg = env_config(env_kwargs, env_id)
     obs = np.asarray(observation_components(0.0, 0.0, float(target), cfg.R, cfg.omega0, cfg.max_rate), np.float32)
     return float(decode_observation(obs, cfg.omega0)[2])
 
@@ -83,6 +82,7 @@ def compute_optimal_times(
     env_kwargs: Mapping[str, Any] | None = None,
     optimal_policy: Any = None,
     progress: bool = False,
+    env_id: str = ENV_ID,
 ) -> list[float | None]:
     """The optimal policy's minimum time to target (s) from each scenario's start, None when infeasible.
 
@@ -90,12 +90,14 @@ def compute_optimal_times(
     for the env of ``env_kwargs`` when not given), with the start state exact and the target as the
     policy sees it in the observation (:func:`observed_target`, within ~1e-7 rad of the scenario's):
     the value function of the very problem the optimal policy solves and acts on in these episodes,
-    so each target's dynamic program is solved once for both. Calls are grouped by target.
+    so each target's dynamic program is solved once for both. Calls are grouped by target. For an env
+    other than v0 (``env_id``) the dynamic program is v0's for its ``config`` (the planar model).
     """
     if optimal_policy is None:
-        env = _make_env(dict(env_kwargs or {}), None)
+        env = _make_env(dict(env_kwargs or {}), None, env_id)
         optimal_policy = make_policy("optimal", env)
-    seen = {s.target: observed_target(s.target, env_kwargs) for s in scenarios}
+    cfg = env_config(env_kwargs, env_id)
+    seen = {s.target: observed_target(s.target, cfg.to_kwargs()) for s in scenarios}
     distinct = len(set(seen.values()))
     if distinct > MAX_DP_TARGETS_QUIET:
         warnings.warn(
@@ -146,6 +148,7 @@ def _settings(
     kwargs: Mapping[str, Any],
     seed: int,
     max_episode_steps: int | None,
+    env_id: str = ENV_ID,
 ) -> dict[str, Any]:
     """What the episodes of a run depend on (the header of its stream; resuming needs it equal)."""
     import hashlib
@@ -155,7 +158,9 @@ def _settings(
     from agents.scenarios import scenarios_to_json
 
     rows = json.dumps(scenarios_to_json(scenarios)["scenarios"], sort_keys=True, allow_nan=False)
+    env = {} if env_id == ENV_ID else {"env_id": env_id}  # v0 streams keep their header
     return {
+        **env,
         "format": 1,
         "policy": policy_name,
         "env_kwargs": dict(kwargs),
@@ -181,6 +186,7 @@ def evaluate(
     keep_trajectories: bool | Callable[[Scenario], bool] = False,
     partial: str | Path | None = None,
     backend: str | None = None,
+    env_id: str = ENV_ID,
 ) -> tuple[dict[str, Any], list[EpisodeResult]]:
     """Evaluate a policy on scenarios: returns (results JSON document, episodes).
 
@@ -192,13 +198,14 @@ def evaluate(
     deprecated spelling). ``partial``: a JSON-lines file that receives each episode as it ends and
     from which a rerun with the same settings resumes (:class:`agents.outputs.EpisodeStream`; its
     episodes carry no trajectories); the caller deletes it once the results are written.
+    ``env_id``: the registered env (default ``LorentzPendulum-v0``; e.g. ``LorentzDumbbell3D-v0``,
+    whose optimal times are the planar DP's for its settings).
     """
     from agents.outputs import EpisodeStream
-    from lorentz_gym.config import EnvConfig
 
     rollout = resolve_rollout(rollout, backend)
     kwargs = dict(env_kwargs or {})
-    cfg = EnvConfig.from_kwargs(**_config_kwargs(kwargs))
+    cfg = env_config(kwargs, env_id)
     t0 = _time.perf_counter()
     stats: dict[str, Any] = {}
     obj = policy
@@ -209,7 +216,7 @@ def evaluate(
     stream = None
     done: dict[int, EpisodeResult] = {}
     if partial is not None:
-        settings = _settings(policy_name, scenarios, kwargs, seed, max_episode_steps)
+        settings = _settings(policy_name, scenarios, kwargs, seed, max_episode_steps, env_id)
         stream = EpisodeStream(partial, settings, len(scenarios))
         for i, entry in stream.done.items():
             if keep_trajectories is True or (callable(keep_trajectories) and keep_trajectories(scenarios[i])):
@@ -224,7 +231,7 @@ def evaluate(
         if done and progress:
             print(f"resuming from {stream.path}: {len(done)} of {len(scenarios)} episodes done", file=sys.stderr)
         if isinstance(policy, str) and (todo or optimal is True):
-            obj = make_policy(policy, _make_env(kwargs, max_episode_steps))
+            obj = make_policy(policy, _make_env(kwargs, max_episode_steps, env_id))
 
         def streamed(j: int, ep: EpisodeResult) -> None:
             if stream is not None:
@@ -242,6 +249,7 @@ def evaluate(
                 keep_trajectories=keep_trajectories,
                 stats=stats,
                 on_episode=streamed,
+                env_id=env_id,
             )
             if todo
             else []
@@ -254,7 +262,7 @@ def evaluate(
     t_roll = _time.perf_counter() - t0
     if optimal is True:
         opt_obj = obj if policy_name == "optimal" and hasattr(obj, "min_time") else None
-        times = compute_optimal_times(scenarios, kwargs, opt_obj, progress=progress)
+        times = compute_optimal_times(scenarios, kwargs, opt_obj, progress=progress, env_id=env_id)
     elif optimal is False or optimal is None:
         times = [None] * len(scenarios)
     else:
@@ -265,6 +273,7 @@ def evaluate(
         e.optimal_time_s = t
     wall = _time.perf_counter() - t0
     extra = {
+        "env_id": env_id,
         "rollout_wall_time_s": t_roll,
         "rollout": rollout,
         "backend": rollout,  # deprecated key (same value as "rollout"), kept for one release

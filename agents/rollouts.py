@@ -31,7 +31,7 @@ import numpy as np
 from agents.scenarios import Scenario
 from agents.scoring import EpisodeResult, episode_from_trajectory
 
-__all__ = ["BACKENDS", "ENV_ID", "ROLLOUTS", "batch_matches_rows", "resolve_rollout", "run_episodes"]
+__all__ = ["BACKENDS", "ENV_ID", "ROLLOUTS", "batch_matches_rows", "env_config", "resolve_rollout", "run_episodes"]
 
 ROLLOUTS = ("single", "batch", "vector")
 #: deprecated name of :data:`ROLLOUTS`
@@ -42,7 +42,20 @@ ENV_ID = "LorentzPendulum-v0"
 class _Recorder:
     """Collects one episode's infos and rewards."""
 
-    __slots__ = ("name", "time", "theta", "theta_dot", "alpha", "q_over_m", "distance", "reward", "done", "term")
+    __slots__ = (
+        "name",
+        "time",
+        "theta",
+        "theta_dot",
+        "alpha",
+        "q_over_m",
+        "distance",
+        "reward",
+        "done",
+        "term",
+        "in_bounds",
+        "out_of_plane",
+    )
 
     def __init__(self, name: str, info: Mapping[str, Any]) -> None:
         self.name = name
@@ -55,6 +68,9 @@ class _Recorder:
         self.reward: list[float] = []
         self.done = False
         self.term = False
+        # the env's extra success conditions and out-of-plane angle (LorentzDumbbell3D-v0), when it reports them
+        self.in_bounds = [bool(info.get("in_bounds", True))]
+        self.out_of_plane = [info["out_of_plane"]] if "out_of_plane" in info else None
 
     def add(self, reward: float, terminated: bool, truncated: bool, info: Mapping[str, Any]) -> None:
         self.time.append(info["time"])
@@ -64,6 +80,9 @@ class _Recorder:
         self.q_over_m.append(info["q_over_m"])
         self.distance.append(info["distance"])
         self.reward.append(float(reward))
+        self.in_bounds.append(bool(info.get("in_bounds", True)))
+        if self.out_of_plane is not None:
+            self.out_of_plane.append(info["out_of_plane"])
         self.term = bool(terminated)
         self.done = bool(terminated or truncated)
 
@@ -77,6 +96,8 @@ class _Recorder:
                 "alpha": np.asarray(self.alpha),
                 "distance": np.asarray(self.distance),
             }
+            if self.out_of_plane is not None:
+                traj["out_of_plane"] = np.asarray(self.out_of_plane)
         return episode_from_trajectory(
             self.name,
             self.time,
@@ -87,11 +108,12 @@ class _Recorder:
             self.term,
             tolerance,
             trajectory=traj,
+            in_bounds=self.in_bounds,
         )
 
 
 # -- rollouts -----------------------------------------------------------------------------------
-def _make_env(env_kwargs: Mapping[str, Any], max_episode_steps: int | None) -> Any:
+def _make_env(env_kwargs: Mapping[str, Any], max_episode_steps: int | None, env_id: str = ENV_ID) -> Any:
     import gymnasium as gym
 
     import lorentz_gym  # noqa: F401  (registers the env)
@@ -99,7 +121,24 @@ def _make_env(env_kwargs: Mapping[str, Any], max_episode_steps: int | None) -> A
     kw = dict(env_kwargs)
     if max_episode_steps is not None:
         kw["max_episode_steps"] = int(max_episode_steps)
-    return gym.make(ENV_ID, **kw)
+    return gym.make(env_id, **kw)
+
+
+def env_config(env_kwargs: Mapping[str, Any] | None = None, env_id: str = ENV_ID) -> Any:
+    """The :class:`~lorentz_gym.config.EnvConfig` (v0's settings) of the env ``env_id`` built from ``env_kwargs``.
+
+    For ``LorentzPendulum-v0`` it is ``EnvConfig.from_kwargs`` (no env is built); for other ids
+    (e.g. ``LorentzDumbbell3D-v0``, whose extra kwargs are not v0's) the env's ``config``.
+    """
+    if env_id == ENV_ID:
+        from lorentz_gym.config import EnvConfig
+
+        return EnvConfig.from_kwargs(**_config_kwargs(env_kwargs))
+    env = _make_env(dict(env_kwargs or {}), None, env_id)
+    try:
+        return env.unwrapped.config
+    finally:
+        env.close()
 
 
 #: env kwargs that select an implementation, not the task (not part of EnvConfig)
@@ -301,6 +340,7 @@ def run_episodes(
     seeds: Sequence[int] | None = None,
     on_episode: Callable[[int, EpisodeResult], None] | None = None,
     backend: str | None = None,
+    env_id: str = ENV_ID,
 ) -> list[EpisodeResult]:
     """Roll ``policy`` out on every scenario; the results are in the scenarios' order.
 
@@ -329,6 +369,8 @@ def run_episodes(
         on_episode: called ``on_episode(i, result)`` as episode ``i`` (index into ``scenarios``) ends,
             so that results can be streamed (``optimal_time_s`` is not set yet).
         backend: deprecated spelling of ``rollout`` (``DeprecationWarning``).
+        env_id: the registered env (default ``LorentzPendulum-v0``; any env with v0's spaces, reset
+            options and info keys, e.g. ``LorentzDumbbell3D-v0``). "vector" needs a native vector env.
     """
     rollout = resolve_rollout(rollout, backend)
     if isinstance(batch_size, bool) or not isinstance(batch_size, int) or batch_size < 1:
@@ -340,7 +382,10 @@ def run_episodes(
     elif len(seeds) != len(scenarios):
         raise ValueError(f"seeds must hold one seed per scenario ({len(scenarios)}), got {len(seeds)}")
     kwargs = dict(env_kwargs or {})
-    env = _make_env(kwargs, max_episode_steps)
+    env = _make_env(kwargs, max_episode_steps, env_id)
+    if rollout == "vector" and env.spec.vector_entry_point is None:
+        env.close()
+        raise ValueError(f"rollout='vector' needs a native vector env; {env_id} has none (use 'batch' or 'single')")
     horizon = int(env.spec.max_episode_steps)
     tol = env.unwrapped.config.success_tolerance
     out: list[EpisodeResult | None] = [None] * len(scenarios)
@@ -367,7 +412,7 @@ def run_episodes(
 
             vkw = {"backend": vector_backend, **kwargs}  # an explicit env kwarg "backend" wins
             for idx in chunks:
-                venv = gym.make_vec(ENV_ID, num_envs=len(idx), max_episode_steps=horizon, **vkw)
+                venv = gym.make_vec(env_id, num_envs=len(idx), max_episode_steps=horizon, **vkw)
                 try:
                     sub, sub_seeds = [scenarios[i] for i in idx], [seeds[i] for i in idx]
                     stepper = _VectorEnv(venv)
@@ -375,7 +420,7 @@ def run_episodes(
                 finally:
                     venv.close()
         else:
-            envs += [_make_env(kwargs, max_episode_steps) for _ in range(n - 1)]
+            envs += [_make_env(kwargs, max_episode_steps, env_id) for _ in range(n - 1)]
             single = rollout == "single"  # one env, predict per observation, no batch decision
             for idx in chunks:
                 sub, sub_seeds = [scenarios[i] for i in idx], [seeds[i] for i in idx]

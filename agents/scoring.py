@@ -6,7 +6,9 @@ step ``k`` (``k = 0`` is the reset state), ``k = 0..T``. The *capture step* is t
 episode is a success when it has a capture step and did not terminate (tumble). A state that comes
 within the tolerance and leaves it again is not captured at that time: only the last entry into
 the tolerance ball that lasts to the episode's end counts. ``capture_time_s`` is ``c * dt`` (the
-env's ``info["time"]`` at step ``c``).
+env's ``info["time"]`` at step ``c``). An env with extra success conditions (``LorentzDumbbell3D-v0``:
+the out-of-plane bound) reports them per step as ``info["in_bounds"]``; the rollouts pass those flags
+as ``in_bounds``, and a step counts as inside only where ``d_k <= tol`` and ``in_bounds[k]``.
 
 :func:`capture_step` is the project's only implementation of this rule: ``lorentz-gym evaluate``
 (:mod:`agents.evaluate`), :mod:`agents.policies.measure` and the training evaluation use it (all
@@ -84,25 +86,39 @@ class EpisodeResult:
 
 
 # -- the rule ------------------------------------------------------------------------------------
-def capture_step(distances: Sequence[float] | np.ndarray, tolerance: float) -> int | None:
+def capture_step(
+    distances: Sequence[float] | np.ndarray, tolerance: float, in_bounds: Sequence[bool] | np.ndarray | None = None
+) -> int | None:
     """Index of the first step from which the distance stays ``<= tolerance`` to the end, or None.
 
     ``distances[k]`` is the distance after step ``k`` (``k = 0`` the reset state). NaN counts as
-    outside the tolerance.
+    outside the tolerance. ``in_bounds`` (one flag per entry of ``distances``, default all True):
+    the env's extra success conditions at each step (``info["in_bounds"]``); a step with False
+    counts as outside.
     """
     d = np.asarray(distances, dtype=np.float64).reshape(-1)
     if d.size == 0:
         raise ValueError("distances must hold at least one value (the reset state)")
     inside = d <= tolerance
+    if in_bounds is not None:
+        ok = np.asarray(in_bounds, dtype=bool).reshape(-1)
+        if ok.size != d.size:
+            raise ValueError(f"in_bounds must hold one flag per distance ({d.size}), got {ok.size}")
+        inside &= ok
     if not inside[-1]:
         return None
     outside = np.flatnonzero(~inside)
     return 0 if outside.size == 0 else int(outside[-1]) + 1
 
 
-def is_success(distances: Sequence[float] | np.ndarray, terminated: bool, tolerance: float) -> bool:
+def is_success(
+    distances: Sequence[float] | np.ndarray,
+    terminated: bool,
+    tolerance: float,
+    in_bounds: Sequence[bool] | np.ndarray | None = None,
+) -> bool:
     """The success rule: captured and held (:func:`capture_step` is not None) and not terminated (tumbled)."""
-    return capture_step(distances, tolerance) is not None and not bool(terminated)
+    return capture_step(distances, tolerance, in_bounds) is not None and not bool(terminated)
 
 
 def episode_from_trajectory(
@@ -116,13 +132,15 @@ def episode_from_trajectory(
     tolerance: float,
     optimal_time_s: float | None = None,
     trajectory: dict[str, np.ndarray] | None = None,
+    in_bounds: Sequence[bool] | None = None,
 ) -> EpisodeResult:
     """Score one episode from its per-step record.
 
     ``times`` (s) and ``distances`` run over ``k = 0..T`` (reset state first); ``alphas`` (applied
     charge ratio), ``q_over_m`` (C/kg) and ``rewards`` over the ``T`` steps. ``switches`` counts the
     steps whose applied alpha differs from the previous step's (the first step's alpha is not a
-    switch); ``mean_abs_*`` are means over the ``T`` steps.
+    switch); ``mean_abs_*`` are means over the ``T`` steps. ``in_bounds`` (over ``k = 0..T``, default
+    all True): the env's extra success conditions per step (see :func:`capture_step`).
     """
     t = np.asarray(times, dtype=np.float64)
     d = np.asarray(distances, dtype=np.float64)
@@ -135,8 +153,8 @@ def episode_from_trajectory(
             f"episode {name!r}: need times/distances of length T+1 and alphas/q_over_m/rewards of length T >= 1, "
             f"got {t.size}, {d.size}, {a.size}, {q.size}, {r.size}"
         )
-    c = capture_step(d, tolerance)
-    success = is_success(d, terminated, tolerance)
+    c = capture_step(d, tolerance, in_bounds)
+    success = is_success(d, terminated, tolerance, in_bounds)
     return EpisodeResult(
         name=name,
         success=bool(success),

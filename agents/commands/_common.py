@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from typing import Any
 
 __all__ = ["MAX_EPISODES", "MAX_EPISODE_STEPS", "check_count", "parse_env_kwargs", "valid_env_kwargs"]
@@ -27,10 +28,11 @@ def valid_env_kwargs() -> tuple[str, ...]:
     return (*(f.name for f in dataclasses.fields(EnvConfig)), "backend", "render_mode")
 
 
-def parse_env_kwargs(text: str, flag: str = "--env-kwargs") -> dict[str, Any]:
+def parse_env_kwargs(text: str, flag: str = "--env-kwargs", extra: Sequence[str] = ()) -> dict[str, Any]:
     """A JSON object of env kwargs from the command line; ``ValueError`` naming ``flag`` otherwise.
 
-    Unknown keys are rejected with the list of valid ones (before any work is done).
+    Unknown keys are rejected with the list of valid ones (before any work is done); ``extra``
+    names keys valid beyond v0's (another env's, e.g. ``LorentzDumbbell3D-v0``'s ``dipole_tilt``).
     """
     try:
         value = json.loads(text)
@@ -38,7 +40,7 @@ def parse_env_kwargs(text: str, flag: str = "--env-kwargs") -> dict[str, Any]:
         raise ValueError(f"{flag} must be a JSON object, got {text!r}: {exc}") from exc
     if not isinstance(value, dict):
         raise ValueError(f"{flag} must be a JSON object, got {text!r}")
-    valid = valid_env_kwargs()
+    valid = (*valid_env_kwargs(), *extra)
     unknown = sorted(k for k in value if k not in valid)
     if unknown:
         raise ValueError(f"{flag}: unknown key(s) {unknown}; valid keys: {list(valid)}")

@@ -14,7 +14,18 @@ __all__ = ["HELP", "add_arguments", "parse_env_kwargs", "run"]
 HELP = "evaluate a policy on scenarios (a file, or N seeded draws) and write per-episode results and a summary"
 
 
+#: the envs ``--env`` accepts (v0's spaces, reset options and info keys): v0 and the 3-D plant
+ENV_CHOICES = ("LorentzPendulum-v0", "LorentzDumbbell3D-v0")
+
+
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--env",
+        choices=ENV_CHOICES,
+        default=ENV_CHOICES[0],
+        help="the registered env (default LorentzPendulum-v0; LorentzDumbbell3D-v0 is the 3-D plant, whose "
+        "--env-kwargs add dipole_tilt and out_of_plane_bound, deg)",
+    )
     p.add_argument(
         "--policy", required=True, help="policy name for make_policy (paper-switching, energy-switching, optimal, ppo)"
     )
@@ -71,12 +82,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from agents.evaluate import evaluate, resolve_rollout
     from agents.outputs import check_output_file, partial_path, write_json
-    from agents.scenarios import draw_scenarios, load_scenarios, max_abs_theta_dot
+    from agents.rollouts import env_config
+    from agents.scenarios import draw_scenarios, load_scenarios
+    from lorentz_gym.spatial import SPATIAL_KWARGS
 
     # everything the user gave is checked before any work
     out = check_output_file(args.out, "--out")
     check_count(args.n, "--n")
-    env_kwargs = parse_env_kwargs(args.env_kwargs)
+    env_kwargs = parse_env_kwargs(args.env_kwargs, extra=SPATIAL_KWARGS if args.env == ENV_CHOICES[1] else ())
     check_count(args.max_episode_steps, "--max-episode-steps", MAX_EPISODE_STEPS)
     if args.seed < 0:
         raise ValueError(f"--seed must be an integer >= 0, got {args.seed}")
@@ -93,7 +106,8 @@ def run(args: argparse.Namespace) -> int:
         env_kwargs["action_type"] = args.action_type
     env_kwargs.setdefault("action_type", "continuous")
     if args.scenarios:
-        scenarios = load_scenarios(args.scenarios, max_theta_dot=max_abs_theta_dot(env_kwargs))
+        cfg = env_config(env_kwargs, args.env)
+        scenarios = load_scenarios(args.scenarios, max_theta_dot=float(cfg.max_rate * cfg.omega0))
         if len(scenarios) > MAX_EPISODES:
             raise ValueError(f"--scenarios {args.scenarios}: {len(scenarios):,} scenarios, at most {MAX_EPISODES:,}")
         source: dict[str, Any] = {"file": args.scenarios}
@@ -115,6 +129,7 @@ def run(args: argparse.Namespace) -> int:
             seed=args.seed,
             progress=not args.no_progress,
             partial=stream,
+            env_id=args.env,
         )
     except KeyboardInterrupt:
         if stream.exists():
