@@ -118,7 +118,8 @@ def is_success(
     in_bounds: Sequence[bool] | np.ndarray | None = None,
 ) -> bool:
     """The success rule: captured and held (:func:`capture_step` is not None) and not terminated (tumbled)."""
-    return capture_step(distances, tolerance, in_bounds) is not None and not bool(terminated)
+    c = capture_step(distances, tolerance) if in_bounds is None else capture_step(distances, tolerance, in_bounds)
+    return c is not None and not bool(terminated)
 
 
 def episode_from_trajectory(
@@ -153,7 +154,9 @@ def episode_from_trajectory(
             f"episode {name!r}: need times/distances of length T+1 and alphas/q_over_m/rewards of length T >= 1, "
             f"got {t.size}, {d.size}, {a.size}, {q.size}, {r.size}"
         )
-    c = capture_step(d, tolerance, in_bounds)
+    if in_bounds is not None and all(in_bounds):
+        in_bounds = None  # nothing to add to the distance rule
+    c = capture_step(d, tolerance) if in_bounds is None else capture_step(d, tolerance, in_bounds)
     success = is_success(d, terminated, tolerance, in_bounds)
     return EpisodeResult(
         name=name,
