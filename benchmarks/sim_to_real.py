@@ -267,18 +267,23 @@ def plot_episode(result: Mapping[str, Any], path: Path) -> Path:
     traces = result["traces"]
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     labels = {key: label for key, label, _, _ in PLANTS}
-    orbit_s = 2 * math.pi / math.sqrt(3.986004418e14 / 6.9e6**3)
+    from lorentz_gym.physics import SatelliteParams
+
+    orbit_s = SatelliteParams().orbital_period
+    colors = {key: f"C{i}" for i, (key, *_) in enumerate(PLANTS)}
     for key, tr in traces.items():
         t = np.asarray(tr["time_s"]) / orbit_s
-        ax1.plot(t, np.unwrap(np.asarray(tr["theta"])), label=labels[key])
+        ax1.plot(t, np.unwrap(np.asarray(tr["theta"])), label=labels[key], color=colors[key])
         if tr["out_of_plane"] is not None:
-            ax2.plot(t, np.degrees(tr["out_of_plane"]), label=labels[key])
+            ax2.plot(t, np.degrees(tr["out_of_plane"]), label=labels[key], color=colors[key])
     ax1.set_ylabel("in-plane θ (rad, unwrapped)")
     ax2.set_ylabel("out-of-plane β (deg)")
     ax2.axhline(10.0, color="grey", lw=0.8, ls="--")
     ax2.axhline(-10.0, color="grey", lw=0.8, ls="--")
     ax2.set_xlabel("time (orbits)")
     ax1.legend(fontsize=8)
+    ax2.text(0.01, 0.03, "a line that stops: the projection's rate passed the tumbling limit", fontsize=7,
+             transform=ax2.transAxes)  # fmt: skip
     name = next(iter(traces.values()))["scenario"] if traces else ""
     ax1.set_title(f"energy-switching (continuous), scenario {name!r}: planar model vs 3-D plant")
     fig.tight_layout()

@@ -1,4 +1,4 @@
-"""Charge realism: alpha <-> specific charge <-> charge per end mass <-> sphere potential <-> current.
+r"""Charge realism: alpha <-> specific charge <-> charge per end mass <-> sphere potential <-> current.
 
 Pure functions (math only) over :class:`lorentz_gym.physics.SatelliteParams`:
 
@@ -11,8 +11,25 @@ Pure functions (math only) over :class:`lorentz_gym.physics.SatelliteParams`:
   a time t, I = |q2 - q1| / t (A).
 
 ``python -m lorentz_gym.charge`` prints the table (markdown) from these
-functions; ``--help`` for the options.
-"""
+functions; ``--help`` for the options. At the default (paper) parameters, a
+0.5 m sphere per end and a 30 s switch (one control step), it prints
+(``tests/test_charge.py`` checks that this copy is the generated one)::
+
+    | α | \|q/m\| (C/kg) | \|q\| per 25 kg end (mC) | potential of a 0.5 m sphere (MV) | current 0 → α in 30 s (µA) | current −α → +α in 30 s (µA) |
+    |---|---|---|---|---|---|
+    | 0.01 | 3.15e-07 | 0.00788 | 0.142 | 0.263 | 0.525 |
+    | 0.03 | 9.46e-07 | 0.0236 | 0.425 | 0.788 | 1.58 |
+    | 0.1 | 3.15e-06 | 0.0788 | 1.42 | 2.63 | 5.25 |
+    | 0.3 | 9.46e-06 | 0.236 | 4.25 | 7.88 | 15.8 |
+    | 1 | 3.15e-05 | 0.788 | 14.2 | 26.3 | 52.5 |
+    | 3 | 9.46e-05 | 2.36 | 42.5 | 78.8 | 158 |
+
+    Eq. (19) with v_rel = 7112 m/s, |B0| = 8e+15 Wb m, a = 3 m, mu = 3.986e+14 m^3/s^2. The paper's feasible |q/m| = 1e-08 to 1e-06 C/kg is α = 0.00032 to 0.032.
+
+So alpha = 3, the paper's control authority, is tens of megavolts on each end;
+``alpha_max = 0.3`` (``benchmarks/low_charge.py``) is about 4 MV; the paper's
+own feasible range is alpha <= 0.03.
+"""  # noqa: E501 (the generated table's rows)
 
 from __future__ import annotations
 

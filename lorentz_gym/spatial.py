@@ -37,11 +37,17 @@ local vertical), theta' its rate relative to the rotating local vertical, the ou
 beta = asin(u . e_n) (signed; |beta| is the angle between the rod and the orbit plane) and beta'.
 
 Accuracy against the DOP853 truth model (``agents.truth_spatial``, rtol = atol = 1e-12), measured
-by ``python benchmarks/sim_to_real.py --accuracy-only`` (written to ``benchmarks/results/sim-to-real.md``):
-at the default ``dt = 30 s``, ``substeps = 4``, from the paper's start (pi, 0.0015 rad/s) at
-alpha = 3 and psi = 9.5 deg, one orbit (190 steps): max |theta error| 1.3e-7 rad,
-max |beta error| 8.2e-8 rad (the 3-D motion itself reaches 55 deg); at zero tilt the env stays within
-1.1e-8 rad of ``LorentzPendulum-v0`` with the physical relative speed over 100 steps.
+by ``python benchmarks/sim_to_real.py --accuracy-only`` (the table is also in
+``benchmarks/results/sim-to-real.md``): at the default ``dt = 30 s``, ``substeps = 4`` (7.5 s RK4
+steps), over one orbit (190 steps) from the paper's start (pi, 0.0015 rad/s) at alpha = 3 and
+psi = 9.5 deg, where the rod leaves the plane by 57 deg: max |theta error| 2.4e-7 rad, max |beta
+error| 9.7e-8 rad, max |theta' error| 5.5e-7 omega0 (11.5 deg: 2.2e-7, 9.4e-8, 6.2e-7); with
+``substeps = 8`` about 16 times less (fourth order). At zero tilt the env stays within 1.1e-9 rad of
+``LorentzPendulum-v0`` with ``SatelliteParams.physical()`` after 100 steps, and beta stays 0.
+Gravity only, the attitude's Jacobi integral drifts by 4.5e-9 R over 400 steps (tests/test_spatial.py).
+
+The projection is singular where the rod points along the orbit normal (|beta| -> 90 deg): there
+theta' grows without bound, so such an episode ends as v0's tumble (``|theta'| > max_rate omega0``).
 """
 
 from __future__ import annotations

@@ -41,7 +41,7 @@ class LorentzDumbbell3DEnv(LorentzPendulumEnv):
     (eq. 20) does not have. The action means the same charge as in v0 (eq. 19 with ``params.v_rel``:
     at the default params ``|alpha| = 1`` is ``|q/m| = 3.15e-5 C/kg``); the force uses the physical
     velocity relative to the field. At ``dipole_tilt = 0`` it is v0 with
-    ``params=SatelliteParams.physical()`` (to about 1e-8 rad over 100 steps; tests/test_spatial.py).
+    ``params=SatelliteParams.physical()`` (to about 1e-9 rad over 100 steps; tests/test_spatial.py).
 
     ## Action and Observation Spaces
 
@@ -53,7 +53,9 @@ class LorentzDumbbell3DEnv(LorentzPendulumEnv):
     ## Rewards, Termination
 
     v0's (:func:`lorentz_gym.task.outcome` on the projection): the reward, tumbling test and
-    distance do not look at the out-of-plane angle.
+    distance do not look at the out-of-plane angle. Where the rod swings toward the orbit normal
+    (|out_of_plane| -> 90 deg) the projected rate theta' grows without bound, so the episode ends
+    as a tumble.
 
     ## Success
 

@@ -68,3 +68,33 @@ def test_cli(capsys):
 def test_bad_input(call, match):
     with pytest.raises(ValueError, match=match):
         call()
+
+
+def _table_block(text: str) -> str | None:
+    """The charge table in ``text`` (from its header line to the note that ends it), dedented; None if absent."""
+    import textwrap
+
+    lines = text.splitlines()
+    head = next((i for i, line in enumerate(lines) if "| α | \\|q/m\\| (C/kg)" in line), None)
+    if head is None:
+        return None
+    end = next(i for i in range(head, len(lines)) if "The paper's feasible" in lines[i])
+    return textwrap.dedent("\n".join(lines[head : end + 1]))
+
+
+def test_the_documented_tables_are_the_generated_one():
+    from pathlib import Path
+
+    generated = charge.format_charge_table(charge.charge_table())
+    assert _table_block(charge.__doc__) == generated  # the physics docs: charge.py's docstring
+    # the README (or, until the lead pastes it, the 3-D section written for it) shows the same table
+    root = Path(__file__).resolve().parents[1]
+    blocks = [
+        _table_block(p.read_text(encoding="utf-8"))
+        for p in (root / "README.md", root / "README-3d-section.md")
+        if p.is_file()
+    ]
+    blocks = [b for b in blocks if b is not None]
+    assert blocks, "README.md has no charge table (python -m lorentz_gym.charge prints it)"
+    for block in blocks:
+        assert block == generated
