@@ -2,7 +2,8 @@
 
 Any object with SB3's ``predict(observation, state=None, episode_start=None, deterministic=True)
 -> (action, state)`` can be rolled out (analytic, optimal and PPO policies alike). Every episode runs
-through the registered env, ``gym.make("LorentzPendulum-v0", **env_kwargs)``, started with
+through the registered env, ``gym.make(env_id, **env_kwargs)`` (``env_id`` default ``"LorentzPendulum-v0"``;
+``"LorentzDumbbell3D-v0"`` is the 3-D plant, whose per-step ``info["in_bounds"]`` joins the success rule), started with
 ``reset(seed=seed + i, options=scenario)`` (the seed only matters for observation noise), for the
 env's ``max_episode_steps`` (400 by default) or until it terminates.
 
