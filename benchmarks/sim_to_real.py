@@ -125,6 +125,77 @@ def accuracy() -> dict[str, Any]:
     return out
 
 
+def _zero_crossing(t: np.ndarray, b: np.ndarray, i: int) -> float:
+    """The time (s) where ``b`` crosses zero between samples ``i`` and ``i + 1`` (linear interpolation)."""
+    return float(t[i] - b[i] * (t[i + 1] - t[i]) / (b[i + 1] - b[i]))
+
+
+def out_of_plane_mode() -> dict[str, Any]:
+    """The out-of-plane libration period at zero tilt for a few (theta, alpha) equilibria, measured vs predicted.
+
+    Linearizing the 3-D plant about the rod in the plane at (theta, alpha) (held constant), the
+    out-of-plane angle obeys ``beta'' = -(n^2 (1 + 3 cos^2 theta) + alpha R cos theta) beta``
+    (gravity gradient, orbital rotation, Lorentz force). At a hold equilibrium alpha* = -2 cos theta*
+    this is ``n^2`` for every target: the period is the orbit's. The tilted dipole's in-plane part
+    turns at ``n - omega_E`` in the orbit frame, close to that resonance.
+    """
+    import gymnasium as gym
+
+    import lorentz_gym  # noqa: F401
+    from lorentz_gym.physics import SatelliteParams
+
+    p = SatelliteParams.physical()
+    n2, orbit_s = p.mean_motion**2, p.orbital_period
+    out = []
+    for theta, alpha in ((0.0, 0.0), (0.0, -1.0), (math.pi, 2.0), (5.0 * math.pi / 3.0, -1.0)):
+        env = gym.make(SPATIAL_ID, dipole_tilt=0.0, params=p).unwrapped
+        env.reset(seed=0, options={"theta": theta, "theta_dot": 0.0, "target": theta, "out_of_plane": 1e-3})
+        t, b = [], []
+        for _ in range(200):
+            info = env.step(np.array([alpha / 3.0], dtype=np.float32))[4]
+            t.append(info["time"])
+            b.append(info["out_of_plane"])
+        t, b = np.array(t), np.array(b)
+        down = np.flatnonzero((b[:-1] > 0) & (b[1:] <= 0))  # beta starts at +1e-3: first downward crossings
+        up = np.flatnonzero((b[:-1] < 0) & (b[1:] >= 0))
+        measured = 2.0 * (_zero_crossing(t, b, up[0]) - _zero_crossing(t, b, down[0]))  # twice the first half
+        omega2 = n2 * (1.0 + 3.0 * math.cos(theta) ** 2) + alpha * p.R * math.cos(theta)
+        out.append(
+            {
+                "theta": theta,
+                "alpha": alpha,
+                "hold_equilibrium": abs(alpha + 2.0 * math.cos(theta)) < 1e-12,
+                "measured_period_orbits": measured / orbit_s,
+                "predicted_period_orbits": 2.0 * math.pi / math.sqrt(omega2) / orbit_s,
+            }
+        )
+    n = p.mean_motion
+    forcing = {"field_period_in_orbit_frame_orbits": n / (n - p.omega_earth), "detuning": p.omega_earth / n}
+    return {"modes": out, **forcing}
+
+
+def mode_lines(mode: Mapping[str, Any]) -> list[str]:
+    """The out-of-plane mode section (markdown)."""
+    lines = [
+        "| θ (rad) | α | hold equilibrium (α = −2 cos θ) | measured period (orbits) | predicted (orbits) |",
+        "|---|---|---|---|---|",
+    ]
+    for m in mode["modes"]:
+        lines.append(
+            f"| {m['theta']:.4g} | {m['alpha']:g} | {'yes' if m['hold_equilibrium'] else 'no'} "
+            f"| {m['measured_period_orbits']:.3f} | {m['predicted_period_orbits']:.3f} |"
+        )
+    lines += [
+        "",
+        "Zero tilt, α held, from β = 1e-3 rad (the 5π/3 saddle diverges in-plane after the first swing; the "
+        "first period is measured). Predicted: β'' = −(n²(1 + 3 cos²θ) + αR cos θ) β, which is n² at every hold "
+        "equilibrium. The tilted field's in-plane part turns once per "
+        f"{mode['field_period_in_orbit_frame_orbits']:.3f} orbits in the orbit frame (n − ω_E), so it drives "
+        f"the out-of-plane mode of a held target {100 * mode['detuning']:.1f} % off resonance.",
+    ]
+    return lines
+
+
 def accuracy_lines(acc: Mapping[str, Any]) -> list[str]:
     """The accuracy section (markdown)."""
     lines = [
@@ -312,6 +383,10 @@ def render(result: Mapping[str, Any], acc: Mapping[str, Any], meta: Mapping[str,
         "",
         "![one episode](sim-to-real-episode.png)",
         "",
+        "## Why small tilts matter: the out-of-plane mode of a held target",
+        "",
+        *mode_lines(meta["mode"]),
+        "",
         "## The 3-D integrator's accuracy",
         "",
         *accuracy_lines(acc),
@@ -345,7 +420,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     t0 = time.perf_counter()
     acc = accuracy()
     if args.accuracy_only:
-        print("\n".join(accuracy_lines(acc)))
+        print("\n".join([*accuracy_lines(acc), "", *mode_lines(out_of_plane_mode())]))
         return 0
     result = run(args.scenarios, args.seed, only)
     wall = time.perf_counter() - t0
@@ -356,6 +431,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "versions": versions(),
         "scenarios": scenario_source(args.scenarios),
         "seed": args.seed,
+        "mode": out_of_plane_mode(),
     }
     plot_episode(result, out_dir / "sim-to-real-episode.png")
     write_json(out_dir / "sim-to-real.json", {**meta, "accuracy": acc, "plants": [k for k, *_ in PLANTS], **result})
