@@ -368,3 +368,51 @@ def test_cli_evaluate_on_the_3d_env(tmp_path, capsys):
     v0 = ["evaluate", "--policy", "paper-switching", "--n", "1", "--no-progress", "--out", str(tmp_path / "y.json")]
     assert console([*v0, "--env-kwargs", '{"dipole_tilt": 2.0}']) == 2
     assert "dipole_tilt" in capsys.readouterr().err
+
+
+def test_out_of_plane_period_at_a_hold_equilibrium_is_one_orbit():
+    # linearized: beta'' = -(n^2 (1 + 3 cos^2 theta) + alpha R cos theta) beta, = -n^2 beta at alpha* = -2 cos theta*
+    env = gym.make(ENV_ID, dipole_tilt=0.0, params=PHYS).unwrapped
+    for theta, alpha, period in ((math.pi, 2.0, 1.0), (0.0, 0.0, 0.5)):
+        env.reset(seed=0, options={"theta": theta, "theta_dot": 0.0, "target": theta, "out_of_plane": 1e-3})
+        t, b = [0.0], [1e-3]
+        for _ in range(200):
+            info = env.step(np.array([alpha / 3.0], dtype=np.float32))[4]
+            t.append(info["time"])
+            b.append(info["out_of_plane"])
+        t, b = np.array(t), np.array(b)
+        i = np.flatnonzero(np.sign(b[1:]) != np.sign(b[:-1]))[:2]
+        crossings = t[i] - b[i] * (t[i + 1] - t[i]) / (b[i + 1] - b[i])
+        assert 2.0 * np.diff(crossings)[0] / PHYS.orbital_period == pytest.approx(period, rel=2e-3)
+        assert np.max(np.abs(b)) == pytest.approx(1e-3, rel=1e-3)  # linear, undamped
+
+
+def test_sim_to_real_benchmark_writes_its_tables(tmp_path):
+    import importlib.util
+    import json
+    from pathlib import Path
+
+    from agents.scenarios import load_scenarios, scenarios_to_json
+
+    root = Path(__file__).resolve().parents[1]
+    spec = importlib.util.spec_from_file_location("sim_to_real", root / "benchmarks" / "sim_to_real.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    suite = tmp_path / "two.json"
+    suite.write_text(json.dumps(scenarios_to_json(load_scenarios("quick")[:2])))
+    out = tmp_path / "out"
+    assert mod.main(["--scenarios", str(suite), "--policies", "energy-switching", "--out-dir", str(out)]) == 0
+    doc = json.loads((out / "sim-to-real.json").read_text())
+    assert set(doc["plants"]) == {"planar", "3d-0", "3d-2", "3d-9.5", "3d-11.5"}
+    runs = doc["runs"]
+    assert len(runs) == 2 * 5  # energy-switching continuous and discrete on five plants
+    for r in runs.values():
+        assert r["summary"]["episodes"] == 2
+        assert r["summary"]["successes"] <= r["summary"]["in_plane_successes"]
+    assert runs["energy-switching/continuous/planar"]["summary"]["max_abs_out_of_plane_deg"] is None
+    assert runs["energy-switching/continuous/3d-0"]["summary"]["max_abs_out_of_plane_deg"] < 1e-6
+    assert all(m["measured_period_orbits"] == pytest.approx(m["predicted_period_orbits"], rel=1e-2)
+               for m in doc["mode"]["modes"])  # fmt: skip
+    text = (out / "sim-to-real.md").read_text()
+    assert "| energy-switching | discrete |" in text and (out / "sim-to-real-episode.png").is_file()
+    assert mod.main(["--policies", "nope", "--out-dir", str(out)]) == 2
