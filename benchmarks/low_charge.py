@@ -55,6 +55,17 @@ def env_kwargs(action_type: str, alpha_max: float = ALPHA_MAX) -> dict[str, Any]
     return kw
 
 
+def holdable(target: float, alpha_max: float, tolerance: float) -> bool:
+    """Whether (target, 0) can be held with |alpha| <= alpha_max: an equilibrium of an allowed alpha.
+
+    (theta*, 0) is an equilibrium for alpha* = -2 cos theta* (needs |alpha*| <= alpha_max); theta = 0 and
+    pi are equilibria for every alpha (stable for |alpha| < 2), so a target within ``tolerance`` (rad)
+    of them is held by sitting there.
+    """
+    near_pole = min(abs(math.remainder(target, math.pi)), math.pi) <= tolerance
+    return abs(2.0 * math.cos(target)) <= alpha_max or near_pole
+
+
 def rows() -> list[tuple[str, str]]:
     """(policy, action type) pairs: the analytic and optimal policies both ways, the learned as shipped."""
     return [(p, at) for p in POLICIES for at in ACTION_TYPES if at in ALGOS.get(p, ACTION_TYPES)]
@@ -113,6 +124,8 @@ def run(scenario_file: str, horizon_orbits: float, margin: float, only: Sequence
         "max_episode_steps": steps,
         "episode_orbits": steps * dt / orbit_s,
         "scenarios": [s.name for s in scenarios],
+        "targets": [s.target for s in scenarios],
+        "holdable": [holdable(s.target, ALPHA_MAX, cfg.success_tolerance) for s in scenarios],
         "dp_min_time_s": min_times,
         "runs": runs,
     }
@@ -141,21 +154,29 @@ def render(result: Mapping[str, Any], meta: Mapping[str, Any]) -> str:
         f"{result['max_episode_steps']} steps of 30 s = {result['episode_orbits']:.2f} orbits "
         "(the registered 400 steps are 2.1).",
         "",
-        "| scenario | DP minimum time (orbits) |",
-        "|---|---|",
+        "Success needs the target held to the episode's end, which at this authority only a target that is an "
+        f"equilibrium of an allowed α allows (|2 cos θ*| ≤ {result['alpha_max']:g}, or θ* within the tolerance of "
+        f"0 or π): {sum(result['holdable'])} of the {len(times)} targets. The DP's minimum time is the time to "
+        "first reach the tolerance ball.",
+        "",
+        "| scenario | θ* (rad) | α* = −2 cos θ* | holdable | DP minimum time (orbits) |",
+        "|---|---|---|---|---|",
         *(
-            f"| {n} | {_f(None if t is None else t / orbit_s, '.2f')} |"
-            for n, t in zip(result["scenarios"], times, strict=True)
+            f"| {n} | {th:.3f} | {-2.0 * math.cos(th):.2f} | {'yes' if ok else 'no'} "
+            f"| {_f(None if t is None else t / orbit_s, '.2f')} |"
+            for n, th, ok, t in zip(result["scenarios"], result["targets"], result["holdable"], times, strict=True)
         ),
         "",
-        "| policy | action | success | median capture (orbits) | p90 (orbits) | capture / DP optimum (median) "
-        "| mean \\|α\\| |",
-        "|---|---|---|---|---|---|---|",
+        "| policy | action | success | on holdable targets | median capture (orbits) | p90 (orbits) "
+        "| capture / DP optimum (median) | mean \\|α\\| |",
+        "|---|---|---|---|---|---|---|---|",
     ]
+    ok = result["holdable"]
     for r in result["runs"].values():
         s = r["summary"]
+        wins = sum(e["success"] for e, h in zip(r["episodes"], ok, strict=True) if h)
         lines.append(
-            f"| {r['policy']} | {r['action_type']} | {s['successes']}/{s['episodes']} "
+            f"| {r['policy']} | {r['action_type']} | {s['successes']}/{s['episodes']} | {wins}/{sum(ok)} "
             f"| {_f(s['median_capture_time_orbits'], '.2f')} | {_f(s['p90_capture_time_orbits'], '.2f')} "
             f"| {_f(s['median_capture_over_optimal'], '.2f')} | {_f(s['mean_abs_alpha'], '.3f')} |"
         )

@@ -215,6 +215,21 @@ def test_gymnasium_check_env(action_type):
 
 
 @pytest.mark.parametrize("action_type", ACTION_TYPES)
+def test_sb3_check_env_and_pickle(action_type):
+    import pickle
+
+    sb3_checker = pytest.importorskip("stable_baselines3.common.env_checker")
+    env = LorentzDumbbell3DEnv(action_type=action_type, dipole_tilt=11.5)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sb3_checker.check_env(env, warn=True)
+    env.reset(seed=3)
+    twin = pickle.loads(pickle.dumps(env))
+    a = env.action_space.sample()
+    np.testing.assert_array_equal(env.step(a)[0], twin.step(a)[0])
+
+
+@pytest.mark.parametrize("action_type", ACTION_TYPES)
 def test_spaces_are_v0s_and_seeding_is_reproducible(action_type):
     env = gym.make(ENV_ID, action_type=action_type)
     v0 = gym.make("LorentzPendulum-v0", action_type=action_type)
