@@ -180,7 +180,18 @@ def render(result: Mapping[str, Any], meta: Mapping[str, Any]) -> str:
             f"| {_f(s['median_capture_time_orbits'], '.2f')} | {_f(s['p90_capture_time_orbits'], '.2f')} "
             f"| {_f(s['median_capture_over_optimal'], '.2f')} | {_f(s['mean_abs_alpha'], '.3f')} |"
         )
+    odd = [
+        f"{r['policy']} ({r['action_type']}) on {e['name']}, captured "
+        f"{(result['max_episode_steps'] * 30.0 - e['capture_time_s']) / 30.0:.0f} steps before the end"
+        for r in result["runs"].values()
+        for e, h in zip(r["episodes"], ok, strict=True)
+        if e["success"] and not h
+    ]
     lines += [
+        "",
+        "Successes on targets that cannot be held are passes through the tolerance ball at the episode's end: "
+        + ("; ".join(odd) if odd else "none")
+        + ". The DP solutions come from the optimal policy's disk cache when present (then the DP takes ~0 s).",
         "",
         "The learned agents were trained at α_max = 3 and act here in the same normalized action (continuous: "
         "α = 0.3 a; discrete: the 7 levels 0.1 × (−3..3)); their observations are unchanged.",
