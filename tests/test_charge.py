@@ -98,3 +98,47 @@ def test_the_documented_tables_are_the_generated_one():
     assert blocks, "README.md has no charge table (python -m lorentz_gym.charge prints it)"
     for block in blocks:
         assert block == generated
+
+
+def _low_charge_module():
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "low_charge.py"
+    spec = importlib.util.spec_from_file_location("low_charge", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_low_charge_holdable_targets():
+    mod = _low_charge_module()
+    assert mod.holdable(math.pi / 2, 0.3, 0.05) and mod.holdable(math.pi / 2 + 0.14, 0.3, 0.05)
+    assert not mod.holdable(math.pi / 2 + 0.2, 0.3, 0.05)  # |2 cos| = 0.40 > 0.3
+    assert mod.holdable(0.04, 0.3, 0.05) and mod.holdable(math.pi - 0.04, 0.3, 0.05)  # sit on a pole
+    assert not mod.holdable(0.1, 0.3, 0.05) and not mod.holdable(5.0 * math.pi / 3.0, 0.3, 0.05)
+    assert mod.holdable(5.0 * math.pi / 3.0, 3.0, 0.05)  # alpha* = -1 is allowed at the default alpha_max
+    assert mod.env_kwargs("discrete")["alpha_levels"] == pytest.approx([-0.3, -0.2, -0.1, 0.0, 0.1, 0.2, 0.3])
+
+
+def test_low_charge_benchmark_runs_and_checks_its_arguments(tmp_path):
+    import json
+
+    from agents.scenarios import load_scenarios, scenarios_to_json
+
+    mod = _low_charge_module()
+    suite = tmp_path / "one.json"
+    suite.write_text(json.dumps(scenarios_to_json([s for s in load_scenarios("quick") if s.name == "draw-004"])))
+    out = tmp_path / "out"
+    argv = ["--scenarios", str(suite), "--policies", "energy-switching", "--horizon-orbits", "1", "--out-dir", str(out)]
+    assert mod.main(argv) == 0
+    doc = json.loads((out / "low-charge.json").read_text())
+    (t,) = doc["dp_min_time_s"]
+    assert t is not None and doc["max_episode_steps"] == math.ceil(1.5 * t / 30.0)
+    assert doc["holdable"] == [True]
+    assert set(doc["runs"]) == {"energy-switching/continuous", "energy-switching/discrete"}
+    for run in doc["runs"].values():
+        assert run["episodes"][0]["steps"] == doc["max_episode_steps"] or run["episodes"][0]["terminated"]
+    assert "| draw-004 |" in (out / "low-charge.md").read_text()
+    assert mod.main(["--margin", "0.5", "--out-dir", str(out)]) == 2
+    assert mod.main(["--policies", "nope", "--out-dir", str(out)]) == 2
