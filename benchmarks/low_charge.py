@@ -92,7 +92,7 @@ def run(scenario_file: str, horizon_orbits: float, margin: float, only: Sequence
     _log(f"DP: {len(finite)}/{len(scenarios)} feasible, longest {max(finite) / orbit_s:.2f} orbits; {steps} steps")
     runs: dict[str, Any] = {}
     for name, at in rows():
-        if only and name not in only:
+        if only and name not in only and f"{name}/{at}" not in only:
             continue
         kw = env_kwargs(at)
         policy: Any = name
@@ -207,13 +207,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--scenarios", default="quick", help="scenario suite name or file (default quick)")
     p.add_argument("--horizon-orbits", type=float, default=9.0, help="DP horizon, orbits (default 9)")
     p.add_argument("--margin", type=float, default=1.5, help="episode length / longest DP time (default 1.5)")
-    p.add_argument("--policies", default=None, help="comma-separated subset of the policies (default all)")
+    p.add_argument(
+        "--policies",
+        default=None,
+        help="comma-separated subset: policy names or policy/action_type pairs, e.g. optimal/continuous (default all)",
+    )
     p.add_argument("--out-dir", default="benchmarks/results", help="output directory")
     args = p.parse_args(argv)
     only = [s for s in args.policies.split(",") if s] if args.policies else None
     try:
         out_dir = check_output_dir(args.out_dir, "--out-dir")
-        bad = sorted(set(only or ()) - set(POLICIES))
+        bad = sorted(set(only or ()) - set(POLICIES) - {f"{n}/{a}" for n, a in rows()})
         if bad:
             raise ValueError(f"--policies: unknown {bad}; known: {list(POLICIES)}")
         if not (math.isfinite(args.horizon_orbits) and 0.5 <= args.horizon_orbits <= 30.0):
