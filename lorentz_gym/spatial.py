@@ -129,6 +129,12 @@ class SpatialConfig:
             "out_of_plane_bound", self.out_of_plane_bound, low=0.0, high=90.0, low_open=True, unit="deg"
         )
         object.__setattr__(self, "out_of_plane_bound", bound)
+        lag = getattr(self.env, "charge_time_constant", 0.0)  # a charge lag, where v0's settings have one
+        if lag != 0.0:
+            raise ValueError(
+                "charge_time_constant must be 0 (allowed: 0 s) in LorentzDumbbell3D-v0: its dynamics apply "
+                f"alpha at once; got {lag!r} s"
+            )
 
     @classmethod
     def from_kwargs(cls, **kwargs: Any) -> SpatialConfig:

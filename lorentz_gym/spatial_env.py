@@ -164,7 +164,13 @@ class LorentzDumbbell3DEnv(LorentzPendulumEnv):
 
     def _accept(self, res: SpatialStepResult) -> None:
         self._state = res.state
-        self.theta, self.theta_dot, self.target, self._energy_error = res.state.task
+        task = res.state.task
+        self.theta, self.theta_dot, self.target, self._energy_error = (
+            task.theta,
+            task.theta_dot,
+            task.target,
+            task.energy_error,
+        )
 
     def _info(self, res: SpatialStepResult, alpha: float) -> dict[str, Any]:
         """v0's info keys plus the out-of-plane motion, ``in_bounds`` and ``dipole_longitude``."""
