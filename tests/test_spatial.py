@@ -259,6 +259,7 @@ def test_spaces_are_v0s_and_seeding_is_reproducible(action_type):
         ({"dt": -1.0}, "dt"),
         ({"backend": "numba"}, "backend"),
         ({"eccentricity": 0.1}, "eccentricity"),
+        ({"charge_time_constant": 10.0}, "charge_time_constant"),  # no charge lag in the 3-D plant
     ],
 )
 def test_bad_arguments_raise(kwargs, match):
