@@ -87,17 +87,13 @@ def test_the_documented_tables_are_the_generated_one():
 
     generated = charge.format_charge_table(charge.charge_table())
     assert _table_block(charge.__doc__) == generated  # the physics docs: charge.py's docstring
-    # the README (or, until the lead pastes it, the 3-D section written for it) shows the same table
-    root = Path(__file__).resolve().parents[1]
-    blocks = [
-        _table_block(p.read_text(encoding="utf-8"))
-        for p in (root / "README.md", root / "README-3d-section.md")
-        if p.is_file()
-    ]
-    blocks = [b for b in blocks if b is not None]
-    assert blocks, "README.md has no charge table (python -m lorentz_gym.charge prints it)"
-    for block in blocks:
-        assert block == generated
+    # the README shows the same table
+    readme = Path(__file__).resolve().parents[1] / "README.md"
+    if not readme.is_file():
+        pytest.skip("README.md is not shipped with this install (the wheel)")
+    block = _table_block(readme.read_text(encoding="utf-8"))
+    assert block is not None, "README.md has no charge table (python -m lorentz_gym.charge prints it)"
+    assert block == generated
 
 
 def _low_charge_module():
