@@ -5,7 +5,10 @@ Usage::
     python benchmarks/eccentric_throughput.py [--repeats 5] [--block-s 0.5] [--num-envs 4096] [--out FILE]
 
 One process, the cases measured in alternating timed blocks (v0, eccentric, v0, ...) after a
-warm-up (numba compiles excluded), so both see the same machine load. Cases: the single env
+warm-up (numba compiles excluded), so both see the same machine load. Each block is timed in
+CPU seconds of this process (``time.process_time``), not wall time: on a loaded machine the wall
+clock counts the time the process waits for a core, which swamps the difference between the
+cases (as :mod:`benchmarks.compare_throughput` does); the rates are env-steps per CPU second. Cases: the single env
 through ``gym.make`` (constant action, reset on episode end) with the reference path, and the
 native vector env (``gym.make_vec``) at N envs, each with the reference path and (where numba is
 installed) the numba path. Prints a table of medians,
@@ -54,14 +57,14 @@ def _vector(env_id: str, backend: str, n: int) -> tuple[Callable[[], None], int]
 
 
 def _block(step: Callable[[], None], per: int, seconds: float) -> float:
-    """Env-steps per second over one block of about ``seconds`` s."""
+    """Env-steps per CPU second over one block of about ``seconds`` CPU seconds (``time.process_time``)."""
     calls = 0
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     while True:
         for _ in range(10):
             step()
         calls += 10
-        elapsed = time.perf_counter() - t0
+        elapsed = time.process_time() - t0
         if elapsed >= seconds:
             return calls * per / elapsed
 
@@ -99,9 +102,9 @@ def main() -> None:
         name: {"median": statistics.median(r), "min": min(r), "max": max(r), "repeats": len(r)}
         for name, r in rates.items()
     }
-    print(f"{'case':42s} {'steps/s (median)':>18s} {'min-max':>24s}")
+    print(f"{'case':42s} {'steps/CPU s (median)':>20s} {'min-max':>24s}")
     for name, row in rows.items():
-        print(f"{name:42s} {row['median']:18,.0f} {row['min']:11,.0f}-{row['max']:<11,.0f}")
+        print(f"{name:42s} {row['median']:20,.0f} {row['min']:11,.0f}-{row['max']:<11,.0f}")
     ratios = {}
     for prefix in ("single, reference", f"vector N={n}, reference", "single, numba", f"vector N={n}, numba"):
         if f"{prefix}: eccentric" not in rows:
@@ -110,7 +113,11 @@ def main() -> None:
         ratios[prefix] = ratio
         print(f"eccentric / v0, {prefix}: {ratio:.3f}")
     if args.out is not None:
-        args.out.write_text(json.dumps({"rows": rows, "ratios": ratios, "args": vars(args) | {"out": str(args.out)}}))
+        args.out.write_text(
+            json.dumps(
+                {"clock": "process_time", "rows": rows, "ratios": ratios, "args": vars(args) | {"out": str(args.out)}}
+            )
+        )
 
 
 if __name__ == "__main__":

@@ -244,8 +244,9 @@ def advance_eccentric(
     """The dynamics of an eccentric step: RK4 of (theta, theta', nu) over ``dt`` seconds, alpha held.
 
     ``consts.step.substeps`` classic RK4 steps of ``(theta', theta'', nu') = (theta_dot,
-    eccentric_accel(theta, nu, alpha), h / r(nu)^2)``, the right-hand side evaluated by
-    :func:`lorentz_gym.orbit.pitch_rates_from_sincos` (once per stage for both rates). The
+    eccentric_accel(theta, nu, alpha), h / r(nu)^2)``, the right-hand side
+    :func:`lorentz_gym.orbit.pitch_rates_from_sincos` written out (bit for bit), once per stage for
+    both rates. The
     stage angles' sin and cos come from ``xp.sincos_at`` for theta and nu alike, as in v0's
     :func:`~lorentz_gym.physics.rk4_step_sincos`: evaluated directly (the reference, SCALAR and
     ARRAY) or by angle addition from the substep's start (the compiled kernels, where
@@ -261,23 +262,46 @@ def advance_eccentric(
     half = 0.5 * h
     sixth = h / 6.0
     at = xp.sincos_at
-    rates = pitch_rates_from_sincos
+    # The stage rates are pitch_rates_from_sincos written out with its per-step constants hoisted
+    # (bit for bit the same; tests/test_eccentric.py holds them equal): a Python call per stage
+    # costs about a quarter of the single env's reference step, and on arrays the hoisted
+    # products are array operations done once per step instead of once per stage.
+    e = orbit.e
+    p = orbit.p
+    mu = orbit.mu
+    h_orb = orbit.h
+    w_e = orbit.omega_earth
+    two_e = 2.0 * e
+    v_r_per_sin = orbit.mu_over_h * e
+    k_a = orbit.k_alpha * alpha
     s, c = xp.sin(theta), xp.cos(theta)
     sn, cn = xp.sin(nu), xp.cos(nu)
     for i in range(n_sub):
-        a1, n1 = rates(s, c, sn, cn, alpha, orbit, k)
+        ir = (1.0 + e * cn) / p
+        mu_r3 = mu * (ir * ir * ir)
+        a1 = mu_r3 * (two_e * sn - k * (3.0 * s * c + k_a * ((h_orb * ir - w_e / ir) * s + v_r_per_sin * sn * c)))
+        n1 = h_orb * (ir * ir)
         w2 = theta_dot + half * a1
         s2, c2 = at(theta, half * theta_dot, s, c, xp)
         sn2, cn2 = at(nu, half * n1, sn, cn, xp)
-        a2, n2 = rates(s2, c2, sn2, cn2, alpha, orbit, k)
+        ir = (1.0 + e * cn2) / p
+        mu_r3 = mu * (ir * ir * ir)
+        a2 = mu_r3 * (two_e * sn2 - k * (3.0 * s2 * c2 + k_a * ((h_orb * ir - w_e / ir) * s2 + v_r_per_sin * sn2 * c2)))
+        n2 = h_orb * (ir * ir)
         w3 = theta_dot + half * a2
         s3, c3 = at(theta, half * w2, s, c, xp)
         sn3, cn3 = at(nu, half * n2, sn, cn, xp)
-        a3, n3 = rates(s3, c3, sn3, cn3, alpha, orbit, k)
+        ir = (1.0 + e * cn3) / p
+        mu_r3 = mu * (ir * ir * ir)
+        a3 = mu_r3 * (two_e * sn3 - k * (3.0 * s3 * c3 + k_a * ((h_orb * ir - w_e / ir) * s3 + v_r_per_sin * sn3 * c3)))
+        n3 = h_orb * (ir * ir)
         w4 = theta_dot + h * a3
         s4, c4 = at(theta, h * w3, s, c, xp)
         sn4, cn4 = at(nu, h * n3, sn, cn, xp)
-        a4, n4 = rates(s4, c4, sn4, cn4, alpha, orbit, k)
+        ir = (1.0 + e * cn4) / p
+        mu_r3 = mu * (ir * ir * ir)
+        a4 = mu_r3 * (two_e * sn4 - k * (3.0 * s4 * c4 + k_a * ((h_orb * ir - w_e / ir) * s4 + v_r_per_sin * sn4 * c4)))
+        n4 = h_orb * (ir * ir)
         d_theta = sixth * (theta_dot + 2.0 * (w2 + w3) + w4)
         d_nu = sixth * (n1 + 2.0 * (n2 + n3) + n4)
         if i + 1 < n_sub:

@@ -13,10 +13,12 @@ from lorentz_gym.eccentric import (
     DEFAULT_ECCENTRICITY,
     ECC_OBS_DIM,
     EccentricConfig,
+    EccentricState,
     check_eccentric_reset_options,
     eccentric_initial_state,
     eccentric_observation_space,
     eccentric_reset_result,
+    eccentric_transition,
 )
 from lorentz_gym.env import LorentzPendulumEnv
 from lorentz_gym.physics import SCALAR, TWO_PI
@@ -120,23 +122,21 @@ class LorentzPendulumEccentricEnv(LorentzPendulumEnv):
         self.observation_space = eccentric_observation_space(self.config.max_rate)
 
     def _bind_step(self) -> None:
-        """Choose the compute path once: :func:`lorentz_gym.eccentric_fast.single_step_flat` run by Python
-        (the reference) or compiled (:func:`lorentz_gym.eccentric_fast.single_step_kernel`), as v0 does."""
-        from lorentz_gym import eccentric_fast
-
-        self._obs_buffer = np.zeros(ECC_OBS_DIM, dtype=np.float32)
+        """Choose the compute path once, as v0 does: :meth:`step` runs
+        :func:`~lorentz_gym.eccentric.eccentric_transition` on floats (the reference); with
+        ``backend="numba"`` the instance's ``step`` is :meth:`_step_compiled`
+        (:func:`lorentz_gym.eccentric_fast.single_step_kernel`) instead."""
         if self.backend == "numba":
+            from lorentz_gym import eccentric_fast
+
+            self._obs_buffer = np.zeros(ECC_OBS_DIM, dtype=np.float32)
             self._step_flat = eccentric_fast.single_step_kernel(self._ecc_consts.step.substeps)  # compiles once
             self._step_consts = eccentric_fast.consts_array(self._ecc_consts)
-            self._xp = ()
-        else:
-            self._step_flat = eccentric_fast.single_step_flat
-            self._step_consts = self._ecc_consts
-            self._xp = (SCALAR,)
+            self.step = self._step_compiled  # type: ignore[method-assign]
 
     def __getstate__(self) -> dict[str, Any]:
         state = super().__getstate__()
-        for key in ("_step_flat", "_step_consts", "_xp"):  # bound again on unpickling
+        for key in ("_step_flat", "_step_consts"):  # bound again on unpickling
             state.pop(key, None)
         return state
 
@@ -173,13 +173,45 @@ class LorentzPendulumEccentricEnv(LorentzPendulumEnv):
         return np.array(res.obs, dtype=np.float32), self._info(res, 0.0)
 
     def step(self, action: Any):
+        """One control step: :func:`~lorentz_gym.eccentric.eccentric_transition` on Python floats (the reference)."""
+        alpha = self._alpha_gain * self._commanded_alpha(action)
+        noise_theta, noise_rate = self._noise() if self._obs_noise > 0.0 else (0.0, 0.0)
+        before = EccentricState(self.theta, self.theta_dot, self.target, self._energy_error, self.true_anomaly)
+        res = eccentric_transition(before, alpha, self._ecc_consts, SCALAR, noise_theta, noise_rate)
+        state = res.state
+        self.theta = state.theta
+        self.theta_dot = theta_dot = state.theta_dot
+        self._energy_error = state.energy_error
+        self.true_anomaly = nu = state.true_anomaly
+        self.radius = radius = res.radius
+        self.alpha = alpha
+        self.time += self._dt
+        if self.render_mode == "human":
+            self.render()
+        info = {  # the same keys and values as _step_compiled's
+            "theta": res.theta_wrapped,
+            "theta_dot": theta_dot,
+            "target": self.target,
+            "alpha": alpha,
+            "q_over_m": res.q_over_m,
+            "energy": res.energy,
+            "distance": res.distance,
+            "time": self.time,
+            "is_success": bool(res.is_success),
+            "true_anomaly": nu,
+            "radius": radius,
+        }
+        return np.fromiter(res.obs, np.float32, ECC_OBS_DIM), res.reward, bool(res.terminated), False, info
+
+    def _step_compiled(self, action: Any):
+        """:meth:`step` compiled (:func:`lorentz_gym.eccentric_fast.single_step_kernel`): the numba path."""
         alpha = self._alpha_gain * self._commanded_alpha(action)
         noise_theta, noise_rate = self._noise() if self._obs_noise > 0.0 else (0.0, 0.0)
         obs = self._obs_buffer
         (theta, theta_dot, self._energy_error, nu, r, terminated, d, success, info_theta, info_energy, q_over_m,
          radius) = self._step_flat(
             self._step_consts, self.theta, self.theta_dot, self.target, self._energy_error, self.true_anomaly,
-            alpha, noise_theta, noise_rate, obs, *self._xp,
+            alpha, noise_theta, noise_rate, obs,
         )  # fmt: skip
         self.theta = theta
         self.theta_dot = theta_dot
@@ -189,7 +221,7 @@ class LorentzPendulumEccentricEnv(LorentzPendulumEnv):
         self.time += self._dt
         if self.render_mode == "human":
             self.render()
-        info = {
+        info = {  # the same keys and values as step's
             "theta": info_theta,
             "theta_dot": theta_dot,
             "target": self.target,

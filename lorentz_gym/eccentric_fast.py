@@ -6,7 +6,7 @@ Not a second copy of anything: :func:`lorentz_gym.eccentric.advance_eccentric` (
 with one of :mod:`lorentz_gym.fast`'s namespaces of compiled scalar functions as ``xp``. The kernels
 add only the call boundary (the constants as one float64 array, :func:`consts_array`) and the loops:
 
-* the single-env kernel is :func:`single_step_flat` (the single env's step on both paths) with libm's
+* the single-env kernel is :func:`single_step_flat` (the single env's numba step) with libm's
   functions and Python's float modulo (``fast._xp(False, ...)``), valid for every angle, the stage
   trigonometry by angle addition where :func:`lorentz_gym.eccentric.stage_offsets_small_eccentric`
   holds (else direct), and the RK4 substep count read at run time (a quick compile);
@@ -158,9 +158,10 @@ def single_step_flat(
     """:func:`~lorentz_gym.eccentric.eccentric_transition` on floats, flattened for a cheap call boundary.
 
     Writes the observation into ``obs_out`` (float32, length 10) and returns the values named by
-    :data:`SINGLE_STEP_FIELDS`. The single env's step for both backends, as v0's
-    :func:`lorentz_gym.fast.single_step_flat`: run by Python with ``xp=SCALAR`` (the reference) or
-    compiled (:func:`single_step_kernel`).
+    :data:`SINGLE_STEP_FIELDS`. Compiled, it is the single env's numba step
+    (:func:`single_step_kernel`); the reference step calls
+    :func:`~lorentz_gym.eccentric.eccentric_transition` itself (no flattening on that path), and
+    ``single_step_flat(..., xp=SCALAR)`` gives the same values.
     """
     state = eccentric.EccentricState(theta, theta_dot, target, energy_error, nu)
     res = eccentric.eccentric_transition(state, alpha, consts, xp, noise_theta, noise_rate)

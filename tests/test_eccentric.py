@@ -422,6 +422,52 @@ def test_rates_from_sincos_are_the_documented_equation(e, r_scale):
         assert abs(true_anomaly_rate(nu, c, SCALAR) - want_n) <= 1e-14 * W0
 
 
+def _rk4_with_the_rates_function(theta, theta_dot, nu, alpha, consts, xp):
+    """Classic RK4 of (theta, theta', nu) with pitch_rates_from_sincos called per stage (direct stage trig)."""
+    from lorentz_gym.orbit import pitch_rates_from_sincos
+
+    def rates(th, n):
+        return pitch_rates_from_sincos(
+            xp.sin(th), xp.cos(th), xp.sin(n), xp.cos(n), alpha, consts.orbit, consts.R_scale
+        )
+
+    h = consts.step.dt / consts.step.substeps
+    half, sixth = 0.5 * h, h / 6.0
+    for _ in range(consts.step.substeps):
+        a1, n1 = rates(theta, nu)
+        w2 = theta_dot + half * a1
+        a2, n2 = rates(theta + half * theta_dot, nu + half * n1)
+        w3 = theta_dot + half * a2
+        a3, n3 = rates(theta + half * w2, nu + half * n2)
+        w4 = theta_dot + h * a3
+        a4, n4 = rates(theta + h * w3, nu + h * n3)
+        theta = theta + sixth * (theta_dot + 2.0 * (w2 + w3) + w4)
+        theta_dot = theta_dot + sixth * (a1 + 2.0 * (a2 + a3) + a4)
+        nu = nu + sixth * (n1 + 2.0 * (n2 + n3) + n4)
+    return theta, theta_dot, nu
+
+
+@pytest.mark.parametrize("e", [0.0, 0.05, 0.3])
+@pytest.mark.parametrize("r_scale", [1.0, 0.8])
+def test_advance_writes_out_the_rates_function_bit_for_bit(e, r_scale):
+    # advance_eccentric has pitch_rates_from_sincos written out with hoisted constants (for speed):
+    # on floats and on arrays it must give the RK4 of that function exactly
+    from lorentz_gym.eccentric import advance_eccentric
+    from lorentz_gym.physics import ARRAY, SCALAR
+
+    consts = EccentricConfig.from_kwargs(eccentricity=e, R_scale=r_scale, substeps=3).consts()
+    rng = np.random.default_rng(11)
+    th, w, nu, alpha = rng.uniform([0, -2 * W0, 0, -3], [2 * math.pi, 2 * W0, 2 * math.pi, 3], (40, 4)).T
+    want_th, want_w, want_nu = _rk4_with_the_rates_function(th, w, nu, alpha, consts, np)
+    got = advance_eccentric(th, w, nu, alpha, consts, ARRAY)
+    np.testing.assert_array_equal(got[0], np.mod(want_th, 2 * math.pi))
+    np.testing.assert_array_equal(got[1], want_w)
+    np.testing.assert_array_equal(got[2], np.mod(want_nu, 2 * math.pi))
+    for i in range(len(th)):
+        one = advance_eccentric(float(th[i]), float(w[i]), float(nu[i]), float(alpha[i]), consts, SCALAR)
+        assert one == (got[0][i], got[1][i], got[2][i])
+
+
 @pytest.mark.parametrize("e", [0.0, 0.1, 0.6])
 @pytest.mark.parametrize("r_scale", [1.0, 1.3, 0.5])
 def test_rate_bounds_hold(e, r_scale):
