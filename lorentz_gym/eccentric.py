@@ -39,7 +39,6 @@ from lorentz_gym.orbit import (
     OrbitConstants,
     check_eccentricity,
     orbit_constants,
-    orbit_radius,
     pitch_rates_from_sincos,
 )
 from lorentz_gym.physics import ARRAY, TAYLOR_MAX_OFFSET, TWO_PI
@@ -266,42 +265,45 @@ def advance_eccentric(
     # (bit for bit the same; tests/test_eccentric.py holds them equal): a Python call per stage
     # costs about a quarter of the single env's reference step, and on arrays the hoisted
     # products are array operations done once per step instead of once per stage.
-    e = orbit.e
     p = orbit.p
     mu = orbit.mu
     h_orb = orbit.h
-    w_e = orbit.omega_earth
-    two_e = 2.0 * e
-    v_r_per_sin = orbit.mu_over_h * e
-    k_a = orbit.k_alpha * alpha
+    inv_p = 1.0 / p
+    e_p = orbit.e / p
+    two_e = 2.0 * orbit.e
+    k3 = 3.0 * k
+    k_a = k * (orbit.k_alpha * alpha)
+    k_av = k_a * (orbit.mu_over_h * orbit.e)
+    k_ah = k_a * h_orb
+    k_aw = k_a * orbit.omega_earth
     s, c = xp.sin(theta), xp.cos(theta)
     sn, cn = xp.sin(nu), xp.cos(nu)
     for i in range(n_sub):
-        ir = (1.0 + e * cn) / p
-        mu_r3 = mu * (ir * ir * ir)
-        a1 = mu_r3 * (two_e * sn - k * (3.0 * s * c + k_a * ((h_orb * ir - w_e / ir) * s + v_r_per_sin * sn * c)))
-        n1 = h_orb * (ir * ir)
+        ir = inv_p + e_p * cn
+        ir2 = ir * ir
+        a1 = mu * ir2 * ir * (two_e * sn - (k3 * s + k_av * sn) * c - (k_ah * ir - k_aw / ir) * s)
+        n1 = h_orb * ir2
         w2 = theta_dot + half * a1
         s2, c2 = at(theta, half * theta_dot, s, c, xp)
         sn2, cn2 = at(nu, half * n1, sn, cn, xp)
-        ir = (1.0 + e * cn2) / p
-        mu_r3 = mu * (ir * ir * ir)
-        a2 = mu_r3 * (two_e * sn2 - k * (3.0 * s2 * c2 + k_a * ((h_orb * ir - w_e / ir) * s2 + v_r_per_sin * sn2 * c2)))
-        n2 = h_orb * (ir * ir)
+        ir = inv_p + e_p * cn2
+        ir2 = ir * ir
+        a2 = mu * ir2 * ir * (two_e * sn2 - (k3 * s2 + k_av * sn2) * c2 - (k_ah * ir - k_aw / ir) * s2)
+        n2 = h_orb * ir2
         w3 = theta_dot + half * a2
         s3, c3 = at(theta, half * w2, s, c, xp)
         sn3, cn3 = at(nu, half * n2, sn, cn, xp)
-        ir = (1.0 + e * cn3) / p
-        mu_r3 = mu * (ir * ir * ir)
-        a3 = mu_r3 * (two_e * sn3 - k * (3.0 * s3 * c3 + k_a * ((h_orb * ir - w_e / ir) * s3 + v_r_per_sin * sn3 * c3)))
-        n3 = h_orb * (ir * ir)
+        ir = inv_p + e_p * cn3
+        ir2 = ir * ir
+        a3 = mu * ir2 * ir * (two_e * sn3 - (k3 * s3 + k_av * sn3) * c3 - (k_ah * ir - k_aw / ir) * s3)
+        n3 = h_orb * ir2
         w4 = theta_dot + h * a3
         s4, c4 = at(theta, h * w3, s, c, xp)
         sn4, cn4 = at(nu, h * n3, sn, cn, xp)
-        ir = (1.0 + e * cn4) / p
-        mu_r3 = mu * (ir * ir * ir)
-        a4 = mu_r3 * (two_e * sn4 - k * (3.0 * s4 * c4 + k_a * ((h_orb * ir - w_e / ir) * s4 + v_r_per_sin * sn4 * c4)))
-        n4 = h_orb * (ir * ir)
+        ir = inv_p + e_p * cn4
+        ir2 = ir * ir
+        a4 = mu * ir2 * ir * (two_e * sn4 - (k3 * s4 + k_av * sn4) * c4 - (k_ah * ir - k_aw / ir) * s4)
+        n4 = h_orb * ir2
         d_theta = sixth * (theta_dot + 2.0 * (w2 + w3) + w4)
         d_nu = sixth * (n1 + 2.0 * (n2 + n3) + n4)
         if i + 1 < n_sub:
@@ -360,6 +362,7 @@ def _with_orbit(res: StepResult, nu: Any, consts: EccentricConsts, xp: Any) -> E
     """v0's StepResult extended with nu (state, cos/sin in the observation) and the radius."""
     # fields spelled out (no star-unpacking), so that numba compiles it too (lorentz_gym.eccentric_fast)
     s, o = res.state, res.obs
+    sn, cn = xp.sin(nu), xp.cos(nu)
     return EccentricStepResult(
         EccentricState(s.theta, s.theta_dot, s.target, s.energy_error, nu),
         res.reward,
@@ -369,8 +372,8 @@ def _with_orbit(res: StepResult, nu: Any, consts: EccentricConsts, xp: Any) -> E
         res.theta_wrapped,
         res.energy,
         res.q_over_m,
-        orbit_radius(nu, consts.orbit, xp),
-        EccentricObservation(o[0], o[1], o[2], o[3], o[4], o[5], o[6], o[7], xp.cos(nu), xp.sin(nu)),
+        consts.orbit.p / (1.0 + consts.orbit.e * cn),  # orbit_radius(nu), its cos nu shared
+        EccentricObservation(o[0], o[1], o[2], o[3], o[4], o[5], o[6], o[7], cn, sn),
     )
 
 

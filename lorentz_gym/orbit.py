@@ -126,16 +126,22 @@ def pitch_rates_from_sincos(
     ``s``, ``co`` are sin and cos of theta, ``sin_nu``, ``cos_nu`` of the true anomaly nu. The
     one statement of the right-hand side (module docstring): no trigonometry, one division, so
     that the RK4 of :func:`lorentz_gym.eccentric.advance_eccentric` can get the stage sines and
-    cosines as it likes (directly, or by angle addition). ``torque_scale`` multiplies the
+    cosines as it likes (directly, or by angle addition). Arranged for few operations: with
+    ``1/r = 1/p + (e/p) cos nu`` and ``k = torque_scale``, ``k_a = k k_alpha alpha``,
+    ``theta'' = (mu/r^3) [2 e sin nu - (3 k sin theta + k_a (mu e/h) sin nu) cos theta
+    - (k_a h / r - k_a omega_E r) sin theta]`` (the module docstring's equation, expanded).
+    ``torque_scale`` multiplies the
     gravity-gradient and Lorentz torques, not the kinematic term ``2 e sin nu`` of the rotating
     vertical (the plant's model error ``R_scale``; 1 is the nominal plant).
     """
-    inv_r = (1.0 + c.e * cos_nu) / c.p
-    mu_r3 = c.mu * (inv_r * inv_r * inv_r)
-    v_t = c.h * inv_r - c.omega_earth / inv_r
-    v_r = c.mu_over_h * c.e * sin_nu
-    torque = 3.0 * s * co + c.k_alpha * alpha * (v_t * s + v_r * co)
-    return mu_r3 * (2.0 * c.e * sin_nu - torque_scale * torque), c.h * (inv_r * inv_r)
+    # the per-call constants first (the RK4 of lorentz_gym.eccentric.advance_eccentric hoists them
+    # out of its stages and writes the rest out, bit for bit)
+    k_a = torque_scale * (c.k_alpha * alpha)
+    inv_r = 1.0 / c.p + c.e / c.p * cos_nu
+    inv_r2 = inv_r * inv_r
+    along = (3.0 * torque_scale * s + k_a * (c.mu_over_h * c.e) * sin_nu) * co
+    across = (k_a * c.h * inv_r - k_a * c.omega_earth / inv_r) * s
+    return c.mu * inv_r2 * inv_r * (2.0 * c.e * sin_nu - along - across), c.h * inv_r2
 
 
 def eccentric_pitch_accel(theta: Any, nu: Any, alpha: Any, c: OrbitConstants, xp: Any = np) -> Any:
