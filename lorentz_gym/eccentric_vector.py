@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
@@ -30,11 +31,15 @@ from lorentz_gym.eccentric import (
     stage_offsets_small_eccentric,
 )
 from lorentz_gym.eccentric_env import eccentric_backend
-from lorentz_gym.physics import ARRAY, TWO_PI
+from lorentz_gym.physics import ARRAY, TWO_PI, sincos_shift
 from lorentz_gym.validate import finite_real
 from lorentz_gym.vector import INFO_KEYS, LorentzPendulumVectorEnv
 
 __all__ = ["ECC_INFO_KEYS", "LorentzPendulumEccentricVectorEnv"]
+
+#: ARRAY with the RK4 stage trigonometry by angle addition (:func:`lorentz_gym.physics.sincos_shift`,
+#: valid for stage offsets up to ``TAYLOR_MAX_OFFSET``): the vector env's numpy step where it holds.
+_ARRAY_SHIFT = SimpleNamespace(**{**vars(ARRAY), "sincos_at": sincos_shift})
 
 #: The keys of ``info``: v0's (:data:`lorentz_gym.vector.INFO_KEYS`), the true anomaly (rad) and the radius (m).
 ECC_INFO_KEYS = (*INFO_KEYS, "true_anomaly", "radius")
@@ -162,7 +167,15 @@ class LorentzPendulumEccentricVectorEnv(LorentzPendulumVectorEnv):
         return state
 
     def _transition(self, state: EccentricState, alpha: np.ndarray, noise_theta: Any, noise_rate: Any) -> Any:
-        return eccentric_transition(state, alpha, self._ecc_consts, ARRAY, noise_theta, noise_rate)
+        """The numpy step: the RK4 stage trigonometry by angle addition (:data:`_ARRAY_SHIFT`) where
+        :func:`~lorentz_gym.eccentric.stage_offsets_small_eccentric` holds for every env, as the
+        compiled kernel does (same results to ~1e-16 per step, half the cost of np.sin/np.cos), else direct."""
+        consts = self._ecc_consts
+        small = len(alpha) > 0 and stage_offsets_small_eccentric(
+            float(np.abs(state.theta_dot).max()), float(np.abs(alpha).max()), consts
+        )
+        xp = _ARRAY_SHIFT if small else ARRAY
+        return eccentric_transition(state, alpha, consts, xp, noise_theta, noise_rate)
 
     def _reset_outputs(self, state: EccentricState, noise_theta: Any, noise_rate: Any) -> Any:
         return eccentric_reset_result(state, self._ecc_consts, ARRAY, noise_theta, noise_rate)

@@ -528,3 +528,30 @@ def test_vector_kernel_matches_the_numpy_transition(taylor):
         np.testing.assert_allclose(getattr(got, name), getattr(want, name), rtol=1e-11, atol=1e-20)
     assert np.array_equal(got.terminated, want.terminated) and np.array_equal(got.is_success, want.is_success)
     _assert_obs_close(got.obs, np.stack(want.obs, axis=1).astype(np.float32))
+
+
+@pytest.mark.parametrize("extra", [{}, {"eccentricity": 0.1, "R_scale": 1.2}, {"dt": 120.0, "substeps": 8}])
+def test_vector_numpy_step_with_angle_addition_matches_the_direct_transition(extra):
+    # the vector env's numpy step uses the stage trigonometry by angle addition where every env's
+    # stage offsets are small (else direct): either way it is eccentric_transition on ARRAY to ~1e-15
+    from lorentz_gym.eccentric import EccentricState, eccentric_transition, stage_offsets_small_eccentric
+    from lorentz_gym.physics import ARRAY
+
+    n = 64
+    venv = LorentzPendulumEccentricVectorEnv(n, backend="reference", **extra)
+    venv.reset(seed=5)
+    consts = venv._ecc_consts
+    rng = np.random.default_rng(5)
+    alpha = rng.uniform(-1.0, 1.0, n)
+    tolerances = {"theta": 1e-14, "theta_dot": 1e-14 * W0, "true_anomaly": 1e-14, "energy_error": 1e-13}
+    paths = set()
+    for rate in (0.5, 3.0, 30.0):  # small and large stage offsets (30 omega0: offsets > 0.25 rad)
+        venv.theta_dot[:] = rng.uniform(-rate, rate, n) * W0
+        state = venv._state()
+        paths.add(bool(stage_offsets_small_eccentric(float(np.abs(state.theta_dot).max()), 1.0, consts)))
+        got = venv._transition(state, alpha, 0.0, 0.0)
+        want = eccentric_transition(EccentricState(*state), alpha, consts, ARRAY, 0.0, 0.0)
+        for name, tol in tolerances.items():
+            np.testing.assert_allclose(getattr(got.state, name), getattr(want.state, name), rtol=0, atol=tol)
+        np.testing.assert_allclose(got.reward, want.reward, rtol=0, atol=1e-12)
+    assert paths == {True, False} or extra  # the default settings cover both stage trigonometries
