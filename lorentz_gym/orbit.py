@@ -128,8 +128,9 @@ def pitch_rates_from_sincos(
     that the RK4 of :func:`lorentz_gym.eccentric.advance_eccentric` can get the stage sines and
     cosines as it likes (directly, or by angle addition). Arranged for few operations: with
     ``1/r = 1/p + (e/p) cos nu`` and ``k = torque_scale``, ``k_a = k k_alpha alpha``,
-    ``theta'' = (mu/r^3) [2 e sin nu - (3 k sin theta + k_a (mu e/h) sin nu) cos theta
-    - (k_a h / r - k_a omega_E r) sin theta]`` (the module docstring's equation, expanded).
+    ``theta'' = (mu/r^2) ((1/r) [2 e sin nu - (3 k sin theta + k_a (mu e/h) sin nu) cos theta
+    - k_a (h/r) sin theta] + k_a omega_E sin theta)`` (the module docstring's equation, expanded;
+    no division, which matters in the vectorized kernels).
     ``torque_scale`` multiplies the
     gravity-gradient and Lorentz torques, not the kinematic term ``2 e sin nu`` of the rotating
     vertical (the plant's model error ``R_scale``; 1 is the nominal plant).
@@ -140,8 +141,8 @@ def pitch_rates_from_sincos(
     inv_r = 1.0 / c.p + c.e / c.p * cos_nu
     inv_r2 = inv_r * inv_r
     along = (3.0 * torque_scale * s + k_a * (c.mu_over_h * c.e) * sin_nu) * co
-    across = (k_a * c.h * inv_r - k_a * c.omega_earth / inv_r) * s
-    return c.mu * inv_r2 * inv_r * (2.0 * c.e * sin_nu - along - across), c.h * inv_r2
+    inner = inv_r * (2.0 * c.e * sin_nu - along - k_a * c.h * inv_r * s) + k_a * c.omega_earth * s
+    return c.mu * inv_r2 * inner, c.h * inv_r2
 
 
 def eccentric_pitch_accel(theta: Any, nu: Any, alpha: Any, c: OrbitConstants, xp: Any = np) -> Any:
