@@ -76,6 +76,9 @@ __all__ = [
     "eccentric_rate_bounds",
     "eccentric_reset_result",
     "eccentric_transition",
+    "SHORT_SHIFT_MAX_OFFSET",
+    "sincos_shift_short",
+    "stage_offset_bound",
     "stage_offsets_small_eccentric",
 ]
 
@@ -343,19 +346,49 @@ def eccentric_rate_bounds(consts: EccentricConsts) -> EccentricRateBounds:
     )
 
 
-def stage_offsets_small_eccentric(theta_dot_abs: Any, alpha_abs: Any, consts: EccentricConsts) -> Any:
-    """Whether every RK4 stage offset of theta and nu in a step stays within ``TAYLOR_MAX_OFFSET`` (rad).
+def stage_offset_bound(theta_dot_abs: Any, alpha_abs: Any, consts: EccentricConsts) -> Any:
+    """An upper bound (rad) of every RK4 stage offset of theta and nu in a step from ``|theta'|`` and ``|alpha|``.
 
-    The eccentric twin of :func:`lorentz_gym.task.stage_offsets_small`: the offsets are at most
-    ``h max|theta'|`` and ``h max nu'`` (``h = dt / substeps``), with ``max|theta'| <= |theta'| +
-    dt (accel_0 + accel_1 |alpha|)`` (:func:`eccentric_rate_bounds`). Where it holds, the
-    compiled vector kernel uses the stage trigonometry by angle addition.
+    The offsets are at most ``h max|theta'|`` and ``h max nu'`` (``h = dt / substeps``), with
+    ``max|theta'| <= |theta'| + dt (accel_0 + accel_1 |alpha|)`` (:func:`eccentric_rate_bounds`):
+    the one statement of that bound.
     """
     b = eccentric_rate_bounds(consts)
     dt = consts.step.dt
     h = dt / consts.step.substeps
     w_max = theta_dot_abs + dt * (b.accel_0 + b.accel_1 * alpha_abs)
-    return (h * w_max <= TAYLOR_MAX_OFFSET) and (h * b.nu_dot_max <= TAYLOR_MAX_OFFSET)
+    return h * max(w_max, b.nu_dot_max)
+
+
+def stage_offsets_small_eccentric(theta_dot_abs: Any, alpha_abs: Any, consts: EccentricConsts) -> Any:
+    """Whether every RK4 stage offset of theta and nu in a step stays within ``TAYLOR_MAX_OFFSET`` (rad).
+
+    The eccentric twin of :func:`lorentz_gym.task.stage_offsets_small`, by :func:`stage_offset_bound`.
+    Where it holds, the compiled vector kernel and the vector env's numpy step use the stage
+    trigonometry by angle addition.
+    """
+    return stage_offset_bound(theta_dot_abs, alpha_abs, consts) <= TAYLOR_MAX_OFFSET
+
+
+#: Largest stage offset (rad) for :func:`sincos_shift_short`: its truncation errors are below
+#: 0.04^9 / 9! = 7.2e-19 and 0.04^10 / 10! = 2.9e-21.
+SHORT_SHIFT_MAX_OFFSET = 0.04
+_S3, _S5, _S7 = -1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0
+_C2, _C4, _C6, _C8 = -0.5, 1.0 / 24.0, -1.0 / 720.0, 1.0 / 40320.0
+
+
+def sincos_shift_short(theta: Any, offset: Any, s: Any, c: Any, xp: Any = None) -> tuple[Any, Any]:
+    """(sin, cos) of ``theta + offset`` (rad) from ``s = sin(theta)``, ``c = cos(theta)``, for small offsets.
+
+    :func:`lorentz_gym.physics.sincos_shift` with the Taylor polynomials of sin and cos of the offset
+    cut after offset^7 and offset^8: valid, to the rounding of float64, for ``|offset| <=
+    SHORT_SHIFT_MAX_OFFSET`` (callers check that). ``theta`` and ``xp`` are unused (the signature of
+    ``xp.sincos_at``). On numpy arrays it costs 8 operations fewer than ``sincos_shift``.
+    """
+    d2 = offset * offset
+    sd = offset * (1.0 + d2 * (_S3 + d2 * (_S5 + d2 * _S7)))
+    cd = 1.0 + d2 * (_C2 + d2 * (_C4 + d2 * (_C6 + d2 * _C8)))
+    return s * cd + c * sd, c * cd - s * sd
 
 
 def _with_orbit(res: StepResult, nu: Any, consts: EccentricConsts, xp: Any) -> EccentricStepResult:

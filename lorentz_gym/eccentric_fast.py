@@ -132,6 +132,7 @@ def _register() -> None:  # pragma: no cover - needs numba
         eccentric._wrap,
         eccentric._with_orbit,
         eccentric.eccentric_rate_bounds,
+        eccentric.stage_offset_bound,
         eccentric.stage_offsets_small_eccentric,
         eccentric.eccentric_transition,
         eccentric.eccentric_initial_state,
@@ -216,9 +217,13 @@ def single_step_kernel(substeps: int) -> Any:
     return _KERNELS[key]
 
 
-def _build_vector(substeps: int, taylor: bool) -> Any:  # pragma: no cover - needs numba
+def _build_vector(substeps: int, taylor: bool, short: bool) -> Any:  # pragma: no cover - needs numba
     _register()
     xp = fast._xp(True, taylor)
+    if short:  # the short angle-addition polynomials (stage offsets <= SHORT_SHIFT_MAX_OFFSET)
+        xp = xp._replace(
+            sincos_at=fast._numba().njit(inline="always", error_model="numpy")(eccentric.sincos_shift_short)
+        )
     unpack = _unpacker(substeps, constant=True)
     advance = eccentric.advance_eccentric
     outcome = task.outcome
@@ -266,17 +271,21 @@ def _build_vector(substeps: int, taylor: bool) -> Any:  # pragma: no cover - nee
     return vector_step
 
 
-def vector_step_kernel(substeps: int, taylor: bool = False) -> Any:
+def vector_step_kernel(substeps: int, taylor: bool = False, short: bool = False) -> Any:
     """The compiled vector-env step ``f(consts_array, theta, theta_dot, target, energy_error, nu, alpha,
     noise_theta, noise_rate, reset_idx) -> EccentricStepResult`` of arrays (``obs`` (n, 10) float32).
 
     Valid while every angle it sees is in [0, 2pi] plus a step's change below pi (theta, target and
-    nu; ``mod_two_pi_near``'s range); ``taylor`` only where
-    :func:`~lorentz_gym.eccentric.stage_offsets_small_eccentric` holds for every env.
+    nu; ``mod_two_pi_near``'s range); ``taylor`` (the stage trigonometry by angle addition) only where
+    :func:`~lorentz_gym.eccentric.stage_offsets_small_eccentric` holds for every env, ``short`` (its
+    short polynomials, :func:`~lorentz_gym.eccentric.sincos_shift_short`) only where
+    :func:`~lorentz_gym.eccentric.stage_offset_bound` is at most ``SHORT_SHIFT_MAX_OFFSET``.
     """
     if not AVAILABLE:
         raise RuntimeError("numba is not installed; install the 'fast' extra: pip install lorentz-gym[fast]")
-    key = ("vector", int(substeps), bool(taylor))
+    short = bool(short)
+    taylor = bool(taylor) or short
+    key = ("vector", int(substeps), taylor, short)
     if key not in _KERNELS:
-        _KERNELS[key] = _build_vector(int(substeps), bool(taylor))
+        _KERNELS[key] = _build_vector(int(substeps), taylor, short)
     return _KERNELS[key]

@@ -20,6 +20,7 @@ from gymnasium.vector.utils import batch_space
 from lorentz_gym.eccentric import (
     DEFAULT_ECCENTRICITY,
     ECC_OBS_DIM,
+    SHORT_SHIFT_MAX_OFFSET,
     EccentricConfig,
     EccentricState,
     EccentricStepResult,
@@ -28,10 +29,11 @@ from lorentz_gym.eccentric import (
     eccentric_rate_bounds,
     eccentric_reset_result,
     eccentric_transition,
-    stage_offsets_small_eccentric,
+    sincos_shift_short,
+    stage_offset_bound,
 )
 from lorentz_gym.eccentric_env import eccentric_backend
-from lorentz_gym.physics import ARRAY, TWO_PI, sincos_shift
+from lorentz_gym.physics import ARRAY, TAYLOR_MAX_OFFSET, TWO_PI, sincos_shift
 from lorentz_gym.validate import finite_real
 from lorentz_gym.vector import INFO_KEYS, LorentzPendulumVectorEnv
 
@@ -40,6 +42,9 @@ __all__ = ["ECC_INFO_KEYS", "LorentzPendulumEccentricVectorEnv"]
 #: ARRAY with the RK4 stage trigonometry by angle addition (:func:`lorentz_gym.physics.sincos_shift`,
 #: valid for stage offsets up to ``TAYLOR_MAX_OFFSET``): the vector env's numpy step where it holds.
 _ARRAY_SHIFT = SimpleNamespace(**{**vars(ARRAY), "sincos_at": sincos_shift})
+#: ARRAY with the short angle-addition polynomials (:func:`lorentz_gym.eccentric.sincos_shift_short`),
+#: for stage offsets up to ``SHORT_SHIFT_MAX_OFFSET``.
+_ARRAY_SHIFT_SHORT = SimpleNamespace(**{**vars(ARRAY), "sincos_at": sincos_shift_short})
 
 #: The keys of ``info``: v0's (:data:`lorentz_gym.vector.INFO_KEYS`), the true anomaly (rad) and the radius (m).
 ECC_INFO_KEYS = (*INFO_KEYS, "true_anomaly", "radius")
@@ -83,7 +88,7 @@ class LorentzPendulumEccentricVectorEnv(LorentzPendulumVectorEnv):
         if self.backend == "numba":
             from lorentz_gym import eccentric_fast
 
-            self._ecc_kernels: dict[bool, Any] = {}  # taylor -> kernel, compiled on first use
+            self._ecc_kernels: dict[tuple[bool, bool], Any] = {}  # (taylor, short) -> kernel, compiled on first use
             self._kernel_consts = eccentric_fast.consts_array(self._ecc_consts)
             self._rate_bounds = eccentric_rate_bounds(self._ecc_consts)
             self._step_batch = self._step_eccentric_numba
@@ -167,14 +172,19 @@ class LorentzPendulumEccentricVectorEnv(LorentzPendulumVectorEnv):
         return state
 
     def _transition(self, state: EccentricState, alpha: np.ndarray, noise_theta: Any, noise_rate: Any) -> Any:
-        """The numpy step: the RK4 stage trigonometry by angle addition (:data:`_ARRAY_SHIFT`) where
-        :func:`~lorentz_gym.eccentric.stage_offsets_small_eccentric` holds for every env, as the
-        compiled kernel does (same results to ~1e-16 per step, half the cost of np.sin/np.cos), else direct."""
+        """The numpy step: the RK4 stage trigonometry by angle addition where every env's stage offsets
+        allow it (:func:`~lorentz_gym.eccentric.stage_offset_bound`), as the compiled kernel does: the
+        short polynomials (:data:`_ARRAY_SHIFT_SHORT`) up to ``SHORT_SHIFT_MAX_OFFSET``, else the full
+        ones (:data:`_ARRAY_SHIFT`) up to ``TAYLOR_MAX_OFFSET``, else direct. Same results to ~1e-16 per
+        step, at a third to a half of the cost of np.sin/np.cos."""
         consts = self._ecc_consts
-        small = len(alpha) > 0 and stage_offsets_small_eccentric(
-            float(np.abs(state.theta_dot).max()), float(np.abs(alpha).max()), consts
-        )
-        xp = _ARRAY_SHIFT if small else ARRAY
+        xp = ARRAY
+        if len(alpha) > 0:
+            bound = stage_offset_bound(float(np.abs(state.theta_dot).max()), float(np.abs(alpha).max()), consts)
+            if bound <= SHORT_SHIFT_MAX_OFFSET:
+                xp = _ARRAY_SHIFT_SHORT
+            elif bound <= TAYLOR_MAX_OFFSET:
+                xp = _ARRAY_SHIFT
         return eccentric_transition(state, alpha, consts, xp, noise_theta, noise_rate)
 
     def _reset_outputs(self, state: EccentricState, noise_theta: Any, noise_rate: Any) -> Any:
@@ -202,7 +212,8 @@ class LorentzPendulumEccentricVectorEnv(LorentzPendulumVectorEnv):
         The kernel is valid while theta, the target and nu stay in [0, 2pi] (reset and the step
         keep them there) and a step changes theta and nu by less than pi; else the numpy path runs.
         It uses the stage trigonometry by angle addition where
-        :func:`~lorentz_gym.eccentric.stage_offsets_small_eccentric` holds for every env.
+        :func:`~lorentz_gym.eccentric.stage_offsets_small_eccentric` holds for every env, with the short
+        polynomials where :func:`~lorentz_gym.eccentric.stage_offset_bound` <= ``SHORT_SHIFT_MAX_OFFSET``.
         """
         from lorentz_gym import eccentric_fast
 
@@ -213,10 +224,11 @@ class LorentzPendulumEccentricVectorEnv(LorentzPendulumVectorEnv):
         a_abs = float(np.abs(alpha).max())
         if dt * (w_abs + dt * (b.accel_0 + b.accel_1 * a_abs)) >= math.pi or dt * b.nu_dot_max >= math.pi:
             return self._step_reference(alpha, noise, reset_idx)
-        taylor = bool(stage_offsets_small_eccentric(w_abs, a_abs, consts))
-        kernel = self._ecc_kernels.get(taylor)
+        bound = stage_offset_bound(w_abs, a_abs, consts)
+        tier = (bool(bound <= TAYLOR_MAX_OFFSET), bool(bound <= SHORT_SHIFT_MAX_OFFSET))  # (taylor, short)
+        kernel = self._ecc_kernels.get(tier)
         if kernel is None:
-            kernel = self._ecc_kernels[taylor] = eccentric_fast.vector_step_kernel(consts.step.substeps, taylor)
+            kernel = self._ecc_kernels[tier] = eccentric_fast.vector_step_kernel(consts.step.substeps, *tier)
         return kernel(
             self._kernel_consts,
             self.theta,

@@ -489,14 +489,16 @@ def test_rate_bounds_hold(e, r_scale):
 
 
 @pytest.mark.skipif(not fast.AVAILABLE, reason="needs numba (the fast extra)")
-@pytest.mark.parametrize("taylor", [True, False])
-def test_vector_kernel_matches_the_numpy_transition(taylor):
-    # the compiled vector step (both stage trigonometries) against eccentric_transition on numpy arrays
+@pytest.mark.parametrize("taylor, short", [(True, True), (True, False), (False, False)])
+def test_vector_kernel_matches_the_numpy_transition(taylor, short):
+    # the compiled vector step (the three stage trigonometries) against eccentric_transition on numpy arrays
     from lorentz_gym import eccentric_fast
     from lorentz_gym.eccentric import (
+        SHORT_SHIFT_MAX_OFFSET,
         EccentricState,
         eccentric_initial_state,
         eccentric_transition,
+        stage_offset_bound,
         stage_offsets_small_eccentric,
     )
     from lorentz_gym.physics import ARRAY
@@ -504,7 +506,8 @@ def test_vector_kernel_matches_the_numpy_transition(taylor):
     n = 64
     rng = np.random.default_rng(11)
     consts = EccentricConfig.from_kwargs(eccentricity=0.1, R_scale=1.1, obs_noise=0.01).consts()
-    w_max = 2.0 if taylor else 40.0  # in omega0; above ~25 a stage offset can exceed TAYLOR_MAX_OFFSET
+    # in omega0; above ~25 a stage offset can exceed TAYLOR_MAX_OFFSET, above ~3 SHORT_SHIFT_MAX_OFFSET
+    w_max = 1.0 if short else 8.0 if taylor else 40.0
     start = eccentric_initial_state(
         rng.uniform(0, 2 * math.pi, n),
         rng.uniform(-w_max, w_max, n) * W0,
@@ -516,7 +519,9 @@ def test_vector_kernel_matches_the_numpy_transition(taylor):
     alpha = rng.uniform(-3, 3, n)
     noise = rng.normal(0, 0.01, (2, n))
     assert bool(stage_offsets_small_eccentric(np.abs(start.theta_dot).max(), 3.0, consts)) == taylor
-    kernel = eccentric_fast.vector_step_kernel(consts.step.substeps, taylor)
+    bound = stage_offset_bound(np.abs(start.theta_dot).max(), 3.0, consts)
+    assert bool(bound <= SHORT_SHIFT_MAX_OFFSET) == short
+    kernel = eccentric_fast.vector_step_kernel(consts.step.substeps, taylor, short)
     got = kernel(
         eccentric_fast.consts_array(consts), *[np.ascontiguousarray(x) for x in start], alpha, noise[0], noise[1],
         np.zeros(0, dtype=np.int64),
@@ -532,10 +537,16 @@ def test_vector_kernel_matches_the_numpy_transition(taylor):
 
 @pytest.mark.parametrize("extra", [{}, {"eccentricity": 0.1, "R_scale": 1.2}, {"dt": 120.0, "substeps": 8}])
 def test_vector_numpy_step_with_angle_addition_matches_the_direct_transition(extra):
-    # the vector env's numpy step uses the stage trigonometry by angle addition where every env's
-    # stage offsets are small (else direct): either way it is eccentric_transition on ARRAY to ~1e-15
-    from lorentz_gym.eccentric import EccentricState, eccentric_transition, stage_offsets_small_eccentric
-    from lorentz_gym.physics import ARRAY
+    # the vector env's numpy step uses the stage trigonometry by angle addition (short or full
+    # polynomials) where every env's stage offsets allow, else direct: each way it is
+    # eccentric_transition on ARRAY to ~1e-15
+    from lorentz_gym.eccentric import (
+        SHORT_SHIFT_MAX_OFFSET,
+        EccentricState,
+        eccentric_transition,
+        stage_offset_bound,
+    )
+    from lorentz_gym.physics import ARRAY, TAYLOR_MAX_OFFSET
 
     n = 64
     venv = LorentzPendulumEccentricVectorEnv(n, backend="reference", **extra)
@@ -544,14 +555,32 @@ def test_vector_numpy_step_with_angle_addition_matches_the_direct_transition(ext
     rng = np.random.default_rng(5)
     alpha = rng.uniform(-1.0, 1.0, n)
     tolerances = {"theta": 1e-14, "theta_dot": 1e-14 * W0, "true_anomaly": 1e-14, "energy_error": 1e-13}
-    paths = set()
-    for rate in (0.5, 3.0, 30.0):  # small and large stage offsets (30 omega0: offsets > 0.25 rad)
+    tiers = set()
+    for rate in (0.5, 3.5, 6.0, 30.0):  # stage offsets from small to > 0.25 rad
         venv.theta_dot[:] = rng.uniform(-rate, rate, n) * W0
+        venv.theta_dot[0] = rate * W0
         state = venv._state()
-        paths.add(bool(stage_offsets_small_eccentric(float(np.abs(state.theta_dot).max()), 1.0, consts)))
+        bound = stage_offset_bound(rate * W0, float(np.abs(alpha).max()), consts)
+        tiers.add(int(bound > SHORT_SHIFT_MAX_OFFSET) + int(bound > TAYLOR_MAX_OFFSET))
         got = venv._transition(state, alpha, 0.0, 0.0)
         want = eccentric_transition(EccentricState(*state), alpha, consts, ARRAY, 0.0, 0.0)
         for name, tol in tolerances.items():
             np.testing.assert_allclose(getattr(got.state, name), getattr(want.state, name), rtol=0, atol=tol)
         np.testing.assert_allclose(got.reward, want.reward, rtol=0, atol=1e-12)
-    assert paths == {True, False} or extra  # the default settings cover both stage trigonometries
+    assert tiers == {0, 1, 2} or extra  # the default settings cover the three stage trigonometries
+
+
+def test_short_angle_addition_is_sin_and_cos_to_rounding():
+    from lorentz_gym.eccentric import SHORT_SHIFT_MAX_OFFSET, sincos_shift_short
+    from lorentz_gym.physics import sincos_shift
+
+    rng = np.random.default_rng(2)
+    theta = rng.uniform(-7.0, 7.0, 2000)
+    offset = rng.uniform(-1.0, 1.0, 2000) * SHORT_SHIFT_MAX_OFFSET
+    s, c = sincos_shift_short(theta, offset, np.sin(theta), np.cos(theta))
+    s_full, c_full = sincos_shift(theta, offset, np.sin(theta), np.cos(theta))  # the polynomials to offset^12
+    assert np.max(np.abs(s - s_full)) <= 2.3e-16 and np.max(np.abs(c - c_full)) <= 2.3e-16
+    assert np.max(np.abs(s - np.sin(theta + offset))) <= 7e-16
+    assert np.max(np.abs(c - np.cos(theta + offset))) <= 7e-16
+    s, c = sincos_shift_short(theta, 3.0 * offset, np.sin(theta), np.cos(theta))  # beyond its range: not exact
+    assert np.max(np.abs(s - np.sin(theta + 3.0 * offset))) > 1e-15
