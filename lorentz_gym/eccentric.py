@@ -39,7 +39,6 @@ from lorentz_gym.orbit import (
     OrbitConstants,
     check_eccentricity,
     orbit_constants,
-    orbit_radius,
     pitch_rates_from_sincos,
 )
 from lorentz_gym.physics import ARRAY, TAYLOR_MAX_OFFSET, TWO_PI
@@ -77,6 +76,9 @@ __all__ = [
     "eccentric_rate_bounds",
     "eccentric_reset_result",
     "eccentric_transition",
+    "SHORT_SHIFT_MAX_OFFSET",
+    "sincos_shift_short",
+    "stage_offset_bound",
     "stage_offsets_small_eccentric",
 ]
 
@@ -244,8 +246,9 @@ def advance_eccentric(
     """The dynamics of an eccentric step: RK4 of (theta, theta', nu) over ``dt`` seconds, alpha held.
 
     ``consts.step.substeps`` classic RK4 steps of ``(theta', theta'', nu') = (theta_dot,
-    eccentric_accel(theta, nu, alpha), h / r(nu)^2)``, the right-hand side evaluated by
-    :func:`lorentz_gym.orbit.pitch_rates_from_sincos` (once per stage for both rates). The
+    eccentric_accel(theta, nu, alpha), h / r(nu)^2)``, the right-hand side
+    :func:`lorentz_gym.orbit.pitch_rates_from_sincos` written out (bit for bit), once per stage for
+    both rates. The
     stage angles' sin and cos come from ``xp.sincos_at`` for theta and nu alike, as in v0's
     :func:`~lorentz_gym.physics.rk4_step_sincos`: evaluated directly (the reference, SCALAR and
     ARRAY) or by angle addition from the substep's start (the compiled kernels, where
@@ -261,23 +264,49 @@ def advance_eccentric(
     half = 0.5 * h
     sixth = h / 6.0
     at = xp.sincos_at
-    rates = pitch_rates_from_sincos
+    # The stage rates are pitch_rates_from_sincos written out with its per-step constants hoisted
+    # (bit for bit the same; tests/test_eccentric.py holds them equal): a Python call per stage
+    # costs about a quarter of the single env's reference step, and on arrays the hoisted
+    # products are array operations done once per step instead of once per stage.
+    p = orbit.p
+    mu = orbit.mu
+    h_orb = orbit.h
+    inv_p = 1.0 / p
+    e_p = orbit.e / p
+    two_e = 2.0 * orbit.e
+    k3 = 3.0 * k
+    k_a = k * (orbit.k_alpha * alpha)
+    k_av = k_a * (orbit.mu_over_h * orbit.e)
+    k_ah = k_a * h_orb
+    k_aw = k_a * orbit.omega_earth
     s, c = xp.sin(theta), xp.cos(theta)
     sn, cn = xp.sin(nu), xp.cos(nu)
     for i in range(n_sub):
-        a1, n1 = rates(s, c, sn, cn, alpha, orbit, k)
+        ir = inv_p + e_p * cn
+        ir2 = ir * ir
+        a1 = mu * ir2 * (ir * (two_e * sn - (k3 * s + k_av * sn) * c - k_ah * ir * s) + k_aw * s)
+        n1 = h_orb * ir2
         w2 = theta_dot + half * a1
         s2, c2 = at(theta, half * theta_dot, s, c, xp)
         sn2, cn2 = at(nu, half * n1, sn, cn, xp)
-        a2, n2 = rates(s2, c2, sn2, cn2, alpha, orbit, k)
+        ir = inv_p + e_p * cn2
+        ir2 = ir * ir
+        a2 = mu * ir2 * (ir * (two_e * sn2 - (k3 * s2 + k_av * sn2) * c2 - k_ah * ir * s2) + k_aw * s2)
+        n2 = h_orb * ir2
         w3 = theta_dot + half * a2
         s3, c3 = at(theta, half * w2, s, c, xp)
         sn3, cn3 = at(nu, half * n2, sn, cn, xp)
-        a3, n3 = rates(s3, c3, sn3, cn3, alpha, orbit, k)
+        ir = inv_p + e_p * cn3
+        ir2 = ir * ir
+        a3 = mu * ir2 * (ir * (two_e * sn3 - (k3 * s3 + k_av * sn3) * c3 - k_ah * ir * s3) + k_aw * s3)
+        n3 = h_orb * ir2
         w4 = theta_dot + h * a3
         s4, c4 = at(theta, h * w3, s, c, xp)
         sn4, cn4 = at(nu, h * n3, sn, cn, xp)
-        a4, n4 = rates(s4, c4, sn4, cn4, alpha, orbit, k)
+        ir = inv_p + e_p * cn4
+        ir2 = ir * ir
+        a4 = mu * ir2 * (ir * (two_e * sn4 - (k3 * s4 + k_av * sn4) * c4 - k_ah * ir * s4) + k_aw * s4)
+        n4 = h_orb * ir2
         d_theta = sixth * (theta_dot + 2.0 * (w2 + w3) + w4)
         d_nu = sixth * (n1 + 2.0 * (n2 + n3) + n4)
         if i + 1 < n_sub:
@@ -317,25 +346,56 @@ def eccentric_rate_bounds(consts: EccentricConsts) -> EccentricRateBounds:
     )
 
 
-def stage_offsets_small_eccentric(theta_dot_abs: Any, alpha_abs: Any, consts: EccentricConsts) -> Any:
-    """Whether every RK4 stage offset of theta and nu in a step stays within ``TAYLOR_MAX_OFFSET`` (rad).
+def stage_offset_bound(theta_dot_abs: Any, alpha_abs: Any, consts: EccentricConsts) -> Any:
+    """An upper bound (rad) of every RK4 stage offset of theta and nu in a step from ``|theta'|`` and ``|alpha|``.
 
-    The eccentric twin of :func:`lorentz_gym.task.stage_offsets_small`: the offsets are at most
-    ``h max|theta'|`` and ``h max nu'`` (``h = dt / substeps``), with ``max|theta'| <= |theta'| +
-    dt (accel_0 + accel_1 |alpha|)`` (:func:`eccentric_rate_bounds`). Where it holds, the
-    compiled vector kernel uses the stage trigonometry by angle addition.
+    The offsets are at most ``h max|theta'|`` and ``h max nu'`` (``h = dt / substeps``), with
+    ``max|theta'| <= |theta'| + dt (accel_0 + accel_1 |alpha|)`` (:func:`eccentric_rate_bounds`):
+    the one statement of that bound.
     """
     b = eccentric_rate_bounds(consts)
     dt = consts.step.dt
     h = dt / consts.step.substeps
     w_max = theta_dot_abs + dt * (b.accel_0 + b.accel_1 * alpha_abs)
-    return (h * w_max <= TAYLOR_MAX_OFFSET) and (h * b.nu_dot_max <= TAYLOR_MAX_OFFSET)
+    return h * max(w_max, b.nu_dot_max)
+
+
+def stage_offsets_small_eccentric(theta_dot_abs: Any, alpha_abs: Any, consts: EccentricConsts) -> Any:
+    """Whether every RK4 stage offset of theta and nu in a step stays within ``TAYLOR_MAX_OFFSET`` (rad).
+
+    The eccentric twin of :func:`lorentz_gym.task.stage_offsets_small`, by :func:`stage_offset_bound`.
+    Where it holds, the compiled vector kernel and the vector env's numpy step use the stage
+    trigonometry by angle addition.
+    """
+    return stage_offset_bound(theta_dot_abs, alpha_abs, consts) <= TAYLOR_MAX_OFFSET
+
+
+#: Largest stage offset (rad) for :func:`sincos_shift_short`: its truncation errors are below
+#: 0.04^9 / 9! = 7.2e-19 and 0.04^10 / 10! = 2.9e-21.
+SHORT_SHIFT_MAX_OFFSET = 0.04
+_S3, _S5, _S7 = -1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0
+_C2, _C4, _C6, _C8 = -0.5, 1.0 / 24.0, -1.0 / 720.0, 1.0 / 40320.0
+
+
+def sincos_shift_short(theta: Any, offset: Any, s: Any, c: Any, xp: Any = None) -> tuple[Any, Any]:
+    """(sin, cos) of ``theta + offset`` (rad) from ``s = sin(theta)``, ``c = cos(theta)``, for small offsets.
+
+    :func:`lorentz_gym.physics.sincos_shift` with the Taylor polynomials of sin and cos of the offset
+    cut after offset^7 and offset^8: valid, to the rounding of float64, for ``|offset| <=
+    SHORT_SHIFT_MAX_OFFSET`` (callers check that). ``theta`` and ``xp`` are unused (the signature of
+    ``xp.sincos_at``). On numpy arrays it costs 8 operations fewer than ``sincos_shift``.
+    """
+    d2 = offset * offset
+    sd = offset * (1.0 + d2 * (_S3 + d2 * (_S5 + d2 * _S7)))
+    cd = 1.0 + d2 * (_C2 + d2 * (_C4 + d2 * (_C6 + d2 * _C8)))
+    return s * cd + c * sd, c * cd - s * sd
 
 
 def _with_orbit(res: StepResult, nu: Any, consts: EccentricConsts, xp: Any) -> EccentricStepResult:
     """v0's StepResult extended with nu (state, cos/sin in the observation) and the radius."""
     # fields spelled out (no star-unpacking), so that numba compiles it too (lorentz_gym.eccentric_fast)
     s, o = res.state, res.obs
+    sn, cn = xp.sin(nu), xp.cos(nu)
     return EccentricStepResult(
         EccentricState(s.theta, s.theta_dot, s.target, s.energy_error, nu),
         res.reward,
@@ -345,8 +405,8 @@ def _with_orbit(res: StepResult, nu: Any, consts: EccentricConsts, xp: Any) -> E
         res.theta_wrapped,
         res.energy,
         res.q_over_m,
-        orbit_radius(nu, consts.orbit, xp),
-        EccentricObservation(o[0], o[1], o[2], o[3], o[4], o[5], o[6], o[7], xp.cos(nu), xp.sin(nu)),
+        consts.orbit.p / (1.0 + consts.orbit.e * cn),  # orbit_radius(nu), its cos nu shared
+        EccentricObservation(o[0], o[1], o[2], o[3], o[4], o[5], o[6], o[7], cn, sn),
     )
 
 

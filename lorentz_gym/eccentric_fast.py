@@ -6,7 +6,7 @@ Not a second copy of anything: :func:`lorentz_gym.eccentric.advance_eccentric` (
 with one of :mod:`lorentz_gym.fast`'s namespaces of compiled scalar functions as ``xp``. The kernels
 add only the call boundary (the constants as one float64 array, :func:`consts_array`) and the loops:
 
-* the single-env kernel is :func:`single_step_flat` (the single env's step on both paths) with libm's
+* the single-env kernel is :func:`single_step_flat` (the single env's numba step) with libm's
   functions and Python's float modulo (``fast._xp(False, ...)``), valid for every angle, the stage
   trigonometry by angle addition where :func:`lorentz_gym.eccentric.stage_offsets_small_eccentric`
   holds (else direct), and the RK4 substep count read at run time (a quick compile);
@@ -132,6 +132,7 @@ def _register() -> None:  # pragma: no cover - needs numba
         eccentric._wrap,
         eccentric._with_orbit,
         eccentric.eccentric_rate_bounds,
+        eccentric.stage_offset_bound,
         eccentric.stage_offsets_small_eccentric,
         eccentric.eccentric_transition,
         eccentric.eccentric_initial_state,
@@ -158,9 +159,10 @@ def single_step_flat(
     """:func:`~lorentz_gym.eccentric.eccentric_transition` on floats, flattened for a cheap call boundary.
 
     Writes the observation into ``obs_out`` (float32, length 10) and returns the values named by
-    :data:`SINGLE_STEP_FIELDS`. The single env's step for both backends, as v0's
-    :func:`lorentz_gym.fast.single_step_flat`: run by Python with ``xp=SCALAR`` (the reference) or
-    compiled (:func:`single_step_kernel`).
+    :data:`SINGLE_STEP_FIELDS`. Compiled, it is the single env's numba step
+    (:func:`single_step_kernel`); the reference step calls
+    :func:`~lorentz_gym.eccentric.eccentric_transition` itself (no flattening on that path), and
+    ``single_step_flat(..., xp=SCALAR)`` gives the same values.
     """
     state = eccentric.EccentricState(theta, theta_dot, target, energy_error, nu)
     res = eccentric.eccentric_transition(state, alpha, consts, xp, noise_theta, noise_rate)
@@ -215,9 +217,13 @@ def single_step_kernel(substeps: int) -> Any:
     return _KERNELS[key]
 
 
-def _build_vector(substeps: int, taylor: bool) -> Any:  # pragma: no cover - needs numba
+def _build_vector(substeps: int, taylor: bool, short: bool) -> Any:  # pragma: no cover - needs numba
     _register()
     xp = fast._xp(True, taylor)
+    if short:  # the short angle-addition polynomials (stage offsets <= SHORT_SHIFT_MAX_OFFSET)
+        xp = xp._replace(
+            sincos_at=fast._numba().njit(inline="always", error_model="numpy")(eccentric.sincos_shift_short)
+        )
     unpack = _unpacker(substeps, constant=True)
     advance = eccentric.advance_eccentric
     outcome = task.outcome
@@ -265,17 +271,21 @@ def _build_vector(substeps: int, taylor: bool) -> Any:  # pragma: no cover - nee
     return vector_step
 
 
-def vector_step_kernel(substeps: int, taylor: bool = False) -> Any:
+def vector_step_kernel(substeps: int, taylor: bool = False, short: bool = False) -> Any:
     """The compiled vector-env step ``f(consts_array, theta, theta_dot, target, energy_error, nu, alpha,
     noise_theta, noise_rate, reset_idx) -> EccentricStepResult`` of arrays (``obs`` (n, 10) float32).
 
     Valid while every angle it sees is in [0, 2pi] plus a step's change below pi (theta, target and
-    nu; ``mod_two_pi_near``'s range); ``taylor`` only where
-    :func:`~lorentz_gym.eccentric.stage_offsets_small_eccentric` holds for every env.
+    nu; ``mod_two_pi_near``'s range); ``taylor`` (the stage trigonometry by angle addition) only where
+    :func:`~lorentz_gym.eccentric.stage_offsets_small_eccentric` holds for every env, ``short`` (its
+    short polynomials, :func:`~lorentz_gym.eccentric.sincos_shift_short`) only where
+    :func:`~lorentz_gym.eccentric.stage_offset_bound` is at most ``SHORT_SHIFT_MAX_OFFSET``.
     """
     if not AVAILABLE:
         raise RuntimeError("numba is not installed; install the 'fast' extra: pip install lorentz-gym[fast]")
-    key = ("vector", int(substeps), bool(taylor))
+    short = bool(short)
+    taylor = bool(taylor) or short
+    key = ("vector", int(substeps), taylor, short)
     if key not in _KERNELS:
-        _KERNELS[key] = _build_vector(int(substeps), bool(taylor))
+        _KERNELS[key] = _build_vector(int(substeps), taylor, short)
     return _KERNELS[key]

@@ -422,6 +422,52 @@ def test_rates_from_sincos_are_the_documented_equation(e, r_scale):
         assert abs(true_anomaly_rate(nu, c, SCALAR) - want_n) <= 1e-14 * W0
 
 
+def _rk4_with_the_rates_function(theta, theta_dot, nu, alpha, consts, xp):
+    """Classic RK4 of (theta, theta', nu) with pitch_rates_from_sincos called per stage (direct stage trig)."""
+    from lorentz_gym.orbit import pitch_rates_from_sincos
+
+    def rates(th, n):
+        return pitch_rates_from_sincos(
+            xp.sin(th), xp.cos(th), xp.sin(n), xp.cos(n), alpha, consts.orbit, consts.R_scale
+        )
+
+    h = consts.step.dt / consts.step.substeps
+    half, sixth = 0.5 * h, h / 6.0
+    for _ in range(consts.step.substeps):
+        a1, n1 = rates(theta, nu)
+        w2 = theta_dot + half * a1
+        a2, n2 = rates(theta + half * theta_dot, nu + half * n1)
+        w3 = theta_dot + half * a2
+        a3, n3 = rates(theta + half * w2, nu + half * n2)
+        w4 = theta_dot + h * a3
+        a4, n4 = rates(theta + h * w3, nu + h * n3)
+        theta = theta + sixth * (theta_dot + 2.0 * (w2 + w3) + w4)
+        theta_dot = theta_dot + sixth * (a1 + 2.0 * (a2 + a3) + a4)
+        nu = nu + sixth * (n1 + 2.0 * (n2 + n3) + n4)
+    return theta, theta_dot, nu
+
+
+@pytest.mark.parametrize("e", [0.0, 0.05, 0.3])
+@pytest.mark.parametrize("r_scale", [1.0, 0.8])
+def test_advance_writes_out_the_rates_function_bit_for_bit(e, r_scale):
+    # advance_eccentric has pitch_rates_from_sincos written out with hoisted constants (for speed):
+    # on floats and on arrays it must give the RK4 of that function exactly
+    from lorentz_gym.eccentric import advance_eccentric
+    from lorentz_gym.physics import ARRAY, SCALAR
+
+    consts = EccentricConfig.from_kwargs(eccentricity=e, R_scale=r_scale, substeps=3).consts()
+    rng = np.random.default_rng(11)
+    th, w, nu, alpha = rng.uniform([0, -2 * W0, 0, -3], [2 * math.pi, 2 * W0, 2 * math.pi, 3], (40, 4)).T
+    want_th, want_w, want_nu = _rk4_with_the_rates_function(th, w, nu, alpha, consts, np)
+    got = advance_eccentric(th, w, nu, alpha, consts, ARRAY)
+    np.testing.assert_array_equal(got[0], np.mod(want_th, 2 * math.pi))
+    np.testing.assert_array_equal(got[1], want_w)
+    np.testing.assert_array_equal(got[2], np.mod(want_nu, 2 * math.pi))
+    for i in range(len(th)):
+        one = advance_eccentric(float(th[i]), float(w[i]), float(nu[i]), float(alpha[i]), consts, SCALAR)
+        assert one == (got[0][i], got[1][i], got[2][i])
+
+
 @pytest.mark.parametrize("e", [0.0, 0.1, 0.6])
 @pytest.mark.parametrize("r_scale", [1.0, 1.3, 0.5])
 def test_rate_bounds_hold(e, r_scale):
@@ -443,14 +489,16 @@ def test_rate_bounds_hold(e, r_scale):
 
 
 @pytest.mark.skipif(not fast.AVAILABLE, reason="needs numba (the fast extra)")
-@pytest.mark.parametrize("taylor", [True, False])
-def test_vector_kernel_matches_the_numpy_transition(taylor):
-    # the compiled vector step (both stage trigonometries) against eccentric_transition on numpy arrays
+@pytest.mark.parametrize("taylor, short", [(True, True), (True, False), (False, False)])
+def test_vector_kernel_matches_the_numpy_transition(taylor, short):
+    # the compiled vector step (the three stage trigonometries) against eccentric_transition on numpy arrays
     from lorentz_gym import eccentric_fast
     from lorentz_gym.eccentric import (
+        SHORT_SHIFT_MAX_OFFSET,
         EccentricState,
         eccentric_initial_state,
         eccentric_transition,
+        stage_offset_bound,
         stage_offsets_small_eccentric,
     )
     from lorentz_gym.physics import ARRAY
@@ -458,7 +506,8 @@ def test_vector_kernel_matches_the_numpy_transition(taylor):
     n = 64
     rng = np.random.default_rng(11)
     consts = EccentricConfig.from_kwargs(eccentricity=0.1, R_scale=1.1, obs_noise=0.01).consts()
-    w_max = 2.0 if taylor else 40.0  # in omega0; above ~25 a stage offset can exceed TAYLOR_MAX_OFFSET
+    # in omega0; above ~25 a stage offset can exceed TAYLOR_MAX_OFFSET, above ~3 SHORT_SHIFT_MAX_OFFSET
+    w_max = 1.0 if short else 8.0 if taylor else 40.0
     start = eccentric_initial_state(
         rng.uniform(0, 2 * math.pi, n),
         rng.uniform(-w_max, w_max, n) * W0,
@@ -470,7 +519,9 @@ def test_vector_kernel_matches_the_numpy_transition(taylor):
     alpha = rng.uniform(-3, 3, n)
     noise = rng.normal(0, 0.01, (2, n))
     assert bool(stage_offsets_small_eccentric(np.abs(start.theta_dot).max(), 3.0, consts)) == taylor
-    kernel = eccentric_fast.vector_step_kernel(consts.step.substeps, taylor)
+    bound = stage_offset_bound(np.abs(start.theta_dot).max(), 3.0, consts)
+    assert bool(bound <= SHORT_SHIFT_MAX_OFFSET) == short
+    kernel = eccentric_fast.vector_step_kernel(consts.step.substeps, taylor, short)
     got = kernel(
         eccentric_fast.consts_array(consts), *[np.ascontiguousarray(x) for x in start], alpha, noise[0], noise[1],
         np.zeros(0, dtype=np.int64),
@@ -482,3 +533,54 @@ def test_vector_kernel_matches_the_numpy_transition(taylor):
         np.testing.assert_allclose(getattr(got, name), getattr(want, name), rtol=1e-11, atol=1e-20)
     assert np.array_equal(got.terminated, want.terminated) and np.array_equal(got.is_success, want.is_success)
     _assert_obs_close(got.obs, np.stack(want.obs, axis=1).astype(np.float32))
+
+
+@pytest.mark.parametrize("extra", [{}, {"eccentricity": 0.1, "R_scale": 1.2}, {"dt": 120.0, "substeps": 8}])
+def test_vector_numpy_step_with_angle_addition_matches_the_direct_transition(extra):
+    # the vector env's numpy step uses the stage trigonometry by angle addition (short or full
+    # polynomials) where every env's stage offsets allow, else direct: each way it is
+    # eccentric_transition on ARRAY to ~1e-15
+    from lorentz_gym.eccentric import (
+        SHORT_SHIFT_MAX_OFFSET,
+        EccentricState,
+        eccentric_transition,
+        stage_offset_bound,
+    )
+    from lorentz_gym.physics import ARRAY, TAYLOR_MAX_OFFSET
+
+    n = 64
+    venv = LorentzPendulumEccentricVectorEnv(n, backend="reference", **extra)
+    venv.reset(seed=5)
+    consts = venv._ecc_consts
+    rng = np.random.default_rng(5)
+    alpha = rng.uniform(-1.0, 1.0, n)
+    tolerances = {"theta": 1e-14, "theta_dot": 1e-14 * W0, "true_anomaly": 1e-14, "energy_error": 1e-13}
+    tiers = set()
+    for rate in (0.5, 3.5, 6.0, 30.0):  # stage offsets from small to > 0.25 rad
+        venv.theta_dot[:] = rng.uniform(-rate, rate, n) * W0
+        venv.theta_dot[0] = rate * W0
+        state = venv._state()
+        bound = stage_offset_bound(rate * W0, float(np.abs(alpha).max()), consts)
+        tiers.add(int(bound > SHORT_SHIFT_MAX_OFFSET) + int(bound > TAYLOR_MAX_OFFSET))
+        got = venv._transition(state, alpha, 0.0, 0.0)
+        want = eccentric_transition(EccentricState(*state), alpha, consts, ARRAY, 0.0, 0.0)
+        for name, tol in tolerances.items():
+            np.testing.assert_allclose(getattr(got.state, name), getattr(want.state, name), rtol=0, atol=tol)
+        np.testing.assert_allclose(got.reward, want.reward, rtol=0, atol=1e-12)
+    assert tiers == {0, 1, 2} or extra  # the default settings cover the three stage trigonometries
+
+
+def test_short_angle_addition_is_sin_and_cos_to_rounding():
+    from lorentz_gym.eccentric import SHORT_SHIFT_MAX_OFFSET, sincos_shift_short
+    from lorentz_gym.physics import sincos_shift
+
+    rng = np.random.default_rng(2)
+    theta = rng.uniform(-7.0, 7.0, 2000)
+    offset = rng.uniform(-1.0, 1.0, 2000) * SHORT_SHIFT_MAX_OFFSET
+    s, c = sincos_shift_short(theta, offset, np.sin(theta), np.cos(theta))
+    s_full, c_full = sincos_shift(theta, offset, np.sin(theta), np.cos(theta))  # the polynomials to offset^12
+    assert np.max(np.abs(s - s_full)) <= 2.3e-16 and np.max(np.abs(c - c_full)) <= 2.3e-16
+    assert np.max(np.abs(s - np.sin(theta + offset))) <= 7e-16
+    assert np.max(np.abs(c - np.cos(theta + offset))) <= 7e-16
+    s, c = sincos_shift_short(theta, 3.0 * offset, np.sin(theta), np.cos(theta))  # beyond its range: not exact
+    assert np.max(np.abs(s - np.sin(theta + 3.0 * offset))) > 1e-15
