@@ -20,6 +20,11 @@ hands out the trials. Nothing here schedules.
 * ``--trials N``: the number of finished (complete or pruned) trials the study should reach,
   shared by every worker; a worker stops when the study has them (with W workers racing, at most
   W − 1 extra trials can start at the very end).
+* ``lorentz-gym sweep``: the recipe over seeds, one trial per seed (``seed`` its only parameter).
+  A sweep evaluates, it does not search: each periodic checkpoint is scored on the learning-curve
+  draw (:data:`agents.learned_eval.CURVE_EVAL_SEED` + i) and the points are kept in the trial
+  (user attribute ``curve``), so ``benchmarks/learning.py --from-study NAME --storage URL`` builds
+  the learning-curve report from a sweep spread over any number of machines (:func:`sweep_runs`).
 * ``--export FILE``: the best trial as a Zoo-format YAML entry (the algorithm's shipped entry with
   the trial's values), which ``lorentz-gym train --hyperparams FILE`` reads unchanged.
 
@@ -44,7 +49,15 @@ import numpy as np
 from agents.learned import check_algo_action_type
 from agents.learned_hparams import ENV_IDS, load_hyperparams, parse_override
 
-__all__ = ["TUNE_EVAL_SEED", "default_storage", "export_best", "open_study", "run_sweep", "run_tune"]
+__all__ = [
+    "TUNE_EVAL_SEED",
+    "default_storage",
+    "export_best",
+    "open_study",
+    "run_sweep",
+    "run_tune",
+    "sweep_runs",
+]
 
 #: first episode seed of the tuning objective's held-out episodes
 TUNE_EVAL_SEED = 30_000_000
@@ -130,8 +143,12 @@ def _objective(
     import optuna
 
     from agents.hyperparams.search_spaces import suggest
-    from agents.learned_eval import evaluate_policy_success
+    from agents.learned_eval import CURVE_EVAL_SEED, evaluate_policy_success
     from agents.train import train
+
+    # tuning scores on its own held-out draw; a sweep (fixed parameters) is an evaluation, not a
+    # search, so it scores on the learning-curve draw and benchmarks/learning.py reads its points
+    eval_seed = TUNE_EVAL_SEED if fixed is None else CURVE_EVAL_SEED
 
     def objective(trial: Any) -> float:
         if fixed is None:
@@ -146,15 +163,27 @@ def _objective(
         step = {"i": 0}
         last: dict[str, float] = {}
 
+        points: list[dict[str, Any]] = []
+
         def on_eval(row: dict[str, Any], model: Any, vec_normalize: Any) -> None:
             def predict(obs: np.ndarray) -> np.ndarray:
                 o = vec_normalize.normalize_obs(obs) if vec_normalize is not None else obs
                 return model.predict(o, deterministic=True)[0]
 
-            ev = evaluate_policy_success(predict, {"action_type": action_type}, eval_episodes, TUNE_EVAL_SEED)
+            ev = evaluate_policy_success(predict, {"action_type": action_type}, eval_episodes, eval_seed)
             cap = ev["median_capture_time_s"]
             value = ev["success_rate"] - (0.0 if math.isnan(cap) else cap / 1e7)
             last.update(value=value, success=ev["success_rate"], capture=cap, timesteps=row["timesteps"])
+            if fixed is not None:  # a sweep: the learning-curve point, as benchmarks/learning.py records it
+                points.append(
+                    {
+                        "timesteps": row["timesteps"],
+                        "train_wall_time_s": row["train_wall_time_s"],
+                        "success_rate": ev["success_rate"],
+                        "capture_time_s": [None if math.isnan(c) else c for c in ev["capture_time_s"]],
+                        "model_selection_success_rate": row["success_rate"],
+                    }
+                )
             trial.report(value, step["i"])
             step["i"] += 1
             if fixed is None and trial.should_prune():
@@ -177,6 +206,22 @@ def _objective(
             algo=algo,
             on_eval=on_eval,
         )
+        if fixed is not None:
+            trial.set_user_attr(
+                "curve",
+                {
+                    "curve_eval": {"seed": eval_seed, "n_episodes": eval_episodes},
+                    "points": points,
+                    "selected_timesteps": manifest["best_checkpoint"]["timesteps"],
+                    "timesteps_trained": manifest["timesteps_trained"],
+                    "train_wall_time_s": manifest["train_wall_time_s"],
+                    "steps_per_second": manifest["steps_per_second"],
+                    "n_envs": manifest["n_envs"],
+                    "hyperparams": manifest["hyperparams"],
+                    "trainer_final_eval": manifest["final_eval"],
+                    "machine": manifest["machine"],
+                },
+            )
         trial.set_user_attr("success_rate", last["success"])
         trial.set_user_attr("median_capture_time_s", None if math.isnan(last["capture"]) else last["capture"])
         trial.set_user_attr("timesteps", manifest["timesteps_trained"])
@@ -280,6 +325,9 @@ def run_sweep(
     extra = dict(parse_override(o) for o in overrides)
     study_name = study or f"sweep-{algo}-{action_type}"
     s = open_study(study_name, storage, 0, heartbeat)
+    s.set_user_attr("sweep", {"algo": algo, "action_type": action_type, "overrides": list(overrides)})
+    if hyperparams is not None:
+        s.set_user_attr("hyperparams_file", str(hyperparams))
     finished = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED)
     done = {t.params.get("seed") for t in s.get_trials(deepcopy=False, states=finished)}
     for seed in seeds:
@@ -289,6 +337,55 @@ def run_sweep(
     args = (study_name, storage, 0, algo, action_type, n, total, eval_freq, eval_episodes, heartbeat, {}, extra)
     _run_workers((*args, hyperparams), jobs)
     return optuna.load_study(study_name=study_name, storage=s._storage)
+
+
+def sweep_runs(study_name: str, storage: str | None = None) -> list[dict[str, Any]]:
+    """The complete trials of a sweep study as learning-curve runs (``benchmarks/learning.py``'s curve.json).
+
+    Each run: algo, action_type, seed, curve_eval, points, final, selected (the checkpoint the
+    trainer shipped), timesteps_trained, train_wall_time_s, steps_per_second, n_envs,
+    hyperparams, overrides, trainer_final_eval, command, machine. ``ValueError`` if the study does
+    not exist or is not a sweep.
+    """
+    import optuna
+
+    url = storage or default_storage(study_name)
+    try:
+        study = optuna.load_study(study_name=study_name, storage=_storage(url, None))
+    except KeyError as exc:
+        raise ValueError(f"no study {study_name!r} in {url}") from exc
+    meta = study.user_attrs.get("sweep")
+    if meta is None:
+        raise ValueError(f"study {study_name!r} is not a sweep (made by lorentz-gym sweep)")
+    runs = []
+    for t in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,)):
+        curve = t.user_attrs.get("curve")
+        if curve is None or not curve["points"]:
+            continue  # a sweep trial from before the points were recorded
+        points = curve["points"]
+        selected = next(p for p in points if p["timesteps"] == curve["selected_timesteps"])
+        runs.append(
+            {
+                "algo": meta["algo"],
+                "action_type": meta["action_type"],
+                "seed": int(t.params["seed"]),
+                "curve_eval": curve["curve_eval"],
+                "points": points,
+                "final": points[-1],
+                "selected": selected,
+                "timesteps_trained": curve["timesteps_trained"],
+                "train_wall_time_s": curve["train_wall_time_s"],
+                "steps_per_second": curve["steps_per_second"],
+                "n_envs": curve["n_envs"],
+                "hyperparams": curve["hyperparams"],
+                "overrides": meta["overrides"],
+                "trainer_final_eval": curve["trainer_final_eval"],
+                "command": f"lorentz-gym sweep --algo {meta['algo']} --action-type {meta['action_type']} "
+                f"--study {study_name} (trial {t.number})",
+                "machine": curve["machine"],
+            }
+        )
+    return sorted(runs, key=lambda r: r["seed"])
 
 
 def export_best(study: Any, algo: str, action_type: str, path: str | Path) -> dict[str, Any]:

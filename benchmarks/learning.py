@@ -5,6 +5,7 @@ Usage::
     python benchmarks/learning.py --algos ppo --action-types continuous,discrete --seeds 0-4
     python benchmarks/learning.py --algos sac,td3 --action-types continuous --seeds 0-4 --timesteps 300000
     python benchmarks/learning.py --report-only          # rebuild the report from runs/learning
+    python benchmarks/learning.py --from-study sweep-ppo-continuous   # a lorentz-gym sweep's seeds
 
 Each run is ``agents.train.train`` with the algorithm's YAML (``agents/hyperparams/<algo>.yml``)
 and the given seed, on the batched adapter; at every periodic evaluation (``--eval-freq`` env
@@ -155,6 +156,44 @@ def run_one(
     }
     (run_dir / "curve.json").write_text(json.dumps(result, indent=1) + "\n")
     return result
+
+
+def import_sweep(study: str, storage: str | None, runs_dir: Path) -> list[dict[str, Any]]:
+    """Write every finished seed of a ``lorentz-gym sweep`` study as ``runs_dir/<algo>-<type>/s<seed>/curve.json``.
+
+    The sweep scored its checkpoints on the same curve draw as :func:`run_one` (agents.tune), so
+    its runs join the report like runs made here; an existing curve.json of the same seed is
+    replaced. Returns the imported runs.
+    """
+    from agents.tune import sweep_runs
+
+    runs = sweep_runs(study, storage)
+    for r in runs:
+        run_dir = runs_dir / f"{r['algo']}-{r['action_type']}" / f"s{r['seed']}"
+        run_dir.mkdir(parents=True, exist_ok=True)
+        (run_dir / "curve.json").write_text(json.dumps(r, indent=1) + "\n")
+    return runs
+
+
+def carry_previous(previous: Path, runs_dir: Path) -> list[str]:
+    """Copy the runs of every algo x action type in a previous ``learning.json`` that ``runs_dir`` lacks.
+
+    The report is rebuilt from ``runs_dir``; this keeps the rows of earlier runs (kept whole in
+    the JSON, with their own commands) when only some algorithms are rerun. Returns the groups copied.
+    """
+    doc = json.loads(previous.read_text())
+    have = set(collect(runs_dir)) if runs_dir.is_dir() else set()
+    copied = []
+    for runs in doc["runs"].values():
+        key = (runs[0]["algo"], runs[0]["action_type"])
+        if key in have:
+            continue
+        for r in runs:
+            run_dir = runs_dir / f"{r['algo']}-{r['action_type']}" / f"s{r['seed']}"
+            run_dir.mkdir(parents=True, exist_ok=True)
+            (run_dir / "curve.json").write_text(json.dumps(r, indent=1) + "\n")
+        copied.append(f"{key[0]}-{key[1]}")
+    return copied
 
 
 def collect(runs_dir: Path) -> dict[tuple[str, str], list[dict[str, Any]]]:
@@ -329,10 +368,26 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--runs-dir", default="runs/learning", help="where runs are kept (default runs/learning)")
     p.add_argument("--out", default=str(RESULTS), help="report folder (default benchmarks/results)")
     p.add_argument("--report-only", action="store_true", help="only rebuild the report from finished runs")
+    p.add_argument(
+        "--from-study", default=None, metavar="NAME", help="import a lorentz-gym sweep study's seeds, then report"
+    )
+    p.add_argument("--storage", default=None, help="the sweep's storage URL (default sqlite:///runs/tune/NAME.db)")
+    p.add_argument(
+        "--keep-previous",
+        default=None,
+        metavar="JSON",
+        help="copy the runs of algorithms not in --runs-dir from an earlier learning.json (e.g. the committed one)",
+    )
     args = p.parse_args(argv)
     try:
         runs_dir = Path(args.runs_dir)
-        if not args.report_only:
+        if args.from_study is not None:
+            runs = import_sweep(args.from_study, args.storage, runs_dir)
+            print(f"imported {len(runs)} seeds of sweep {args.from_study!r}", flush=True)
+        if args.keep_previous is not None:
+            for name in carry_previous(Path(args.keep_previous), runs_dir):
+                print(f"kept {name} from {args.keep_previous}", flush=True)
+        if not args.report_only and args.from_study is None:
             algos = [a.strip() for a in args.algos.split(",") if a.strip()]
             types = [t.strip() for t in args.action_types.split(",") if t.strip()]
             seeds = parse_seeds(args.seeds)

@@ -167,3 +167,34 @@ def test_sweep_one_trial_per_seed(tmp_path, monkeypatch):
     assert all(t.state == optuna.trial.TrialState.COMPLETE for t in trials)
     assert main(argv) == 0  # rerun: both seeds are done, nothing runs twice
     assert len(_trials(url, "sw")) == 2
+
+
+def test_sweep_points_feed_the_learning_curve_report(tmp_path, monkeypatch):
+    """A sweep's trials carry learning-curve points on the curve draw, and benchmarks/learning.py imports them."""
+    import importlib.util
+
+    from agents.cli import main
+    from agents.learned_eval import CURVE_EVAL_SEED
+
+    monkeypatch.chdir(tmp_path)
+    url = f"sqlite:///{tmp_path / 'sweep.db'}"
+    argv = ["sweep", "--algo", "ppo", "--action-type", "continuous", "--seeds", "3,5", "--timesteps", "512"]
+    argv += ["--eval-freq", "256", "--eval-episodes", "3", "--storage", url, "--study", "sw"]
+    argv += ["--hp", "n_envs=4", "--hp", "n_steps=64"]
+    assert main(argv) == 0
+    spec = importlib.util.spec_from_file_location("learning", ROOT / "benchmarks" / "learning.py")
+    learning = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(learning)
+    runs = learning.import_sweep("sw", url, tmp_path / "runs")
+    assert [r["seed"] for r in runs] == [3, 5]
+    for r in runs:
+        assert r["algo"] == "ppo" and r["action_type"] == "continuous"
+        assert r["curve_eval"] == {"seed": CURVE_EVAL_SEED, "n_episodes": 3}
+        assert [p["timesteps"] for p in r["points"]] == sorted(p["timesteps"] for p in r["points"])
+        assert r["points"][-1]["timesteps"] == r["timesteps_trained"] >= 512
+        assert r["selected"] in r["points"]
+        assert all(len(p["capture_time_s"]) == 3 and 0.0 <= p["success_rate"] <= 1.0 for p in r["points"])
+    groups = learning.collect(tmp_path / "runs")
+    assert list(groups) == [("ppo", "continuous")] and [r["seed"] for r in groups["ppo", "continuous"]] == [3, 5]
+    with pytest.raises(ValueError, match="no study"):
+        learning.import_sweep("nope", url, tmp_path / "runs")

@@ -19,6 +19,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--study", default=None, help="study name (default sweep-<algo>-<action-type>)")
     p.add_argument("--jobs", type=int, default=1, help="local worker processes (default 1)")
     p.add_argument("--eval-freq", type=int, default=100_000, help="env steps between evaluations (default 100000)")
+    p.add_argument(
+        "--eval-episodes", type=int, default=100, help="learning-curve draw episodes per evaluation (default 100)"
+    )
     p.add_argument("--hyperparams", default=None, help="Zoo YAML (default agents/hyperparams/<algo>.yml)")
     p.add_argument("--hp", action="append", default=[], metavar="KEY=VALUE", help="override a YAML hyperparameter")
 
@@ -51,6 +54,7 @@ def run(args: argparse.Namespace) -> int:
             storage=args.storage,
             jobs=args.jobs,
             eval_freq=args.eval_freq,
+            eval_episodes=args.eval_episodes,
             hyperparams=args.hyperparams,
             overrides=args.hp,
         )
