@@ -127,7 +127,11 @@ def _finished(study: Any) -> int:
 
 
 def _as_override(key: str, value: Any) -> str:
-    return f"{key}={json.dumps(value)}"
+    """``KEY=VALUE`` that :func:`agents.learned_hparams.parse_override` (YAML) reads back as ``value``."""
+    text = json.dumps(value)
+    if isinstance(value, float) and "e" in text and "." not in text:
+        text = text.replace("e", ".0e", 1)  # YAML 1.1 reads 1e-08 as a string, 1.0e-08 as a float
+    return f"{key}={text}"
 
 
 def _objective(
@@ -271,8 +275,13 @@ def run_tune(
     heartbeat: int | None = 10,
     overrides: Sequence[str] = (),
     hyperparams: str | None = None,
+    enqueue: Sequence[dict[str, Any]] = (),
 ) -> Any:
-    """Run ``jobs`` local workers on the study until it has ``n_trials`` finished trials; returns the study."""
+    """Run ``jobs`` local workers on the study until it has ``n_trials`` finished trials; returns the study.
+
+    ``enqueue``: trials' parameters (search-space names) to run first, once per study (e.g. a
+    known-good recipe for TPE to start from; Optuna's ``enqueue_trial``, skipped if already there).
+    """
     check_algo_action_type(algo, action_type)
     for name, value in (("trials", n_trials), ("timesteps", timesteps), ("jobs", jobs)):
         if isinstance(value, bool) or not isinstance(value, int) or value < 1:
@@ -286,6 +295,10 @@ def run_tune(
     opened = open_study(study, storage, seed, heartbeat)  # validates the storage before any work
     if hyperparams is not None:
         opened.set_user_attr("hyperparams_file", str(hyperparams))
+    for params in enqueue:
+        if not isinstance(params, dict):
+            raise ValueError(f"--enqueue must be a JSON object of search-space parameters, got {params!r}")
+        opened.enqueue_trial(params, skip_if_exists=True)
     _run_workers(args, jobs)
     return opened
 

@@ -1,21 +1,21 @@
-"""PPO training throughput: the previous shipped configuration against the batched one, side by side.
+"""PPO training throughput: the earlier PPO configurations against the shipped one, side by side.
 
 Usage::
 
-    python benchmarks/training_throughput.py              # 3 rounds x 32 768 steps each, writes the results
-    python benchmarks/training_throughput.py --quick      # 1 round x 8 192 steps (a smoke run)
+    python benchmarks/training_throughput.py              # 3 rounds x 65 536 steps each, writes the results
+    python benchmarks/training_throughput.py --quick      # 1 round x 16 384 steps (a smoke run)
 
 *Previous* is how the PPO agents were trained before issue 12: SB3's ``DummyVecEnv`` of 16
 ``gym.make`` envs (``stable_baselines3.make_vec_env``), ``n_steps`` 512, minibatch 512, 10 epochs
-(160 gradient steps per 8 192 samples). *Batched* is ``agents/hyperparams/ppo.yml`` as shipped
-now: ``lorentz_gym.make_sb3_vec_env`` (numpy backend), its ``n_envs``/``n_steps``/``batch_size``/
-``n_epochs``. *Batched-fast* is issue 12's untuned setting (256 envs x 32 steps, minibatch 4 096,
-5 epochs), which learns worse (agents/README.md) and shows what the update compute costs. All:
-VecNormalize of observations and rewards, the same 64-64 tanh networks, torch on one thread, no
-evaluations; steps/s = env steps / wall time of ``model.learn`` (rollouts and updates). The rounds
-alternate (previous, batched, batched-fast, previous, ...) so a load change on a shared machine
-hits all; the tables give every round and the medians. Writes
-``benchmarks/results/training-throughput.md`` and ``.json``.
+(160 gradient steps per 8 192 samples). *Batched-64* is round 2's shipped recipe:
+``lorentz_gym.make_sb3_vec_env`` (numpy backend), 64 envs x 128 steps, minibatch 1 024, 10 epochs.
+Both use the 64-64 tanh networks they shipped with. *Shipped* is ``agents/hyperparams/ppo.yml``
+(continuous entry) as it is now, every PPO setting of it (envs, rollout, minibatch, epochs,
+network). All: VecNormalize of observations and rewards, torch on one thread, no evaluations;
+steps/s = env steps / wall time of ``model.learn`` (rollouts and updates). The rounds alternate
+(previous, batched-64, shipped, previous, ...) so a load change on a shared machine hits all; the
+tables give every round and the medians. Writes ``benchmarks/results/training-throughput.md`` and
+``.json``.
 """
 
 from __future__ import annotations
@@ -34,25 +34,41 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 RESULTS = ROOT / "benchmarks" / "results"
-PREVIOUS = {"n_envs": 16, "n_steps": 512, "batch_size": 512, "n_epochs": 10, "vec_env": "dummy"}
-#: issue 12's untuned batched setting: half the epochs (half the update compute per sample); it
-#: plateaued at 56-60% success (agents/README.md), so it is measured for the trade-off, not shipped
-FAST = {"n_envs": 256, "n_steps": 32, "batch_size": 4096, "n_epochs": 5, "vec_env": "native-numpy"}
+#: the 64-64 tanh actor-critic both earlier recipes trained
+NET_64 = "dict(log_std_init=-1.0, ortho_init=True, activation_fn=nn.Tanh, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
+PREVIOUS = {
+    "n_envs": 16,
+    "n_steps": 512,
+    "batch_size": 512,
+    "n_epochs": 10,
+    "vec_env": "dummy",
+    "policy_kwargs": NET_64,
+}
+#: round 2's shipped batched recipe (64 envs x 128 steps, minibatch 1 024, 10 epochs)
+BATCHED_64 = {
+    "n_envs": 64,
+    "n_steps": 128,
+    "batch_size": 1024,
+    "n_epochs": 10,
+    "vec_env": "native-numpy",
+    "policy_kwargs": NET_64,
+}
 
 
 def _configs() -> dict[str, dict[str, Any]]:
-    from agents.learned_hparams import load_hyperparams, prepare_hyperparams
+    from agents.learned_hparams import load_hyperparams
 
     raw = load_hyperparams("ppo", "continuous")
-    settings, kwargs = prepare_hyperparams(raw, "ppo")
-    batched = {
-        "n_envs": settings["n_envs"],
-        "n_steps": kwargs["n_steps"],
-        "batch_size": kwargs["batch_size"],
-        "n_epochs": kwargs["n_epochs"],
-        "vec_env": "native-numpy",
-    }
-    return {"previous": PREVIOUS, "batched": batched, "batched-fast": FAST}
+    shipped = {k: raw[k] for k in ("n_envs", "n_steps", "batch_size", "n_epochs", "policy_kwargs")}
+    return {"previous": PREVIOUS, "batched-64": BATCHED_64, "shipped": {**shipped, "vec_env": "native-numpy"}}
+
+
+def _net(policy_kwargs: str) -> str:
+    """``pi=[64, 64]`` of a policy_kwargs string, as ``64-64``."""
+    import re
+
+    m = re.search(r"pi=\[([0-9, ]*)\]", policy_kwargs)
+    return "-".join(x.strip() for x in m.group(1).split(",")) if m else "?"
 
 
 def measure(config: dict[str, Any], steps: int, seed: int = 0) -> float:
@@ -66,8 +82,8 @@ def measure(config: dict[str, Any], steps: int, seed: int = 0) -> float:
 
     torch.set_num_threads(1)
     raw = load_hyperparams("ppo", "continuous")
+    raw.update({k: config[k] for k in ("n_steps", "batch_size", "n_epochs", "policy_kwargs")})
     settings, kwargs = prepare_hyperparams(raw, "ppo")
-    kwargs.update({k: config[k] for k in ("n_steps", "batch_size", "n_epochs")})
     venv, _ = make_train_vec_env(config["n_envs"], seed, {"action_type": "continuous"}, config["vec_env"])
     venv = VecNormalize(venv, **settings["normalize"])
     model = PPO(settings["policy"], venv, seed=seed, device="cpu", verbose=0, **kwargs)
@@ -82,14 +98,14 @@ def measure(config: dict[str, Any], steps: int, seed: int = 0) -> float:
 def main(argv: list[str] | None = None) -> int:
     """Alternate the two configurations for ``--rounds`` rounds and write the tables."""
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--rounds", type=int, default=3, help="rounds of (previous, batched, batched-fast) (default 3)")
-    p.add_argument("--steps", type=int, default=32_768, help="env steps per measurement (default 32768)")
-    p.add_argument("--quick", action="store_true", help="1 round x 8192 steps")
+    p.add_argument("--rounds", type=int, default=3, help="rounds of (previous, batched-64, shipped) (default 3)")
+    p.add_argument("--steps", type=int, default=65_536, help="env steps per measurement (default 65536)")
+    p.add_argument("--quick", action="store_true", help="1 round x 16384 steps")
     p.add_argument("--out", default=str(RESULTS), help="results folder (default benchmarks/results)")
     args = p.parse_args(argv)
-    rounds, steps = (1, 8_192) if args.quick else (args.rounds, args.steps)
-    if rounds < 1 or steps < 8192:
-        print("training_throughput.py: error: --rounds must be >= 1 and --steps >= 8192", file=sys.stderr)
+    rounds, steps = (1, 16_384) if args.quick else (args.rounds, args.steps)
+    if rounds < 1 or steps < 16_384:
+        print("training_throughput.py: error: --rounds must be >= 1 and --steps >= 16384", file=sys.stderr)
         return 2
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -101,7 +117,7 @@ def main(argv: list[str] | None = None) -> int:
             results[name].append(sps)
             print(f"round {r + 1}/{rounds} {name:>8}: {sps:,.0f} steps/s", flush=True)
     med = {name: statistics.median(v) for name, v in results.items()}
-    ratio = med["batched"] / med["previous"]
+    ratio = med["shipped"] / med["previous"]
     doc = {
         "command": " ".join(["python benchmarks/training_throughput.py", *(sys.argv[1:] if argv is None else argv)]),
         "steps_per_measurement": steps,
@@ -109,7 +125,8 @@ def main(argv: list[str] | None = None) -> int:
         "configs": configs,
         "steps_per_second": results,
         "median_steps_per_second": med,
-        "ratio_batched_over_previous": ratio,
+        "ratio_shipped_over_previous": ratio,
+        "ratio_shipped_over_batched_64": med["shipped"] / med["batched-64"],
         "machine": {
             "platform": platform.platform(),
             "cpu_count": os.cpu_count(),
@@ -118,36 +135,36 @@ def main(argv: list[str] | None = None) -> int:
     }
     (out / "training-throughput.json").write_text(json.dumps(doc, indent=1) + "\n")
     lines = [
-        "# PPO training throughput: previous shipped configuration vs batched",
+        "# PPO training throughput: earlier PPO configurations vs the shipped one",
         "",
         f"Written by `{doc['command']}`; {rounds} alternating rounds of {steps:,} env steps of `PPO.learn` each",
         f"(rollouts + updates, no evaluations), continuous actions, torch on 1 thread; {os.cpu_count()} CPU cores",
         f"shared with other jobs (1-minute load average at the end: {doc['machine']['load_average_1m_at_end']:.1f}).",
         "",
-        "| configuration | VecEnv | n_envs | n_steps | minibatch | epochs | steps/s per round | median steps/s |",
-        "|---|---|---|---|---|---|---|---|",
+        "| configuration | VecEnv | n_envs | n_steps | minibatch | epochs | network | steps/s per round "
+        "| median steps/s |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for name, cfg in configs.items():
         venv = "DummyVecEnv (16 gym.make)" if cfg["vec_env"] == "dummy" else "lorentz_gym.make_sb3_vec_env"
         per = ", ".join(f"{v:,.0f}" for v in results[name])
         lines.append(
             f"| {name} | {venv} | {cfg['n_envs']} | {cfg['n_steps']} | {cfg['batch_size']} | {cfg['n_epochs']} "
-            f"| {per} | **{med[name]:,.0f}** |"
+            f"| {_net(cfg['policy_kwargs'])} | {per} | **{med[name]:,.0f}** |"
         )
-    fast = med["batched-fast"] / med["previous"]
-    doc["ratio_batched_fast_over_previous"] = fast
-    (out / "training-throughput.json").write_text(json.dumps(doc, indent=1) + "\n")
     lines += [
         "",
-        f"Ratio of the medians, batched / previous: **{ratio:.1f}x**; batched-fast / previous: **{fast:.1f}x**.",
+        f"Ratio of the medians, shipped / previous: **{ratio:.1f}x**; shipped / batched-64: "
+        f"**{doc['ratio_shipped_over_batched_64']:.1f}x**.",
         "",
-        "All three do 8 192 env steps per PPO update; previous and batched also do the same update compute",
-        "(10 epochs over 8 192 samples), so their ratio is the env stepping and per-call overhead; batched-fast",
-        "halves the epochs.",
+        "Per sample the configurations differ in update compute as well as env stepping: gradient steps",
+        "per 1 000 env steps = epochs / minibatch x 1 000: "
+        + ", ".join(f"{n} {1000 * c['n_epochs'] / c['batch_size']:.1f}" for n, c in configs.items())
+        + ".",
         "",
     ]
     (out / "training-throughput.md").write_text("\n".join(lines))
-    print(f"ratio {ratio:.1f}x (fast {fast:.1f}x); wrote {out / 'training-throughput.md'}", flush=True)
+    print(f"ratio shipped / previous {ratio:.1f}x; wrote {out / 'training-throughput.md'}", flush=True)
     return 0
 
 

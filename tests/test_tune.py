@@ -116,6 +116,8 @@ def test_killed_worker_trial_marked_failed_and_study_completes(tmp_path):
         (["--storage", "not a url"], "--storage must be a URL"),
         (["--storage", "nosuchdb://x/y"], "cannot open it"),
         (["--timesteps", "0"], "--timesteps must be an integer >= 1"),
+        (["--enqueue", "{bad"], "--enqueue must be JSON"),
+        (["--enqueue", "[1, 2]"], "--enqueue must be a JSON object"),
     ],
 )
 def test_bad_input_one_line_exit_2(tmp_path, monkeypatch, capsys, argv, message):
@@ -198,3 +200,28 @@ def test_sweep_points_feed_the_learning_curve_report(tmp_path, monkeypatch):
     assert list(groups) == [("ppo", "continuous")] and [r["seed"] for r in groups["ppo", "continuous"]] == [3, 5]
     with pytest.raises(ValueError, match="no study"):
         learning.import_sweep("nope", url, tmp_path / "runs")
+
+
+def test_enqueued_trial_runs_first_with_its_values(tmp_path, monkeypatch):
+    """--enqueue: the given parameters are trial 0's, and a dot-less float (1e-08) reaches the trainer as a float."""
+    from agents.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    url = f"sqlite:///{tmp_path / 'q.db'}"
+    argv = ["tune", "--algo", "ppo", "--action-type", "continuous", "--trials", "1", "--timesteps", "512"]
+    argv += ["--eval-freq", "256", *TINY, "--storage", url, "--study", "q"]
+    argv += ["--enqueue", '{"ent_coef": 1e-08, "gamma": 0.995, "net_width": 64}']
+    assert main(argv) == 0
+    (trial,) = _trials(url, "q")
+    assert trial.state == optuna.trial.TrialState.COMPLETE
+    assert trial.params["ent_coef"] == 1e-08 and trial.params["gamma"] == 0.995
+    assert trial.user_attrs["hyperparams"]["ent_coef"] == 1e-08
+
+
+def test_override_text_reads_back_as_the_value():
+    from agents.learned_hparams import parse_override
+    from agents.tune import _as_override
+
+    for value in (1e-08, 2.5e-07, 1e20, 0.001, 3, "lin_1e-3", True):
+        key, back = parse_override(_as_override("k", value))
+        assert key == "k" and back == value and type(back) is type(value)

@@ -24,7 +24,23 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--hyperparams", default=None, help="base Zoo YAML (default agents/hyperparams/<algo>.yml)")
     p.add_argument("--hp", action="append", default=[], metavar="KEY=VALUE", help="fixed override on every trial")
     p.add_argument("--heartbeat", type=int, default=10, help="heartbeat interval in s (0: none; default 10)")
+    p.add_argument(
+        "--enqueue",
+        action="append",
+        default=[],
+        metavar="JSON",
+        help='a trial to run first, e.g. \'{"gamma": 0.99, "n_epochs": 5}\' (search-space names; repeatable)',
+    )
     p.add_argument("--export", default=None, metavar="FILE", help="write the best trial as a Zoo YAML entry")
+
+
+def _json(text: str) -> object:
+    import json
+
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"--enqueue must be JSON, got {text!r} ({exc.msg})") from exc
 
 
 def run(args: argparse.Namespace) -> int:
@@ -57,6 +73,7 @@ def run(args: argparse.Namespace) -> int:
                 heartbeat=args.heartbeat or None,
                 overrides=args.hp,
                 hyperparams=args.hyperparams,
+                enqueue=[_json(text) for text in args.enqueue],
             )
         elif args.export is None:
             raise ValueError("give --trials N --timesteps T to tune, or --export FILE to export a study's best trial")

@@ -31,24 +31,31 @@ def _net(trial: Any, default_act: str, actor_critic: bool, log_std: bool) -> str
 def ppo(trial: Any, action_type: str) -> dict[str, Any]:
     """PPO on the batched adapter: envs, rollout, minibatch, epochs, learning rate, gamma, lambda, clip, entropy, net.
 
-    The space is the fast regime (many envs, short rollouts: the env steps cost little next to the
-    gradient steps): ``n_envs * n_steps`` samples per update (2 048-32 768), minibatches of
-    ``batch_size`` (a divisor of it: every size listed divides the smallest rollout), so each
-    update takes ``n_epochs * n_envs * n_steps / batch_size`` gradient steps. gamma reaches 0.999:
+    The space is the fast regime, where the env steps cost little next to the gradient steps:
+    ``n_envs * n_steps`` samples per update (8 192-32 768; fewer, as 128 x 16, ran at a third of the
+    speed on 2 cores), minibatches of ``batch_size`` (every size listed divides every rollout), so an
+    update takes ``n_epochs * n_envs * n_steps / batch_size`` gradient steps. gamma reaches 0.998:
     the episode is 400 steps and a swing-up from rest takes 100-200 of them (horizon
-    1 / (1 - gamma) = 100-1 000 steps).
+    1 / (1 - gamma) = 100-500 steps).
     """
+    width = trial.suggest_categorical("net_width", [64, 128])
+    log_std = ""
+    if action_type == "continuous":
+        log_std = f"log_std_init={trial.suggest_float('log_std_init', -2.0, 0.0):.3f}, "
     return {
-        "n_envs": trial.suggest_categorical("n_envs", [128, 256, 512]),
-        "n_steps": trial.suggest_categorical("n_steps", [16, 32, 64]),
-        "batch_size": trial.suggest_categorical("batch_size", [512, 1024, 2048]),
+        "n_envs": trial.suggest_categorical("n_envs", [256, 512]),
+        "n_steps": trial.suggest_categorical("n_steps", [32, 64]),
+        "batch_size": trial.suggest_categorical("batch_size", [1024, 2048, 4096]),
         "n_epochs": trial.suggest_int("n_epochs", 3, 10),
-        "learning_rate": f"lin_{trial.suggest_float('learning_rate', 2e-4, 3e-3, log=True):.3g}",
-        "gamma": trial.suggest_categorical("gamma", [0.99, 0.995, 0.998, 0.999]),
+        "learning_rate": f"lin_{trial.suggest_float('learning_rate', 3e-4, 3e-3, log=True):.3g}",
+        "gamma": trial.suggest_categorical("gamma", [0.99, 0.995, 0.998]),
         "gae_lambda": trial.suggest_categorical("gae_lambda", [0.9, 0.95, 0.98]),
         "clip_range": trial.suggest_categorical("clip_range", [0.1, 0.2, 0.3]),
         "ent_coef": trial.suggest_float("ent_coef", 1e-8, 1e-2, log=True),
-        "policy_kwargs": _net(trial, "tanh", True, action_type == "continuous"),
+        "policy_kwargs": (
+            f"dict({log_std}ortho_init=True, activation_fn=nn.Tanh, net_arch=dict(pi=[{width}, {width}], "
+            f"vf=[{width}, {width}]))"
+        ),
     }
 
 
