@@ -225,3 +225,27 @@ def test_override_text_reads_back_as_the_value():
     for value in (1e-08, 2.5e-07, 1e20, 0.001, 3, "lin_1e-3", True):
         key, back = parse_override(_as_override("k", value))
         assert key == "k" and back == value and type(back) is type(value)
+
+
+def test_keep_previous_carries_only_the_groups_not_rerun(tmp_path):
+    import importlib.util
+    import json
+
+    spec = importlib.util.spec_from_file_location("learning", ROOT / "benchmarks" / "learning.py")
+    learning = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(learning)
+
+    def run(algo, action_type, seed, success):
+        point = {"timesteps": 10, "train_wall_time_s": 1.0, "success_rate": success, "capture_time_s": [None]}
+        return {"algo": algo, "action_type": action_type, "seed": seed, "points": [point], "selected": point}
+
+    previous = tmp_path / "learning.json"
+    old = {"ppo-continuous": [run("ppo", "continuous", 0, 0.5)], "sac-continuous": [run("sac", "continuous", 0, 0.9)]}
+    previous.write_text(json.dumps({"runs": old}))
+    runs_dir = tmp_path / "runs"
+    (runs_dir / "ppo-continuous" / "s0").mkdir(parents=True)
+    (runs_dir / "ppo-continuous" / "s0" / "curve.json").write_text(json.dumps(run("ppo", "continuous", 0, 0.97)))
+    assert learning.carry_previous(previous, runs_dir) == ["sac-continuous"]
+    groups = learning.collect(runs_dir)
+    assert groups["ppo", "continuous"][0]["points"][0]["success_rate"] == 0.97  # the new run, not the old one
+    assert groups["sac", "continuous"][0]["points"][0]["success_rate"] == 0.9
