@@ -9,10 +9,11 @@
 #   python -m rl_zoo3.train --algo ppo --env LorentzPendulum-v0 --gym-packages lorentz_gym \
 #       --conf-file agents/hyperparams/ppo.yml
 #
-# Both entries are the best trial of an Optuna study (agents/README.md, "Tuning"), run as
+# Both entries are the best trial of an Optuna study, one per action type (the exact commands, with
+# the hand recipe each study ran first via --enqueue: agents/README.md, "Tuning and seed sweeps"):
 #
 #   lorentz-gym tune --algo ppo --action-type TYPE --trials 10 --timesteps 1000000 --eval-freq 250000 \
-#       --eval-episodes 100 --study ppo-TYPE --enqueue '<round 3 hand recipe>' --export runs/tune/ppo-TYPE-best.yml
+#       --eval-episodes 100 --study ppo-TYPE --enqueue JSON --export runs/tune/ppo-TYPE-best.yml
 #
 # n_timesteps: the continuous entry raised from the study's 1M to 3M (its trial's 97% on the tuner's
 # draw was 89.5% on 200 other episodes at 1M), the discrete one the study's 1M. The regime: 256 envs
