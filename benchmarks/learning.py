@@ -82,6 +82,45 @@ def optimal_times(runs_dir: Path, n: int) -> list[float | None]:
     return times
 
 
+def curve_starts(runs_dir: Path, n: int) -> list[list[float]]:
+    """(theta rad, theta_dot rad/s, target rad) of the curve draw's episodes (the :func:`optimal_times` cache)."""
+    optimal_times(runs_dir, n)
+    return json.loads((runs_dir / f"optimal-times-{CURVE_EVAL_SEED}-{n}.json").read_text())["start"]
+
+
+def failures(
+    runs: list[dict[str, Any]], starts: list[list[float]], optimal: list[float | None], top: int = 12
+) -> list[dict[str, Any]]:
+    """The curve-draw episodes the selected checkpoints fail, most-failed first (at most ``top``).
+
+    Each: episode index, start theta (rad), rate theta_dot / omega0, target (rad), the wrapped angle
+    to go (rad), the DP minimum time (s; None: infeasible) and the seeds that fail it.
+    """
+    from lorentz_gym import SatelliteParams
+
+    omega0 = SatelliteParams().omega0
+    failed: dict[int, list[int]] = {}
+    for r in runs:
+        for i, c in enumerate(r["selected"]["capture_time_s"]):
+            if c is None:
+                failed.setdefault(i, []).append(r["seed"])
+    out = []
+    for i, seeds in sorted(failed.items(), key=lambda kv: (-len(kv[1]), kv[0]))[:top]:
+        theta, rate, target = starts[i]
+        out.append(
+            {
+                "episode": i,
+                "theta": theta,
+                "rate_over_omega0": rate / omega0,
+                "target": target,
+                "angle_to_go": (target - theta + math.pi) % (2 * math.pi) - math.pi,
+                "optimal_time_s": optimal[i],
+                "failed_seeds": seeds,
+            }
+        )
+    return out
+
+
 def _ratio(capture: list[float | None], optimal: list[float | None]) -> float | None:
     r = [c / o for c, o in zip(capture, optimal, strict=True) if c is not None and o]
     return float(np.median(r)) if r else None
@@ -227,6 +266,7 @@ def report(runs_dir: Path, out_dir: Path) -> dict[str, Any]:
                 point["median_capture_over_optimal"] = _ratio(point["capture_time_s"], optimal)
             r["final"] = r["points"][-1]
             r["selected"] = next(p for p in r["points"] if p["timesteps"] == r["selected"]["timesteps"])
+    starts = curve_starts(runs_dir, n_curve)
     rows = []
     for (algo, action_type), runs in groups.items():
         name = f"{algo}-{action_type}"
@@ -251,6 +291,7 @@ def report(runs_dir: Path, out_dir: Path) -> dict[str, Any]:
                     next((p["train_wall_time_s"] for p in r["points"] if p["success_rate"] >= 0.95), None) for r in runs
                 ],
                 "n_envs": runs[0]["n_envs"],
+                "failures": failures(runs, starts, optimal),
                 "overrides": runs[0]["overrides"],
                 "command": runs[0]["command"],
             }
@@ -312,6 +353,15 @@ def _figure(groups: dict[tuple[str, str], list[dict[str, Any]]], path: Path) -> 
     plt.close(fig)
 
 
+def _failure(f: dict[str, Any]) -> str:
+    dp = "–" if f["optimal_time_s"] is None else f"{f['optimal_time_s']:.0f}"
+    n = len(f["failed_seeds"])
+    return (
+        f"#{f['episode']} θ {f['theta']:.2f}, θ'/ω0 {f['rate_over_omega0']:+.2f}, θ* {f['target']:.2f} "
+        f"(to go {f['angle_to_go']:+.2f}, DP {dp} s): {n} seed{'s' if n > 1 else ''}"
+    )
+
+
 def _list(values: list[Any], fmt: str) -> str:
     return ", ".join("–" if v is None else format(v, fmt) for v in values)
 
@@ -346,7 +396,20 @@ def _markdown(rows: list[dict[str, Any]], groups: dict[tuple[str, str], list[dic
             f"| {_list(row['steps_to_95'], ',')} | {_list(row['wall_to_95_s'], '.0f')} "
             f"| {_list(row['steps_per_second'], '.0f')} |"
         )
-    lines += ["", "![learning curves](learning-curves.png)", "", "## Commands", ""]
+    lines += ["", "![learning curves](learning-curves.png)", ""]
+    lines += [
+        "## Which episodes fail",
+        "",
+        "Per algorithm x action type, the curve-draw episodes that the selected checkpoints fail, the most-failed",
+        "first (at most 12): start attitude, start rate in units of omega0, target, the wrapped angle from start",
+        "to target and the DP minimum time (s).",
+        "",
+    ]
+    for row in rows:
+        if not row["failures"]:
+            continue
+        lines += [f"**{row['algo']} {row['action_type']}**: " + "; ".join(_failure(f) for f in row["failures"]), ""]
+    lines += ["## Commands", ""]
     for row in rows:
         lines.append(f"* {row['algo']} {row['action_type']}: `{row['command']}`")
     lines.append("")

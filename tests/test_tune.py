@@ -249,3 +249,24 @@ def test_keep_previous_carries_only_the_groups_not_rerun(tmp_path):
     groups = learning.collect(runs_dir)
     assert groups["ppo", "continuous"][0]["points"][0]["success_rate"] == 0.97  # the new run, not the old one
     assert groups["sac", "continuous"][0]["points"][0]["success_rate"] == 0.9
+
+
+def test_learning_report_lists_the_failed_episodes_most_failed_first():
+    import importlib.util
+    import math
+
+    spec = importlib.util.spec_from_file_location("learning", ROOT / "benchmarks" / "learning.py")
+    learning = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(learning)
+    from lorentz_gym import SatelliteParams
+
+    w0 = SatelliteParams().omega0
+    starts = [[0.1, 0.0, 3.0], [3.1, w0, 6.2], [1.0, -2 * w0, 1.5]]
+    runs = [
+        {"seed": 0, "selected": {"capture_time_s": [None, 900.0, None]}},
+        {"seed": 1, "selected": {"capture_time_s": [600.0, 800.0, None]}},
+    ]
+    out = learning.failures(runs, starts, [1000.0, 500.0, None])
+    assert [f["episode"] for f in out] == [2, 0]  # episode 2 fails on both seeds, 0 on one, 1 on none
+    assert out[0]["failed_seeds"] == [0, 1] and out[0]["optimal_time_s"] is None
+    assert math.isclose(out[0]["rate_over_omega0"], -2.0) and math.isclose(out[1]["angle_to_go"], 2.9)
