@@ -15,8 +15,8 @@
 #   lorentz-gym tune --algo ppo --action-type TYPE --trials 10 --timesteps 1000000 --eval-freq 250000 \
 #       --eval-episodes 100 --study ppo-TYPE --enqueue JSON --export runs/tune/ppo-TYPE-best.yml
 #
-# n_timesteps: the continuous entry raised from the study's 1M to 3M (its trial's 97% on the tuner's
-# draw was 89.5% on 200 other episodes at 1M), the discrete one the study's 1M. The regime: 256 envs
+# n_timesteps: the studies' 1M (the continuous trial at 3M, i.e. a 3x slower learning-rate decay,
+# scored 86% on the learning-curve draw with seed 0: worse, not better). The regime: 256 envs
 # on lorentz_gym.make_sb3_vec_env x 32 steps = 8 192 samples per update and a high learning rate;
 # continuous 2 minibatches x 6 epochs = 12 gradient steps per update, discrete 4 x 10 = 40 (round 2's
 # 64 x 128 / minibatch 1 024 / 10 epochs took 80).
@@ -24,7 +24,7 @@
 LorentzPendulum-v0:
   # study ppo-continuous, trial 1 of 10: 97% on the tuner's 100 held-out episodes at 1M steps, 45 s
   n_envs: 256
-  n_timesteps: !!float 3e6
+  n_timesteps: !!float 1e6
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': True}"
   n_steps: 32
