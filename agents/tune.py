@@ -338,7 +338,9 @@ def run_sweep(
     extra = dict(parse_override(o) for o in overrides)
     study_name = study or f"sweep-{algo}-{action_type}"
     s = open_study(study_name, storage, 0, heartbeat)
-    s.set_user_attr("sweep", {"algo": algo, "action_type": action_type, "overrides": list(overrides)})
+    meta = {"algo": algo, "action_type": action_type, "overrides": list(overrides), "eval_freq": eval_freq}
+    meta.update(timesteps=total, eval_episodes=eval_episodes, hyperparams=hyperparams)
+    s.set_user_attr("sweep", meta)
     if hyperparams is not None:
         s.set_user_attr("hyperparams_file", str(hyperparams))
     finished = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED)
@@ -370,6 +372,11 @@ def sweep_runs(study_name: str, storage: str | None = None) -> list[dict[str, An
     meta = study.user_attrs.get("sweep")
     if meta is None:
         raise ValueError(f"study {study_name!r} is not a sweep (made by lorentz-gym sweep)")
+    command = f"lorentz-gym sweep --algo {meta['algo']} --action-type {meta['action_type']} --study {study_name}"
+    for key in ("timesteps", "eval_freq", "eval_episodes", "hyperparams"):
+        if meta.get(key) is not None:  # recorded since the sweep writes them
+            command += f" --{key.replace('_', '-')} {meta[key]}"
+    command += "".join(f" --hp {o}" for o in meta["overrides"])
     runs = []
     for t in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,)):
         curve = t.user_attrs.get("curve")
@@ -393,8 +400,7 @@ def sweep_runs(study_name: str, storage: str | None = None) -> list[dict[str, An
                 "hyperparams": curve["hyperparams"],
                 "overrides": meta["overrides"],
                 "trainer_final_eval": curve["trainer_final_eval"],
-                "command": f"lorentz-gym sweep --algo {meta['algo']} --action-type {meta['action_type']} "
-                f"--study {study_name} (trial {t.number})",
+                "command": command + f" (trial {t.number})",
                 "machine": curve["machine"],
             }
         )
