@@ -201,7 +201,7 @@ def _objective(
             out_dir=run_dir,
             log_dir=run_dir / "logs",
             eval_freq=eval_freq,
-            n_final_episodes=20,
+            n_final_episodes=20 if fixed is None else 200,  # a sweep seed may be shipped: the full final eval
             hyperparams_path=hyperparams,
             overrides=[_as_override(k, v) for k, v in params.items()],
             progress_bar=False,
