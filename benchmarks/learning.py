@@ -5,7 +5,7 @@ Usage::
     python benchmarks/learning.py --algos ppo --action-types continuous,discrete --seeds 0-4
     python benchmarks/learning.py --algos sac,td3 --action-types continuous --seeds 0-4 --timesteps 300000
     python benchmarks/learning.py --report-only          # rebuild the report from runs/learning
-    python benchmarks/learning.py --from-study sweep-ppo-continuous   # a lorentz-gym sweep's seeds
+    python benchmarks/learning.py --from-study sweep-ppo-continuous-1m   # a lorentz-gym sweep's seeds
 
 Each run is ``agents.train.train`` with the algorithm's YAML (``agents/hyperparams/<algo>.yml``)
 and the given seed, on the batched adapter; at every periodic evaluation (``--eval-freq`` env
@@ -432,9 +432,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", default=str(RESULTS), help="report folder (default benchmarks/results)")
     p.add_argument("--report-only", action="store_true", help="only rebuild the report from finished runs")
     p.add_argument(
-        "--from-study", default=None, metavar="NAME", help="import a lorentz-gym sweep study's seeds, then report"
+        "--from-study",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="import a lorentz-gym sweep study's seeds (repeatable), then report",
     )
-    p.add_argument("--storage", default=None, help="the sweep's storage URL (default sqlite:///runs/tune/NAME.db)")
+    p.add_argument("--storage", default=None, help="the sweeps' storage URL (default sqlite:///runs/tune/NAME.db)")
     p.add_argument(
         "--keep-previous",
         default=None,
@@ -444,13 +448,13 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     try:
         runs_dir = Path(args.runs_dir)
-        if args.from_study is not None:
-            runs = import_sweep(args.from_study, args.storage, runs_dir)
-            print(f"imported {len(runs)} seeds of sweep {args.from_study!r}", flush=True)
+        for study in args.from_study:
+            runs = import_sweep(study, args.storage, runs_dir)
+            print(f"imported {len(runs)} seeds of sweep {study!r}", flush=True)
         if args.keep_previous is not None:
             for name in carry_previous(Path(args.keep_previous), runs_dir):
                 print(f"kept {name} from {args.keep_previous}", flush=True)
-        if not args.report_only and args.from_study is None:
+        if not args.report_only and not args.from_study:
             algos = [a.strip() for a in args.algos.split(",") if a.strip()]
             types = [t.strip() for t in args.action_types.split(",") if t.strip()]
             seeds = parse_seeds(args.seeds)
