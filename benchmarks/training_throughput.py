@@ -11,7 +11,8 @@ Usage::
 ``lorentz_gym.make_sb3_vec_env`` (numpy backend), 64 envs x 128 steps, minibatch 1 024, 10 epochs.
 Both use the 64-64 tanh networks they shipped with. *Shipped* is ``agents/hyperparams/ppo.yml``
 (continuous entry) as it is now, every PPO setting of it (envs, rollout, minibatch, epochs,
-network). All: VecNormalize of observations and rewards, torch on one thread, no evaluations;
+network); *shipped-discrete* its discrete entry on discrete actions (more gradient steps per
+sample). All: VecNormalize of observations and rewards, torch on one thread, no evaluations;
 steps/s = env steps / wall time of ``model.learn`` (rollouts and updates). The rounds alternate
 (previous, batched-64, shipped, previous, ...) so a load change on a shared machine hits all; the
 tables give every round and the medians. Writes ``benchmarks/results/training-throughput.md`` and
@@ -58,9 +59,15 @@ BATCHED_64 = {
 def _configs() -> dict[str, dict[str, Any]]:
     from agents.learned_hparams import load_hyperparams
 
-    raw = load_hyperparams("ppo", "continuous")
-    shipped = {k: raw[k] for k in ("n_envs", "n_steps", "batch_size", "n_epochs", "policy_kwargs")}
-    return {"previous": PREVIOUS, "batched-64": BATCHED_64, "shipped": {**shipped, "vec_env": "native-numpy"}}
+    keys = ("n_envs", "n_steps", "batch_size", "n_epochs", "policy_kwargs")
+    shipped = {k: load_hyperparams("ppo", "continuous")[k] for k in keys}
+    discrete = {k: load_hyperparams("ppo", "discrete")[k] for k in keys}
+    return {
+        "previous": PREVIOUS,
+        "batched-64": BATCHED_64,
+        "shipped": {**shipped, "vec_env": "native-numpy"},
+        "shipped-discrete": {**discrete, "vec_env": "native-numpy", "action_type": "discrete"},
+    }
 
 
 def _net(policy_kwargs: str) -> str:
@@ -81,10 +88,11 @@ def measure(config: dict[str, Any], steps: int, seed: int = 0) -> float:
     from agents.train import make_train_vec_env
 
     torch.set_num_threads(1)
-    raw = load_hyperparams("ppo", "continuous")
+    action_type = config.get("action_type", "continuous")
+    raw = load_hyperparams("ppo", action_type)
     raw.update({k: config[k] for k in ("n_steps", "batch_size", "n_epochs", "policy_kwargs")})
     settings, kwargs = prepare_hyperparams(raw, "ppo")
-    venv, _ = make_train_vec_env(config["n_envs"], seed, {"action_type": "continuous"}, config["vec_env"])
+    venv, _ = make_train_vec_env(config["n_envs"], seed, {"action_type": action_type}, config["vec_env"])
     venv = VecNormalize(venv, **settings["normalize"])
     model = PPO(settings["policy"], venv, seed=seed, device="cpu", verbose=0, **kwargs)
     t0 = time.perf_counter()
@@ -138,7 +146,8 @@ def main(argv: list[str] | None = None) -> int:
         "# PPO training throughput: earlier PPO configurations vs the shipped one",
         "",
         f"Written by `{doc['command']}`; {rounds} alternating rounds of {steps:,} env steps of `PPO.learn` each",
-        f"(rollouts + updates, no evaluations), continuous actions, torch on 1 thread; {os.cpu_count()} CPU cores",
+        f"(rollouts + updates, no evaluations), continuous actions unless named, torch on 1 thread; "
+        f"{os.cpu_count()} CPU cores",
         f"shared with other jobs (1-minute load average at the end: {doc['machine']['load_average_1m_at_end']:.1f}).",
         "",
         "| configuration | VecEnv | n_envs | n_steps | minibatch | epochs | network | steps/s per round "
