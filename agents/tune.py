@@ -377,8 +377,11 @@ def sweep_runs(study_name: str, storage: str | None = None) -> list[dict[str, An
         if meta.get(key) is not None:  # recorded since the sweep writes them
             command += f" --{key.replace('_', '-')} {meta[key]}"
     command += "".join(f" --hp {o}" for o in meta["overrides"])
+    complete = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))
+    seeds = sorted(int(t.params["seed"]) for t in complete if t.user_attrs.get("curve"))
+    command += " --seeds " + ",".join(map(str, seeds))
     runs = []
-    for t in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,)):
+    for t in complete:
         curve = t.user_attrs.get("curve")
         if curve is None or not curve["points"]:
             continue  # a sweep trial from before the points were recorded
@@ -400,7 +403,7 @@ def sweep_runs(study_name: str, storage: str | None = None) -> list[dict[str, An
                 "hyperparams": curve["hyperparams"],
                 "overrides": meta["overrides"],
                 "trainer_final_eval": curve["trainer_final_eval"],
-                "command": command + f" (trial {t.number})",
+                "command": command,
                 "machine": curve["machine"],
             }
         )

@@ -208,6 +208,7 @@ def import_sweep(study: str, storage: str | None, runs_dir: Path) -> list[dict[s
 
     runs = sweep_runs(study, storage)
     for r in runs:
+        r["command"] += "; imported by python benchmarks/learning.py " + shlex.join(sys.argv[1:])
         run_dir = runs_dir / f"{r['algo']}-{r['action_type']}" / f"s{r['seed']}"
         run_dir.mkdir(parents=True, exist_ok=True)
         (run_dir / "curve.json").write_text(json.dumps(r, indent=1) + "\n")
