@@ -5,6 +5,7 @@ Usage::
     python benchmarks/learning.py --algos ppo --action-types continuous,discrete --seeds 0-4
     python benchmarks/learning.py --algos sac,td3 --action-types continuous --seeds 0-4 --timesteps 300000
     python benchmarks/learning.py --report-only          # rebuild the report from runs/learning
+    python benchmarks/learning.py --from-study sweep-ppo-continuous-1m   # a lorentz-gym sweep's seeds
 
 Each run is ``agents.train.train`` with the algorithm's YAML (``agents/hyperparams/<algo>.yml``)
 and the given seed, on the batched adapter; at every periodic evaluation (``--eval-freq`` env
@@ -79,6 +80,45 @@ def optimal_times(runs_dir: Path, n: int) -> list[float | None]:
     runs_dir.mkdir(parents=True, exist_ok=True)
     cache.write_text(json.dumps({"seed": CURVE_EVAL_SEED, "n": n, "start": starts, "optimal_time_s": times}))
     return times
+
+
+def curve_starts(runs_dir: Path, n: int) -> list[list[float]]:
+    """(theta rad, theta_dot rad/s, target rad) of the curve draw's episodes (the :func:`optimal_times` cache)."""
+    optimal_times(runs_dir, n)
+    return json.loads((runs_dir / f"optimal-times-{CURVE_EVAL_SEED}-{n}.json").read_text())["start"]
+
+
+def failures(
+    runs: list[dict[str, Any]], starts: list[list[float]], optimal: list[float | None], top: int = 12
+) -> list[dict[str, Any]]:
+    """The curve-draw episodes the selected checkpoints fail, most-failed first (at most ``top``).
+
+    Each: episode index, start theta (rad), rate theta_dot / omega0, target (rad), the wrapped angle
+    to go (rad), the DP minimum time (s; None: infeasible) and the seeds that fail it.
+    """
+    from lorentz_gym import SatelliteParams
+
+    omega0 = SatelliteParams().omega0
+    failed: dict[int, list[int]] = {}
+    for r in runs:
+        for i, c in enumerate(r["selected"]["capture_time_s"]):
+            if c is None:
+                failed.setdefault(i, []).append(r["seed"])
+    out = []
+    for i, seeds in sorted(failed.items(), key=lambda kv: (-len(kv[1]), kv[0]))[:top]:
+        theta, rate, target = starts[i]
+        out.append(
+            {
+                "episode": i,
+                "theta": theta,
+                "rate_over_omega0": rate / omega0,
+                "target": target,
+                "angle_to_go": (target - theta + math.pi) % (2 * math.pi) - math.pi,
+                "optimal_time_s": optimal[i],
+                "failed_seeds": seeds,
+            }
+        )
+    return out
 
 
 def _ratio(capture: list[float | None], optimal: list[float | None]) -> float | None:
@@ -157,6 +197,45 @@ def run_one(
     return result
 
 
+def import_sweep(study: str, storage: str | None, runs_dir: Path) -> list[dict[str, Any]]:
+    """Write every finished seed of a ``lorentz-gym sweep`` study as ``runs_dir/<algo>-<type>/s<seed>/curve.json``.
+
+    The sweep scored its checkpoints on the same curve draw as :func:`run_one` (agents.tune), so
+    its runs join the report like runs made here; an existing curve.json of the same seed is
+    replaced. Returns the imported runs.
+    """
+    from agents.tune import sweep_runs
+
+    runs = sweep_runs(study, storage)
+    for r in runs:
+        r["command"] += "; imported by python benchmarks/learning.py " + shlex.join(sys.argv[1:])
+        run_dir = runs_dir / f"{r['algo']}-{r['action_type']}" / f"s{r['seed']}"
+        run_dir.mkdir(parents=True, exist_ok=True)
+        (run_dir / "curve.json").write_text(json.dumps(r, indent=1) + "\n")
+    return runs
+
+
+def carry_previous(previous: Path, runs_dir: Path) -> list[str]:
+    """Copy the runs of every algo x action type in a previous ``learning.json`` that ``runs_dir`` lacks.
+
+    The report is rebuilt from ``runs_dir``; this keeps the rows of earlier runs (kept whole in
+    the JSON, with their own commands) when only some algorithms are rerun. Returns the groups copied.
+    """
+    doc = json.loads(previous.read_text())
+    have = set(collect(runs_dir)) if runs_dir.is_dir() else set()
+    copied = []
+    for runs in doc["runs"].values():
+        key = (runs[0]["algo"], runs[0]["action_type"])
+        if key in have:
+            continue
+        for r in runs:
+            run_dir = runs_dir / f"{r['algo']}-{r['action_type']}" / f"s{r['seed']}"
+            run_dir.mkdir(parents=True, exist_ok=True)
+            (run_dir / "curve.json").write_text(json.dumps(r, indent=1) + "\n")
+        copied.append(f"{key[0]}-{key[1]}")
+    return copied
+
+
 def collect(runs_dir: Path) -> dict[tuple[str, str], list[dict[str, Any]]]:
     """Every finished run's curve.json, grouped by (algo, action_type), sorted by seed."""
     groups: dict[tuple[str, str], list[dict[str, Any]]] = {}
@@ -188,6 +267,7 @@ def report(runs_dir: Path, out_dir: Path) -> dict[str, Any]:
                 point["median_capture_over_optimal"] = _ratio(point["capture_time_s"], optimal)
             r["final"] = r["points"][-1]
             r["selected"] = next(p for p in r["points"] if p["timesteps"] == r["selected"]["timesteps"])
+    starts = curve_starts(runs_dir, n_curve)
     rows = []
     for (algo, action_type), runs in groups.items():
         name = f"{algo}-{action_type}"
@@ -212,6 +292,7 @@ def report(runs_dir: Path, out_dir: Path) -> dict[str, Any]:
                     next((p["train_wall_time_s"] for p in r["points"] if p["success_rate"] >= 0.95), None) for r in runs
                 ],
                 "n_envs": runs[0]["n_envs"],
+                "failures": failures(runs, starts, optimal),
                 "overrides": runs[0]["overrides"],
                 "command": runs[0]["command"],
             }
@@ -273,6 +354,15 @@ def _figure(groups: dict[tuple[str, str], list[dict[str, Any]]], path: Path) -> 
     plt.close(fig)
 
 
+def _failure(f: dict[str, Any]) -> str:
+    dp = "–" if f["optimal_time_s"] is None else f"{f['optimal_time_s']:.0f}"
+    n = len(f["failed_seeds"])
+    return (
+        f"#{f['episode']} θ {f['theta']:.2f}, θ'/ω0 {f['rate_over_omega0']:+.2f}, θ* {f['target']:.2f} "
+        f"(to go {f['angle_to_go']:+.2f}, DP {dp} s): {n} seed{'s' if n > 1 else ''}"
+    )
+
+
 def _list(values: list[Any], fmt: str) -> str:
     return ", ".join("–" if v is None else format(v, fmt) for v in values)
 
@@ -307,7 +397,20 @@ def _markdown(rows: list[dict[str, Any]], groups: dict[tuple[str, str], list[dic
             f"| {_list(row['steps_to_95'], ',')} | {_list(row['wall_to_95_s'], '.0f')} "
             f"| {_list(row['steps_per_second'], '.0f')} |"
         )
-    lines += ["", "![learning curves](learning-curves.png)", "", "## Commands", ""]
+    lines += ["", "![learning curves](learning-curves.png)", ""]
+    lines += [
+        "## Which episodes fail",
+        "",
+        "Per algorithm x action type, the curve-draw episodes that the selected checkpoints fail, the most-failed",
+        "first (at most 12): start attitude, start rate in units of omega0, target, the wrapped angle from start",
+        "to target and the DP minimum time (s).",
+        "",
+    ]
+    for row in rows:
+        if not row["failures"]:
+            continue
+        lines += [f"**{row['algo']} {row['action_type']}**: " + "; ".join(_failure(f) for f in row["failures"]), ""]
+    lines += ["## Commands", ""]
     for row in rows:
         lines.append(f"* {row['algo']} {row['action_type']}: `{row['command']}`")
     lines.append("")
@@ -329,10 +432,30 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--runs-dir", default="runs/learning", help="where runs are kept (default runs/learning)")
     p.add_argument("--out", default=str(RESULTS), help="report folder (default benchmarks/results)")
     p.add_argument("--report-only", action="store_true", help="only rebuild the report from finished runs")
+    p.add_argument(
+        "--from-study",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="import a lorentz-gym sweep study's seeds (repeatable), then report",
+    )
+    p.add_argument("--storage", default=None, help="the sweeps' storage URL (default sqlite:///runs/tune/NAME.db)")
+    p.add_argument(
+        "--keep-previous",
+        default=None,
+        metavar="JSON",
+        help="copy the runs of algorithms not in --runs-dir from an earlier learning.json (e.g. the committed one)",
+    )
     args = p.parse_args(argv)
     try:
         runs_dir = Path(args.runs_dir)
-        if not args.report_only:
+        for study in args.from_study:
+            runs = import_sweep(study, args.storage, runs_dir)
+            print(f"imported {len(runs)} seeds of sweep {study!r}", flush=True)
+        if args.keep_previous is not None:
+            for name in carry_previous(Path(args.keep_previous), runs_dir):
+                print(f"kept {name} from {args.keep_previous}", flush=True)
+        if not args.report_only and not args.from_study:
             algos = [a.strip() for a in args.algos.split(",") if a.strip()]
             types = [t.strip() for t in args.action_types.split(",") if t.strip()]
             seeds = parse_seeds(args.seeds)

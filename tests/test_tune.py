@@ -116,6 +116,8 @@ def test_killed_worker_trial_marked_failed_and_study_completes(tmp_path):
         (["--storage", "not a url"], "--storage must be a URL"),
         (["--storage", "nosuchdb://x/y"], "cannot open it"),
         (["--timesteps", "0"], "--timesteps must be an integer >= 1"),
+        (["--enqueue", "{bad"], "--enqueue must be JSON"),
+        (["--enqueue", "[1, 2]"], "--enqueue must be a JSON object"),
     ],
 )
 def test_bad_input_one_line_exit_2(tmp_path, monkeypatch, capsys, argv, message):
@@ -167,3 +169,104 @@ def test_sweep_one_trial_per_seed(tmp_path, monkeypatch):
     assert all(t.state == optuna.trial.TrialState.COMPLETE for t in trials)
     assert main(argv) == 0  # rerun: both seeds are done, nothing runs twice
     assert len(_trials(url, "sw")) == 2
+
+
+def test_sweep_points_feed_the_learning_curve_report(tmp_path, monkeypatch):
+    """A sweep's trials carry learning-curve points on the curve draw, and benchmarks/learning.py imports them."""
+    import importlib.util
+
+    from agents.cli import main
+    from agents.learned_eval import CURVE_EVAL_SEED
+
+    monkeypatch.chdir(tmp_path)
+    url = f"sqlite:///{tmp_path / 'sweep.db'}"
+    argv = ["sweep", "--algo", "ppo", "--action-type", "continuous", "--seeds", "3,5", "--timesteps", "512"]
+    argv += ["--eval-freq", "256", "--eval-episodes", "3", "--storage", url, "--study", "sw"]
+    argv += ["--hp", "n_envs=4", "--hp", "n_steps=64"]
+    assert main(argv) == 0
+    spec = importlib.util.spec_from_file_location("learning", ROOT / "benchmarks" / "learning.py")
+    learning = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(learning)
+    runs = learning.import_sweep("sw", url, tmp_path / "runs")
+    assert [r["seed"] for r in runs] == [3, 5]
+    for r in runs:
+        assert r["algo"] == "ppo" and r["action_type"] == "continuous"
+        assert r["curve_eval"] == {"seed": CURVE_EVAL_SEED, "n_episodes": 3}
+        assert [p["timesteps"] for p in r["points"]] == sorted(p["timesteps"] for p in r["points"])
+        assert r["points"][-1]["timesteps"] == r["timesteps_trained"] >= 512
+        assert r["selected"] in r["points"]
+        assert all(len(p["capture_time_s"]) == 3 and 0.0 <= p["success_rate"] <= 1.0 for p in r["points"])
+    groups = learning.collect(tmp_path / "runs")
+    assert list(groups) == [("ppo", "continuous")] and [r["seed"] for r in groups["ppo", "continuous"]] == [3, 5]
+    with pytest.raises(ValueError, match="no study"):
+        learning.import_sweep("nope", url, tmp_path / "runs")
+
+
+def test_enqueued_trial_runs_first_with_its_values(tmp_path, monkeypatch):
+    """--enqueue: the given parameters are trial 0's, and a dot-less float (1e-08) reaches the trainer as a float."""
+    from agents.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    url = f"sqlite:///{tmp_path / 'q.db'}"
+    argv = ["tune", "--algo", "ppo", "--action-type", "continuous", "--trials", "1", "--timesteps", "512"]
+    argv += ["--eval-freq", "256", *TINY, "--storage", url, "--study", "q"]
+    argv += ["--enqueue", '{"ent_coef": 1e-08, "gamma": 0.995, "net_width": 64}']
+    assert main(argv) == 0
+    (trial,) = _trials(url, "q")
+    assert trial.state == optuna.trial.TrialState.COMPLETE
+    assert trial.params["ent_coef"] == 1e-08 and trial.params["gamma"] == 0.995
+    assert trial.user_attrs["hyperparams"]["ent_coef"] == 1e-08
+
+
+def test_override_text_reads_back_as_the_value():
+    from agents.learned_hparams import parse_override
+    from agents.tune import _as_override
+
+    for value in (1e-08, 2.5e-07, 1e20, 0.001, 3, "lin_1e-3", True):
+        key, back = parse_override(_as_override("k", value))
+        assert key == "k" and back == value and type(back) is type(value)
+
+
+def test_keep_previous_carries_only_the_groups_not_rerun(tmp_path):
+    import importlib.util
+    import json
+
+    spec = importlib.util.spec_from_file_location("learning", ROOT / "benchmarks" / "learning.py")
+    learning = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(learning)
+
+    def run(algo, action_type, seed, success):
+        point = {"timesteps": 10, "train_wall_time_s": 1.0, "success_rate": success, "capture_time_s": [None]}
+        return {"algo": algo, "action_type": action_type, "seed": seed, "points": [point], "selected": point}
+
+    previous = tmp_path / "learning.json"
+    old = {"ppo-continuous": [run("ppo", "continuous", 0, 0.5)], "sac-continuous": [run("sac", "continuous", 0, 0.9)]}
+    previous.write_text(json.dumps({"runs": old}))
+    runs_dir = tmp_path / "runs"
+    (runs_dir / "ppo-continuous" / "s0").mkdir(parents=True)
+    (runs_dir / "ppo-continuous" / "s0" / "curve.json").write_text(json.dumps(run("ppo", "continuous", 0, 0.97)))
+    assert learning.carry_previous(previous, runs_dir) == ["sac-continuous"]
+    groups = learning.collect(runs_dir)
+    assert groups["ppo", "continuous"][0]["points"][0]["success_rate"] == 0.97  # the new run, not the old one
+    assert groups["sac", "continuous"][0]["points"][0]["success_rate"] == 0.9
+
+
+def test_learning_report_lists_the_failed_episodes_most_failed_first():
+    import importlib.util
+    import math
+
+    spec = importlib.util.spec_from_file_location("learning", ROOT / "benchmarks" / "learning.py")
+    learning = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(learning)
+    from lorentz_gym import SatelliteParams
+
+    w0 = SatelliteParams().omega0
+    starts = [[0.1, 0.0, 3.0], [3.1, w0, 6.2], [1.0, -2 * w0, 1.5]]
+    runs = [
+        {"seed": 0, "selected": {"capture_time_s": [None, 900.0, None]}},
+        {"seed": 1, "selected": {"capture_time_s": [600.0, 800.0, None]}},
+    ]
+    out = learning.failures(runs, starts, [1000.0, 500.0, None])
+    assert [f["episode"] for f in out] == [2, 0]  # episode 2 fails on both seeds, 0 on one, 1 on none
+    assert out[0]["failed_seeds"] == [0, 1] and out[0]["optimal_time_s"] is None
+    assert math.isclose(out[0]["rate_over_omega0"], -2.0) and math.isclose(out[1]["angle_to_go"], 2.9)

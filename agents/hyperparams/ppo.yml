@@ -9,40 +9,50 @@
 #   python -m rl_zoo3.train --algo ppo --env LorentzPendulum-v0 --gym-packages lorentz_gym \
 #       --conf-file agents/hyperparams/ppo.yml
 #
-# Batched recipe (agents/README.md): 64 envs on lorentz_gym.make_sb3_vec_env x 128 steps = 8192
-# samples per update (as the earlier 16 x 512 on DummyVecEnv), minibatch 1024, 10 epochs:
-# 80 gradient steps per update instead of 160, which is where the wall time went.
+# Both entries are the best trial of an Optuna study, one per action type (the exact commands, with
+# the hand recipe each study ran first via --enqueue: agents/README.md, "Tuning and seed sweeps"):
+#
+#   lorentz-gym tune --algo ppo --action-type TYPE --trials 10 --timesteps 1000000 --eval-freq 250000 \
+#       --eval-episodes 100 --study ppo-TYPE --enqueue JSON --export runs/tune/ppo-TYPE-best.yml
+#
+# n_timesteps: the studies' 1M (the continuous trial at 3M, i.e. a 3x slower learning-rate decay,
+# scored 86% on the learning-curve draw with seed 0: worse, not better). The regime: 256 envs
+# on lorentz_gym.make_sb3_vec_env x 32 steps = 8 192 samples per update and a high learning rate;
+# continuous 2 minibatches x 6 epochs = 12 gradient steps per update, discrete 4 x 10 = 40 (round 2's
+# 64 x 128 / minibatch 1 024 / 10 epochs took 80).
 
 LorentzPendulum-v0:
-  n_envs: 64
+  # study ppo-continuous, trial 1 of 10: 97% on the tuner's 100 held-out episodes at 1M steps, 45 s
+  n_envs: 256
   n_timesteps: !!float 1e6
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': True}"
-  n_steps: 128
-  batch_size: 1024
+  n_steps: 32
+  batch_size: 4096
   gamma: 0.99
   gae_lambda: 0.95
-  n_epochs: 10
-  ent_coef: 0.0
-  learning_rate: lin_5e-4
+  n_epochs: 6
+  ent_coef: 1.248e-06
+  learning_rate: lin_1.59e-3
   clip_range: 0.2
   max_grad_norm: 0.5
   vf_coef: 0.5
-  policy_kwargs: "dict(log_std_init=-1.0, ortho_init=True, activation_fn=nn.Tanh, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
+  policy_kwargs: "dict(log_std_init=-0.844, ortho_init=True, activation_fn=nn.Tanh, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
 
 LorentzPendulumDiscrete-v0:
-  n_envs: 64
-  n_timesteps: !!float 1.5e6
+  # study ppo-discrete, trial 8 of 10: 99% on the tuner's 100 held-out episodes at 1M steps, 105 s
+  n_envs: 256
+  n_timesteps: !!float 1e6
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': True}"
-  n_steps: 128
-  batch_size: 1024
+  n_steps: 32
+  batch_size: 2048
   gamma: 0.99
   gae_lambda: 0.95
   n_epochs: 10
-  ent_coef: 0.0
-  learning_rate: lin_5e-4
-  clip_range: 0.2
+  ent_coef: 1.517e-06
+  learning_rate: lin_2.84e-3
+  clip_range: 0.1
   max_grad_norm: 0.5
   vf_coef: 0.5
   policy_kwargs: "dict(ortho_init=True, activation_fn=nn.Tanh, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
