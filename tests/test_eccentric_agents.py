@@ -131,7 +131,8 @@ def test_local_energy_adapter_is_the_circle_policy_on_the_physical_circle(action
         a, state_a = adapter.predict(obs, state_a, start)
         b, state_b = base.predict(obs[:, :8], state_b, start)
         if action_type == "continuous":
-            np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-7)
+            # the ratios are 1 to rounding; the braking arc's one-step prediction can turn that into a few float32 ulps
+            np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-6)
         else:
             np.testing.assert_array_equal(a, b)
         obs = venv.step(b)[0]
