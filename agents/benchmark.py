@@ -28,6 +28,7 @@ name, or any scenario file by path; nothing is read from a source checkout.
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import platform
 import shlex
@@ -344,6 +345,67 @@ def robustness_table(result: Mapping[str, Any]) -> str:
         cells = [_f(by_var[k]["success_rate"], ".0%") if k in by_var else "-" for k in keys]
         rows.append(f"| {name} | {at} | " + " | ".join(cells) + " |")
     return "\n".join(rows)
+
+
+#: Where the learning-curve report keeps its seed statistics (benchmarks/learning.py).
+LEARNING_RESULTS = Path("benchmarks/results/learning.json")
+
+
+def load_learning_results(path: str | Path) -> dict[tuple[str, str], Mapping[str, Any]]:
+    """The per-(algo, action type) rows of a learning-curve report JSON, checked; ``ValueError`` if malformed."""
+    p = Path(path)
+    try:
+        doc = json.loads(p.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise ValueError(f"--learning-results {str(p)!r}: cannot read a JSON document ({exc})") from None
+    rows = doc.get("rows") if isinstance(doc, dict) else None
+    if not isinstance(rows, list):
+        raise ValueError(f"--learning-results {str(p)!r}: expected a learning-curve report with a 'rows' list")
+    out: dict[tuple[str, str], Mapping[str, Any]] = {}
+    for k, row in enumerate(rows):
+        sel = row.get("selected_success") if isinstance(row, dict) else None
+        ok = (
+            isinstance(sel, dict)
+            and isinstance(row.get("algo"), str)
+            and isinstance(row.get("action_type"), str)
+            and isinstance(row.get("seeds"), list)
+            and all(isinstance(sel.get(f), (int, float)) for f in ("mean", "iqm"))
+            and len(sel.get("mean_ci", ())) == 2
+            and isinstance(sel.get("scores"), list)
+            and len(sel["scores"]) == len(row["seeds"])
+        )
+        if not ok:
+            raise ValueError(f"--learning-results {str(p)!r}: row {k} lacks algo/action_type/seeds/selected_success")
+        out[(row["algo"], row["action_type"])] = row
+    return out
+
+
+def seed_spread_table(result: Mapping[str, Any], learning: Mapping[tuple[str, str], Mapping[str, Any]]) -> str:
+    """The learned rows: this run's shipped seed next to the seed statistics of the learning-curve report."""
+    lines = [
+        "| policy | action | shipped seed here (nominal) | seeds | mean success over seeds [95% CI] "
+        "| IQM [95% CI] | per-seed success |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for key, by_var in result["runs"].items():
+        name, at = key.split("/")
+        if name not in LEARNED_ACTION_TYPES:
+            continue
+        here = _f(100 * by_var["nominal"]["success_rate"], ".0f") + "%"
+        row = learning.get((name, at))
+        if row is None:
+            lines.append(f"| {name} | {at} | {here} | - | not in the learning-curve report | - | - |")
+            continue
+        sel = row["selected_success"]
+        lo, hi = sel["mean_ci"]
+        ilo, ihi = sel.get("iqm_ci", (float("nan"), float("nan")))
+        lines.append(
+            f"| {name} | {at} | {here} | {len(row['seeds'])} "
+            f"| {100 * sel['mean']:.1f}% [{100 * lo:.1f}, {100 * hi:.1f}] "
+            f"| {100 * sel['iqm']:.1f}% [{100 * ilo:.1f}, {100 * ihi:.1f}] "
+            f"| {', '.join(f'{100 * s:.0f}' for s in sel['scores'])} |"
+        )
+    return "\n".join(lines)
 
 
 def group_table(result: Mapping[str, Any], scenarios: Sequence[Scenario]) -> str:
@@ -731,6 +793,19 @@ def render_markdown(
         group_table(result, scenarios),
         "",
     ]
+    learning = result.get("learning")
+    if learning:
+        lines += [
+            "## Learned rows: the shipped seed and the spread over seeds",
+            "",
+            f"The learned rows above are one seed each (the shipped agent). The seed statistics come from "
+            f"`{learning['path']}` (`benchmarks/learning.py`: every seed of the same recipe scored on that "
+            "report's own fixed held-out draw of 100 episodes, selected checkpoints, rliable mean and IQM with "
+            "95% stratified-bootstrap intervals), so the two columns are on different episode sets.",
+            "",
+            seed_spread_table(result, learning["rows"]),
+            "",
+        ]
     if figures:
         lines += ["## Figures", ""]
         for title, p in figures.items():
@@ -809,6 +884,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="processes for the optimal policy's DP solves (default: the number of CPUs)",
     )
     p.add_argument(
+        "--learning-results",
+        default=None,
+        help=f"learning-curve report JSON whose seed statistics go next to the learned rows "
+        f"(default {LEARNING_RESULTS} when it exists; 'none' leaves them out)",
+    )
+    p.add_argument(
         "--precompute-only",
         action="store_true",
         help="only solve (and cache) the DP for every target of the suite, then exit",
@@ -834,6 +915,12 @@ def run(args: argparse.Namespace, argv: Sequence[str]) -> int:
         args.out_dir or ("out/benchmark-quick" if args.quick else "benchmarks/results"), "--out-dir"
     )
     scenarios = load_scenarios(scenario_file)
+    learning_path = args.learning_results
+    if learning_path is None and LEARNING_RESULTS.is_file():
+        learning_path = str(LEARNING_RESULTS)
+    learning = None
+    if learning_path is not None and learning_path != "none":
+        learning = {"path": learning_path, "rows": load_learning_results(learning_path)}  # checked before the work
     policies = args.policies or list(QUICK_POLICIES if args.quick else POLICIES)
     if args.no_optimal:
         if args.policies and "optimal" in args.policies:
@@ -876,6 +963,8 @@ def run(args: argparse.Namespace, argv: Sequence[str]) -> int:
     if dp is not None:
         result["timings"]["dp_precompute_wall"] = dp["wall_s"]
         result["dp"] = dp
+    if learning is not None:
+        result["learning"] = learning
     figures: dict[str, Path] = {}
     if not args.no_figures and result["runs"]:
         out_dir.mkdir(parents=True, exist_ok=True)

@@ -162,3 +162,39 @@ def test_interrupted_benchmark_resumes_from_its_partial_episodes(tmp_path, monke
     ra = json.loads((out / "control-robustness.json").read_text())
     rb = json.loads((fresh / "control-robustness.json").read_text())
     assert ra == rb
+
+
+def test_learned_rows_get_the_seed_spread_of_the_learning_report(tmp_path):
+    import json
+
+    from agents.benchmark import load_learning_results, seed_spread_table
+
+    row = {
+        "algo": "ppo",
+        "action_type": "discrete",
+        "seeds": [0, 1, 2],
+        "selected_success": {
+            "mean": 0.9,
+            "mean_ci": [0.85, 0.95],
+            "iqm": 0.91,
+            "iqm_ci": [0.8, 0.97],
+            "scores": [0.9, 0.95, 0.85],
+        },
+    }
+    good = tmp_path / "learning.json"
+    good.write_text(json.dumps({"rows": [row]}))
+    rows = load_learning_results(good)
+    result = {
+        "runs": {
+            "ppo/discrete": {"nominal": {"success_rate": 0.5}},
+            "optimal/discrete": {"nominal": {"success_rate": 1}},
+        }
+    }
+    table = seed_spread_table(result, rows)
+    assert "| ppo | discrete | 50% | 3 | 90.0% [85.0, 95.0] | 91.0% [80.0, 97.0] | 90, 95, 85 |" in table
+    assert "optimal" not in table  # analytic rows have no seeds
+    bad = tmp_path / "bad.json"
+    for doc in ({"rows": [dict(row, seeds=[0])]}, {"runs": []}, "[1, 2"):
+        bad.write_text(doc if isinstance(doc, str) else json.dumps(doc))
+        with pytest.raises(ValueError, match="--learning-results"):
+            load_learning_results(bad)
