@@ -349,6 +349,8 @@ def robustness_table(result: Mapping[str, Any]) -> str:
 
 #: Where the learning-curve report keeps its seed statistics (benchmarks/learning.py).
 LEARNING_RESULTS = Path("benchmarks/results/learning.json")
+#: Where the sim-to-real run on the standard suite keeps its results (benchmarks/sim_to_real.py).
+SIM_TO_REAL_RESULTS = Path("benchmarks/results/sim-to-real-standard/sim-to-real.json")
 
 
 def load_learning_results(path: str | Path) -> dict[tuple[str, str], Mapping[str, Any]]:
@@ -806,6 +808,22 @@ def render_markdown(
             seed_spread_table(result, learning["rows"]),
             "",
         ]
+    sim = result.get("sim_to_real")
+    if sim:
+        from agents.sim_to_real_report import pairs, success_table
+
+        doc = sim["doc"]
+        lines += [
+            "## Sim-to-real: the same policies on the 3-D plant",
+            "",
+            f"From `{sim['path']}` (`{doc.get('command', 'benchmarks/sim_to_real.py')}`): each policy on the planar "
+            "env and on `LorentzDumbbell3D-v0` (the rigid dumbbell in the Earth's tilted dipole, physical relative "
+            "speed) at the tilts of the columns, successes / episodes with the out-of-plane bound (10°), the in-plane "
+            "rule alone in brackets. Capture times and out-of-plane angles are in that run's report.",
+            "",
+            *success_table(doc["runs"], doc["plants"], pairs(doc["runs"])),
+            "",
+        ]
     if figures:
         lines += ["## Figures", ""]
         for title, p in figures.items():
@@ -890,6 +908,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         f"(default {LEARNING_RESULTS} when it exists; 'none' leaves them out)",
     )
     p.add_argument(
+        "--sim-to-real-results",
+        default=None,
+        help=f"sim-to-real results JSON whose success table goes into control.md "
+        f"(default {SIM_TO_REAL_RESULTS} when it exists; 'none' leaves it out)",
+    )
+    p.add_argument(
         "--precompute-only",
         action="store_true",
         help="only solve (and cache) the DP for every target of the suite, then exit",
@@ -921,6 +945,14 @@ def run(args: argparse.Namespace, argv: Sequence[str]) -> int:
     learning = None
     if learning_path is not None and learning_path != "none":
         learning = {"path": learning_path, "rows": load_learning_results(learning_path)}  # checked before the work
+    sim_path = args.sim_to_real_results
+    if sim_path is None and SIM_TO_REAL_RESULTS.is_file():
+        sim_path = str(SIM_TO_REAL_RESULTS)
+    sim_to_real = None
+    if sim_path is not None and sim_path != "none":
+        from agents.sim_to_real_report import load_sim_to_real
+
+        sim_to_real = {"path": sim_path, "doc": load_sim_to_real(sim_path)}
     policies = args.policies or list(QUICK_POLICIES if args.quick else POLICIES)
     if args.no_optimal:
         if args.policies and "optimal" in args.policies:
@@ -965,6 +997,8 @@ def run(args: argparse.Namespace, argv: Sequence[str]) -> int:
         result["dp"] = dp
     if learning is not None:
         result["learning"] = learning
+    if sim_to_real is not None:
+        result["sim_to_real"] = sim_to_real
     figures: dict[str, Path] = {}
     if not args.no_figures and result["runs"]:
         out_dir.mkdir(parents=True, exist_ok=True)

@@ -40,6 +40,7 @@ from agents.learned import ALGOS  # noqa: E402
 from agents.outputs import check_output_dir, write_json  # noqa: E402
 from agents.scenarios import load_scenarios, scenario_source  # noqa: E402
 from agents.scoring import is_success  # noqa: E402
+from agents.sim_to_real_report import success_table  # noqa: E402
 
 PLANAR_ID = "LorentzPendulum-v0"
 SPATIAL_ID = "LorentzDumbbell3D-v0"
@@ -303,15 +304,10 @@ def tables(result: Mapping[str, Any]) -> list[str]:
     """The three tables (success, median capture, largest out-of-plane angle): policy rows x plant columns."""
     runs = result["runs"]
     keys = [(n, a) for n, a in rows() if f"{n}/{a}/planar" in runs]
-    head = "| policy | action | " + " | ".join(label for _, label, _, _ in PLANTS) + " |"
-    sep = "|---|---|" + "---|" * len(PLANTS)
-    out = ["### Success (captured and held; 3-D: also |β| ≤ 10°), in-plane rule alone in brackets", "", head, sep]
-    for n, a in keys:
-        cells = []
-        for key, *_ in PLANTS:
-            s = runs[f"{n}/{a}/{key}"]["summary"]
-            cells.append(f"{s['successes']}/{s['episodes']} ({s['in_plane_successes']})")
-        out.append(f"| {n} | {a} | " + " | ".join(cells) + " |")
+    plants = [key for key, *_ in PLANTS]
+    head, sep = success_table(runs, plants, [])
+    out = ["### Success (captured and held; 3-D: also |β| ≤ 10°), in-plane rule alone in brackets", ""]
+    out += success_table(runs, plants, keys)
     out += ["", "### Median capture time of the successes (orbits)", "", head, sep]
     for n, a in keys:
         cells = [_f(runs[f"{n}/{a}/{key}"]["summary"]["median_capture_orbits"], ".2f") for key, *_ in PLANTS]

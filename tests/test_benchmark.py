@@ -198,3 +198,27 @@ def test_learned_rows_get_the_seed_spread_of_the_learning_report(tmp_path):
         bad.write_text(doc if isinstance(doc, str) else json.dumps(doc))
         with pytest.raises(ValueError, match="--learning-results"):
             load_learning_results(bad)
+
+
+def test_sim_to_real_section_reads_the_sim_to_real_results(tmp_path):
+    import json
+
+    from agents.sim_to_real_report import load_sim_to_real, pairs, success_table
+
+    def summary(k: int) -> dict:
+        return {"summary": {"successes": k, "episodes": 4, "in_plane_successes": k + 1}}
+
+    doc = {
+        "plants": ["planar", "3d-9.5"],
+        "runs": {"optimal/discrete/planar": summary(3), "optimal/discrete/3d-9.5": summary(0)},
+    }
+    path = tmp_path / "s2r.json"
+    path.write_text(json.dumps(doc))
+    loaded = load_sim_to_real(path)
+    table = success_table(loaded["runs"], loaded["plants"], pairs(loaded["runs"]))
+    assert table[0] == "| policy | action | planar v0 | 3-D 9.5° |"
+    assert table[2] == "| optimal | discrete | 3/4 (4) | 0/4 (1) |"
+    del doc["runs"]["optimal/discrete/3d-9.5"]
+    path.write_text(json.dumps(doc))
+    with pytest.raises(ValueError, match="no summary for optimal/discrete/3d-9.5"):
+        load_sim_to_real(path)
