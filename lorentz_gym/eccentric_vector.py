@@ -171,6 +171,10 @@ class LorentzPendulumEccentricVectorEnv(LorentzPendulumVectorEnv):
         self.true_anomaly[idx] = state.true_anomaly
         return state
 
+    def _applied_alpha(self, res: Any, alpha: np.ndarray) -> np.ndarray:
+        """The command itself: the eccentric dynamics apply alpha at once (no charge lag)."""
+        return alpha
+
     def _transition(self, state: EccentricState, alpha: np.ndarray, noise_theta: Any, noise_rate: Any) -> Any:
         """The numpy step: the RK4 stage trigonometry by angle addition where every env's stage offsets
         allow it (:func:`~lorentz_gym.eccentric.stage_offset_bound`), as the compiled kernel does: the

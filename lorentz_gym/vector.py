@@ -322,8 +322,7 @@ class LorentzPendulumVectorEnv(VectorEnv):
         noise = self._noise()
         res = self._step_batch(alpha, noise, reset_idx)
         self._store(res.state)
-        # the applied alpha (the command without a charge lag; task variants without a lag have no field)
-        self.alpha = getattr(res.state, "alpha", alpha)
+        self.alpha = self._applied_alpha(res, alpha)
         stepping = ~resetting
         self.time += cfg.dt * stepping  # + 0.0 for the envs that were just reset
         self.elapsed_steps += stepping
@@ -345,6 +344,10 @@ class LorentzPendulumVectorEnv(VectorEnv):
     def _state(self) -> TaskState:
         """The batched state the transition takes."""
         return TaskState(self.theta, self.theta_dot, self.target, self._energy_error, self.alpha)
+
+    def _applied_alpha(self, res: StepResult, alpha: np.ndarray) -> np.ndarray:
+        """The alpha applied at the end of the step (``alpha``, the command, without a charge lag)."""
+        return res.state.alpha
 
     def _store(self, state: TaskState) -> None:
         """Keep the batched state after a step."""
