@@ -465,8 +465,9 @@ def single_step_flat(
     """:func:`~lorentz_gym.task.transition` on floats, flattened for a cheap call boundary.
 
     Writes the observation into ``obs_out`` (float32, length 8) and returns the values named by
-    :data:`SINGLE_STEP_FIELDS`. The single env's step for both backends: run by Python with
-    ``xp=SCALAR`` (the reference) or compiled (:func:`single_step_kernel`).
+    :data:`SINGLE_STEP_FIELDS`. Compiled, it is the single env's numba step
+    (:func:`single_step_kernel`); the reference path calls ``transition`` itself, and
+    ``single_step_flat(..., xp=SCALAR)`` gives the same values.
     """
     res = task.transition(
         task.TaskState(theta, theta_dot, target, energy_error, alpha_applied),
