@@ -41,6 +41,8 @@ def integrate_eq20(theta0: float, theta_dot0: float, alpha: float, t: np.ndarray
         atol=1e-16,
         t_eval=t,
     )
+    if not sol.success:
+        raise RuntimeError(f"DOP853 failed: {sol.message}")
     return sol.y
 
 
@@ -68,6 +70,8 @@ def integrate_eccentric(
         atol=[1e-14, 1e-17, 1e-14],
         t_eval=t,
     )
+    if not sol.success:
+        raise RuntimeError(f"DOP853 failed: {sol.message}")
     return sol.y
 
 

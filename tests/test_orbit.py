@@ -6,9 +6,9 @@ import math
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
 
 from agents.truth_planar import simulate_planar
+from agents.truth_report import integrate_eccentric
 from lorentz_gym import orbit
 from lorentz_gym.physics import SCALAR, SatelliteParams, angular_acceleration, energy
 
@@ -19,27 +19,8 @@ W0 = P.omega0
 
 
 def integrate(theta0, theta_dot0, nu0, alpha, e, t, params=P):
-    """The eccentric pitch equation by DOP853 at rtol 1e-13: (theta, theta_dot, nu) at t."""
-    c = orbit.orbit_constants(params, e)
-
-    def f(_t, y):
-        return [
-            y[1],
-            orbit.eccentric_pitch_accel(y[0], y[2], alpha, c, SCALAR),
-            orbit.true_anomaly_rate(y[2], c, SCALAR),
-        ]
-
-    sol = solve_ivp(
-        f,
-        (0.0, float(t[-1])),
-        [theta0, theta_dot0, nu0],
-        method="DOP853",
-        rtol=1e-13,
-        atol=[1e-14, 1e-17, 1e-14],
-        t_eval=t,
-    )
-    assert sol.success
-    return sol.y
+    """The eccentric pitch equation by DOP853 at rtol 1e-13 (the truth report's integrator): (theta, theta_dot, nu)."""
+    return integrate_eccentric(params, theta0, theta_dot0, nu0, alpha, e, t)
 
 
 def test_circular_limit_is_eq20_with_physical_v_rel():

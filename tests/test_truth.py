@@ -6,9 +6,9 @@ import math
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
 
 from agents.truth_planar import alpha_schedule_segments, end_a_specific_charge, simulate_planar
+from agents.truth_report import integrate_eq20
 from lorentz_gym.physics import SatelliteParams, rk4_step
 
 P = SatelliteParams()  # the paper's v_rel = 7112 m/s
@@ -22,18 +22,8 @@ STATES = [(math.pi, 0.0015, 3.0), (0.5, 0.0, 3.0), (0.5, 0.0, 0.7), (2.0, -0.001
 
 
 def eq20(theta0: float, theta_dot0: float, alpha: float, t: np.ndarray, R: float = P.R) -> np.ndarray:
-    """Eq. (20) by DOP853 at rtol 1e-13: (theta, theta_dot) at t."""
-    sol = solve_ivp(
-        lambda _t, y: [y[1], -R * (math.sin(2.0 * y[0]) + alpha * math.sin(y[0]))],
-        (0.0, float(t[-1])),
-        [theta0, theta_dot0],
-        method="DOP853",
-        rtol=1e-13,
-        atol=1e-16,
-        t_eval=t,
-    )
-    assert sol.success
-    return sol.y
+    """Eq. (20) by DOP853 at rtol 1e-13: (theta, theta_dot) at t (the truth report's integrator)."""
+    return integrate_eq20(theta0, theta_dot0, alpha, t, R)
 
 
 def test_physical_preset():
