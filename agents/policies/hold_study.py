@@ -130,6 +130,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--braking-fraction", type=float, default=None, help="energy-switching: kappa of the curve")
     ap.add_argument("--braking-gain", type=float, default=None, help="energy-switching: g_min of the curve")
     ap.add_argument("--r-arc", type=float, default=None, help="energy-switching: arc-to-hold radius (tolerances)")
+    ap.add_argument(
+        "--arc-across",
+        default=None,
+        choices=("none", "pole", "all"),
+        help="energy-switching: targets whose braking arc may extend over the pole ahead (default all)",
+    )
+    ap.add_argument(
+        "--no-pole-arc",
+        action="store_true",
+        help="energy-switching: no braking arc for targets near 0 / pi (their pole law only, as before)",
+    )
     ap.add_argument("--vs-optimal", action="store_true", help="also: median capture / DP minimum time")
     ap.add_argument("--env-kwargs", default="{}", help='JSON: env settings the policy knows, e.g. {"max_rate": 40}')
     args = ap.parse_args(argv)
@@ -165,6 +176,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             pk["braking_gain"] = args.braking_gain
         if args.r_arc is not None:
             pk["r_arc"] = args.r_arc
+        if args.arc_across is not None:
+            pk["arc_across"] = args.arc_across
+        if args.no_pole_arc:
+            pk["pole_arc"] = False
     out = {
         "policy": args.policy,
         "action_type": args.action_type,

@@ -279,9 +279,14 @@ class EnergySwitchingPolicy(Policy):
         braking_fraction: float = 0.85,
         braking_gain: float = 0.8,
         r_arc: float = 2.0,
+        pole_arc: bool = True,
+        arc_across: str = "all",
         hold: HoldController | None = None,
     ) -> None:
         super().__init__(config)
+        if arc_across not in ("none", "pole", "all"):
+            raise ValueError(f"arc_across must be one of 'none', 'pole', 'all', got {arc_across!r}")
+        self.pole_arc, self.arc_across = bool(pole_arc), arc_across
         self.approach_energy = approach_energy
         self.braking, self.braking_fraction, self.braking_gain = braking, braking_fraction, braking_gain
         self.r_arc = r_arc
@@ -375,6 +380,7 @@ class EnergySwitchingPolicy(Policy):
         target: np.ndarray,
         direction: np.ndarray,
         to_target: np.ndarray,
+        across: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """(in the approach zone, alpha there): accelerate, then ride a braking curve into the target.
 
@@ -393,6 +399,16 @@ class EnergySwitchingPolicy(Policy):
         interpolated between ``alpha_b`` and ``alpha_a``, sigma's change over a step being linear in
         alpha to first order; discrete: the level whose prediction lands nearest it). Bang-bang with
         one switch, the minimum-time structure of the last arc.
+
+        ``across`` (rows, e.g. the targets near 0 or pi): the zone extends over the pole ``P`` (0 or pi)
+        next ahead when ``theta*`` lies in the half-turn just beyond it. The curve then has a second
+        piece before the pole, where the torque ``-R alpha sin theta`` has the other sign, so the
+        braking bound is the other one (``alpha_b' = -alpha_b`` for symmetric bounds): the energy level
+        of ``alpha_c' = kappa g_min alpha_b'`` through ``(P, theta_dot_P)``, where ``theta_dot_P`` is
+        the first piece's rate at the pole (``J_alpha(P, .)`` does not depend on alpha at 0, and only
+        by ``2 alpha R`` at pi, so the pieces join where the rates do). The same one-step rule applies,
+        with sigma taken on the piece where the predicted state lies (two switches: accelerate, brake
+        up to the pole, brake beyond it, the structure of the DP's approaches to such targets).
         """
         R = self.R
         s = np.sin(target)
@@ -401,22 +417,46 @@ class EnergySwitchingPolicy(Policy):
         alpha_b = np.where(ahead, self.alpha_max, self.alpha_min)
         alpha_a = np.where(ahead, self.alpha_min, self.alpha_max)
         alpha_c = a_star + self.braking_fraction * (self.braking_gain * alpha_b - a_star)
-        to_pole = np.minimum((direction * (0.0 - theta)) % TWO_PI, (direction * (math.pi - theta)) % TWO_PI)
-        zone = (to_target < to_pole) & (theta_dot != 0.0)
+        to_0 = (direction * (0.0 - theta)) % TWO_PI
+        to_pi = (direction * (math.pi - theta)) % TWO_PI
+        to_pole = np.minimum(to_0, to_pi)
+        moving = theta_dot != 0.0
+        zone = (to_target < to_pole) & moving
         j_end = energy(target, 0.0 * target, alpha_c, R)
+        # the second piece, before the pole ahead (rows in `across` with theta* just beyond it)
+        pole_at = np.where(to_0 <= to_pi, 0.0, math.pi)
+        alpha_b2 = np.where(ahead, self.alpha_min, self.alpha_max)  # before the pole sin theta has the other sign
+        alpha_c2 = self.braking_fraction * self.braking_gain * alpha_b2
+        td_pole_sq = 2.0 * (j_end - energy(pole_at, 0.0 * pole_at, alpha_c, R))
+        before = np.zeros(theta.shape, dtype=bool) if across is None else across
+        before = before & moving & (to_pole < to_target) & (to_target < to_pole + math.pi) & (td_pole_sq > 0.0)
+        j_end2 = energy(pole_at, np.sqrt(np.maximum(td_pole_sq, 0.0)), alpha_c2, R)
+
+        def sigma(th1: np.ndarray, td1: np.ndarray, k: tuple = ()) -> np.ndarray:
+            """sigma at predicted states, on the piece where each lies (``k``: extra trailing axis)."""
+            ix = (slice(None),) + (None,) * len(k)
+            sig1 = (energy(th1, td1, alpha_c[ix], R) - j_end[ix]) / R
+            sig2 = (energy(th1, td1, alpha_c2[ix], R) - j_end2[ix]) / R
+            passed = direction[ix] * wrap_angle(th1 - pole_at[ix]) > 0.0
+            return np.where(before[ix] & ~passed, sig2, sig1)
+
+        # before the pole the bounds swap roles; on the first piece they are as in zone 1
+        a_brake = np.where(before, alpha_b2, alpha_b)
+        a_acc = np.where(before, alpha_b, alpha_a)
+        zone = zone | before
         if self.levels is not None:  # the level whose one-step prediction lands nearest the curve
             lv = self.levels[None, :]
             th1, td1 = self.predict_next(theta[:, None], theta_dot[:, None], lv)
-            sig1 = (energy(th1, td1, alpha_c[:, None], R) - j_end[:, None]) / R
+            sig1 = sigma(th1, td1, (1,))
             return zone, self.levels[np.abs(sig1).argmin(axis=1)]
-        th_b, td_b = self.predict_next(theta, theta_dot, alpha_b)
-        th_a, td_a = self.predict_next(theta, theta_dot, alpha_a)
-        sig_b = (energy(th_b, td_b, alpha_c, R) - j_end) / R
-        sig_a = (energy(th_a, td_a, alpha_c, R) - j_end) / R
+        th_b, td_b = self.predict_next(theta, theta_dot, a_brake)
+        th_a, td_a = self.predict_next(theta, theta_dot, a_acc)
+        sig_b = sigma(th_b, td_b)
+        sig_a = sigma(th_a, td_a)
         with np.errstate(divide="ignore", invalid="ignore"):
             frac = np.clip(-sig_b / (sig_a - sig_b), 0.0, 1.0)
         frac = np.where(sig_b >= 0.0, 0.0, np.where(sig_a <= 0.0, 1.0, frac))
-        return zone, alpha_b + frac * (alpha_a - alpha_b)
+        return zone, a_brake + frac * (a_acc - a_brake)
 
     def capture_alpha(
         self, theta: np.ndarray, theta_dot: np.ndarray, target: np.ndarray
@@ -448,11 +488,6 @@ class EnergySwitchingPolicy(Policy):
         alpha_saddle = self.quantize(
             self.energy_law(theta, v, a_star, e - e_ref, self.brake_saddle, self.e_band, self.vs_band), a_star
         )
-        on_arc = np.zeros(theta.shape, dtype=bool)
-        if self.braking:
-            on_arc, alpha_arc = self.braking_arc(theta, theta_dot, target, direction, to_target)
-            alpha_saddle = np.where(on_arc, alpha_arc, alpha_saddle)
-
         # -- targets near 0 / pi: energy about the centre-making alpha_c --------------
         alpha_c = np.where(c > 0.0, self.alpha_max, self.alpha_min)
         centre = np.where(c > 0.0, 0.0, math.pi)
@@ -464,13 +499,25 @@ class EnergySwitchingPolicy(Policy):
         alpha_pole = self.quantize(
             self.energy_law(theta, v, alpha_c, e_c, self.brake_pole, self.pole_e_band, self.pole_vs_band), alpha_c
         )
-
         pole = np.abs(s) < self.s_pole
+
+        # -- the braking arc (saddle targets; near-pole targets that are not settled on the pole) --
+        on_arc = np.zeros(theta.shape, dtype=bool)
+        arc_rows = ~pole | (self.pole_arc & ~settle)
+        if self.braking:
+            across = {"none": np.zeros_like(pole), "pole": pole & ~settle, "all": ~settle}[self.arc_across]
+            on_arc, alpha_arc = self.braking_arc(theta, theta_dot, target, direction, to_target, across)
+            on_arc &= arc_rows
+            alpha_saddle = np.where(on_arc, alpha_arc, alpha_saddle)
+            alpha_pole = np.where(on_arc, alpha_arc, alpha_pole)
+
         alpha = np.where(pole, alpha_pole, alpha_saddle)
         d = np.hypot(wrap_angle(theta - target), v)
         # near 0 / pi the control gain -R sin(theta) changes sign across the centre: hold only on theta*'s side
         r_hold = np.where(pole, np.where(settle, 0.0, np.minimum(self.r_hold, 0.5 * delta)), self.r_hold)
-        return alpha, d <= r_hold, on_arc & ~pole & (d > self.r_arc * self.config.success_tolerance)
+        # on the arc the hold takes over at r_arc tolerances, or at its own (smaller) region's edge
+        r_arc = np.minimum(self.r_arc * self.config.success_tolerance, np.where(pole, r_hold, np.inf))
+        return alpha, d <= r_hold, on_arc & (d > r_arc)
 
 
 class PaperSwitchingPolicy(Policy):
