@@ -108,18 +108,8 @@ def run_column(
     return out
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """CLI: print the JSON of every column."""
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--policy", default="energy-switching", choices=("energy-switching", "optimal"))
-    ap.add_argument("--action-type", default="continuous", choices=("continuous", "discrete"))
-    ap.add_argument("--n", type=int, default=60)
-    ap.add_argument("--seed", type=int, default=7)
-    ap.add_argument("--columns", nargs="*", default=list(COLUMNS), help=f"subset of {list(COLUMNS)}")
-    ap.add_argument("--hold-w", type=float, default=None)
-    ap.add_argument("--hold-zeta", type=float, default=None)
-    ap.add_argument("--hold-p", type=float, default=None)
-    ap.add_argument("--grid", type=int, nargs=2, default=None, help="optimal: n_theta n_v (default 600 400)")
+def add_capture_options(ap: argparse.ArgumentParser) -> None:
+    """The energy-switching capture options (shared with ``agents.policies.capture_study``)."""
     ap.add_argument("--r-hold", type=float, default=None, help="energy-switching: hold radius (default 0.3)")
     ap.add_argument("--approach-energy", type=float, default=None, help="energy-switching: e_ref on the good branch")
     ap.add_argument(
@@ -141,6 +131,42 @@ def main(argv: Sequence[str] | None = None) -> int:
         action="store_true",
         help="energy-switching: no braking arc for targets near 0 / pi (their pole law only, as before)",
     )
+
+
+def capture_kwargs(args: argparse.Namespace) -> dict[str, Any]:
+    """EnergySwitchingPolicy keyword arguments from :func:`add_capture_options`' arguments (only those given)."""
+    pk: dict[str, Any] = {
+        k: v
+        for k, v in (
+            ("r_hold", args.r_hold),
+            ("approach_energy", args.approach_energy),
+            ("braking_fraction", args.braking_fraction),
+            ("braking_gain", args.braking_gain),
+            ("r_arc", args.r_arc),
+            ("arc_across", args.arc_across),
+        )
+        if v is not None
+    }
+    if args.no_braking:
+        pk["braking"] = False
+    if args.no_pole_arc:
+        pk["pole_arc"] = False
+    return pk
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """CLI: print the JSON of every column."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--policy", default="energy-switching", choices=("energy-switching", "optimal"))
+    ap.add_argument("--action-type", default="continuous", choices=("continuous", "discrete"))
+    ap.add_argument("--n", type=int, default=60)
+    ap.add_argument("--seed", type=int, default=7)
+    ap.add_argument("--columns", nargs="*", default=list(COLUMNS), help=f"subset of {list(COLUMNS)}")
+    ap.add_argument("--hold-w", type=float, default=None)
+    ap.add_argument("--hold-zeta", type=float, default=None)
+    ap.add_argument("--hold-p", type=float, default=None)
+    ap.add_argument("--grid", type=int, nargs=2, default=None, help="optimal: n_theta n_v (default 600 400)")
+    add_capture_options(ap)
     ap.add_argument("--vs-optimal", action="store_true", help="also: median capture / DP minimum time")
     ap.add_argument("--env-kwargs", default="{}", help='JSON: env settings the policy knows, e.g. {"max_rate": 40}')
     args = ap.parse_args(argv)
@@ -165,21 +191,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.grid and args.policy == "optimal":
         pk = {"n_theta": args.grid[0], "n_v": args.grid[1]}
     if args.policy == "energy-switching":
-        pk.update(
-            {k: v for k, v in (("r_hold", args.r_hold), ("approach_energy", args.approach_energy)) if v is not None}
-        )
-        if args.no_braking:
-            pk["braking"] = False
-        if args.braking_fraction is not None:
-            pk["braking_fraction"] = args.braking_fraction
-        if args.braking_gain is not None:
-            pk["braking_gain"] = args.braking_gain
-        if args.r_arc is not None:
-            pk["r_arc"] = args.r_arc
-        if args.arc_across is not None:
-            pk["arc_across"] = args.arc_across
-        if args.no_pole_arc:
-            pk["pole_arc"] = False
+        pk.update(capture_kwargs(args))
     out = {
         "policy": args.policy,
         "action_type": args.action_type,

@@ -70,6 +70,7 @@ from typing import Any
 import numpy as np
 
 from agents.policies.base import Policy
+from agents.policies.disk_hold import SequenceHold, needs_sequence_hold, rate_jump
 from agents.policies.switching import EnergySwitchingPolicy
 from lorentz_gym.config import EnvConfig
 from lorentz_gym.physics import TAYLOR_MAX_OFFSET, distance, rk4_step, wrap_angle
@@ -930,8 +931,12 @@ class OptimalPolicy(Policy):
         self.n_theta, self.n_v = n_theta, n_v
         # refuse settings the DP cannot serve now, not at the first solve (target-independent sizes)
         grid_for(config, 0.0, n_theta, n_v)
-        self.capture = EnergySwitchingPolicy(config)
+        # the capture phase's hold logic of before issue 14's pole arc (its DP approach is the DP's own)
+        self.capture = EnergySwitchingPolicy(config, pole_arc=False, arc_across="none")
         self._solutions: dict[float, DPSolution] = {}
+        # discrete levels whose one-step rate jump reaches the tolerance: the lookahead hold (disk_hold)
+        self.disk_hold = SequenceHold(config) if needs_sequence_hold(config) else None
+        self._reasons: dict[float, str] = {}
 
     def initial_memory(self, n: int) -> np.ndarray:
         """Fresh memory rows: integrator bias 0, hold not engaged."""
@@ -952,9 +957,39 @@ class OptimalPolicy(Policy):
         """Minimum time (s) from (theta [rad], theta_dot [rad/s]) to ``d <= success_tolerance`` of ``target``.
 
         ``None`` where infeasible (the equilibria theta in {0, pi} with theta_dot = 0,
-        tumbling rates, or not reachable within the horizon).
+        tumbling rates, not reachable within the horizon, or a target that the levels cannot hold
+        within the tolerance: :meth:`infeasible_reason`).
         """
+        if self.infeasible_reason(target):
+            return None
         return self.solution(target).min_time(float(theta), float(theta_dot), self.omega0)
+
+    def infeasible_reason(self, target: float) -> str:
+        """Why no policy can capture and hold ``target`` (rad) with these settings; empty where one can.
+
+        Only for discrete levels whose one-step rate jump reaches the tolerance
+        (:func:`agents.policies.disk_hold.needs_sequence_hold`): holding the tolerance disk needs the
+        rate jump between the two levels bracketing alpha*, ``a + b`` (:func:`~agents.policies.disk_hold.rate_jump`),
+        to fit in the disk's width ``2 success_tolerance``; otherwise every step end after the first leaves it.
+        """
+        if self.disk_hold is None:
+            return ""
+        key = round(float(target) % TWO_PI, 9)
+        if key not in self._reasons:
+            jump, tol = rate_jump(self.config, key), self.config.success_tolerance
+            self._reasons[key] = (
+                ""
+                if jump <= 2.0 * tol
+                else (
+                    f"target {key:.6g} rad cannot be held within success_tolerance={tol:g} with the alpha levels "
+                    f"{tuple(float(a) for a in self.config.alpha_levels)} at dt={self.config.dt:g} s: one control "
+                    f"step of the two levels bracketing alpha* puts the normalized rate {jump:.4g} apart, more than "
+                    f"the tolerance disk's width {2.0 * tol:g}"
+                )
+            )
+            if self._reasons[key]:
+                _LOG.warning("optimal policy: %s (reported infeasible)", self._reasons[key])
+        return self._reasons[key]
 
     def _alpha(self, theta, theta_dot, target, obs, memory):
         alpha, memory[:, 0], memory[:, 1] = self.step(theta, theta_dot, target, memory[:, 0], memory[:, 1])
@@ -1004,4 +1039,13 @@ class OptimalPolicy(Policy):
         if (~hold).any():
             out[~hold] = self.dp_alpha(theta[~hold], theta_dot[~hold], target[~hold])
         out[hold] = held[hold]
+        if self.disk_hold is not None and hold.any():
+            # the lookahead hold inside the disk (it re-centres where it cannot stay inside); outside the disk,
+            # where no sequence of the two levels gets back in within its horizon, the DP steers back
+            level, worst = self.disk_hold.plan(theta[hold], theta_dot[hold], target[hold])
+            back = (worst > self.config.success_tolerance) & ~captured[hold]
+            if back.any():
+                rows = np.nonzero(hold)[0][back]
+                level[back] = self.dp_alpha(theta[rows], theta_dot[rows], target[rows])
+            out[hold] = level
         return out, np.where(hold, new_bias, bias), hold.astype(np.float64)
