@@ -81,3 +81,13 @@ def test_sequence_hold_refuses_continuous_and_bad_depth():
         SequenceHold(EnvConfig.from_kwargs(action_type="continuous"))
     with pytest.raises(ValueError, match="depth"):
         SequenceHold(EnvConfig.from_kwargs(**TIGHT), depth=0)
+
+
+def test_study_clis_refuse_bad_arguments(capsys):
+    from agents.policies import capture_study, disk_hold
+
+    assert capture_study.main(["--columns", "nope"]) == 2
+    assert disk_hold.main(["--tolerance", "-1"]) == 2
+    assert disk_hold.main(["--targets", "0"]) == 2
+    err = capsys.readouterr().err
+    assert "--columns" in err and "success_tolerance" in err and "--targets" in err

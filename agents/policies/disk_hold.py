@@ -152,3 +152,45 @@ def holdable(
             break
         th, td, tg, worst = th[alive], td[alive], tg[alive], worst[alive]
     return bool((worst <= tol).any()), float(worst.min())
+
+
+def main(argv: list[str] | None = None) -> int:
+    """CLI: the rate-jump criterion against the nominal hold test, per target, as JSON."""
+    import argparse
+    import json
+    import sys
+
+    ap = argparse.ArgumentParser(description="Which targets discrete levels can hold within a tolerance (issue 14)")
+    ap.add_argument("--tolerance", type=float, default=0.01, help="success_tolerance (default 0.01)")
+    ap.add_argument("--targets", type=int, default=37, help="targets evenly spaced on [0.01, pi - 0.01]")
+    ap.add_argument("--starts", type=int, default=21, help="start rates of the hold test")
+    args = ap.parse_args(argv)
+    try:
+        cfg = EnvConfig.from_kwargs(action_type="discrete", success_tolerance=args.tolerance)
+        if not 1 <= args.targets <= 1000 or not 1 <= args.starts <= 201:
+            raise ValueError("--targets must be in [1, 1000] and --starts in [1, 201]")
+    except ValueError as exc:
+        print(f"disk_hold: {exc}", file=sys.stderr)
+        return 2
+    rows = []
+    for target in np.linspace(0.01, math.pi - 0.01, args.targets):
+        jump = rate_jump(cfg, float(target))
+        ok, worst = holdable(cfg, float(target), starts=args.starts)
+        rows.append(
+            {
+                "target": float(target),
+                "sin": float(math.sin(target)),
+                "alpha_star": float(equilibrium_alpha(target)),
+                "rate_jump": jump,
+                "criterion_holds": jump <= 2.0 * cfg.success_tolerance,
+                "hold_test": ok,
+                "hold_test_largest_d": worst,
+            }
+        )
+    agree = sum(r["criterion_holds"] == r["hold_test"] for r in rows)
+    print(json.dumps({"tolerance": args.tolerance, "agree": agree, "targets": rows}, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -911,6 +911,11 @@ class OptimalPolicy(Policy):
     for targets within 0.25 rad of 0 or pi, its pole logic: settle on the
     pole or hold on the target's side of it).
 
+    Discrete levels whose one-step rate jump reaches the tolerance (e.g. ``success_tolerance`` 0.01 with
+    the 7 default levels): the engaged hold is the lookahead :class:`~agents.policies.disk_hold.SequenceHold`,
+    and targets the levels cannot hold within the tolerance are reported infeasible with the reason
+    (:meth:`infeasible_reason`; ``min_time`` is ``None``).
+
     Memory (``state``, 2 columns per env): the hold's integrator bias and
     whether the hold is engaged (see :meth:`step`); pass it back with
     ``episode_start``. The per-target solutions are cached in memory (and on
