@@ -84,10 +84,10 @@ def test_sequence_hold_refuses_continuous_and_bad_depth():
 
 
 def test_study_clis_refuse_bad_arguments(capsys):
-    from agents.policies import capture_study, disk_hold
+    from agents.policies import capture_study, hold_map
 
     assert capture_study.main(["--columns", "nope"]) == 2
-    assert disk_hold.main(["--tolerance", "-1"]) == 2
-    assert disk_hold.main(["--targets", "0"]) == 2
+    assert hold_map.main(["--tolerance", "-1"]) == 2
+    assert hold_map.main(["--targets", "0"]) == 2
     err = capsys.readouterr().err
     assert "--columns" in err and "success_tolerance" in err and "--targets" in err
