@@ -91,3 +91,34 @@ def test_study_clis_refuse_bad_arguments(capsys):
     assert hold_map.main(["--targets", "0"]) == 2
     err = capsys.readouterr().err
     assert "--columns" in err and "success_tolerance" in err and "--targets" in err
+
+
+@pytest.fixture(scope="module")
+def _tmp_cache(tmp_path_factory):
+    mp = pytest.MonkeyPatch()
+    mp.setenv("LORENTZ_GYM_CACHE", str(tmp_path_factory.mktemp("lorentz_cache")))
+    yield
+    mp.undo()
+
+
+@pytest.mark.usefixtures("_tmp_cache")
+@pytest.mark.parametrize("target", [2.8])  # the sliding-mode hold of before: capture at 95 for a value of 71
+def test_optimal_captures_and_holds_a_holdable_target_at_001(target):
+    """Was 80 % 'success' at 0.01, mostly last steps inside: now held from capture to the end, near the DP's time."""
+    env = gym.make("LorentzPendulum-v0", **TIGHT)
+    cfg = env.unwrapped.config
+    policy = make_policy("optimal", env, n_theta=360, n_v=240)
+    theta, rate = 1.0, 0.5
+    t = policy.min_time(theta, rate * cfg.omega0, target)
+    assert t is not None
+    obs, _ = env.reset(options={"theta": theta, "theta_dot": rate * cfg.omega0, "target": target})
+    state, start, dist = None, [True], []
+    for _ in range(400):
+        action, state = policy.predict(obs, state=state, episode_start=start)
+        start = [False]
+        obs, _, terminated, _, info = env.step(action)
+        assert not terminated
+        dist.append(info["distance"])
+    out = np.nonzero(np.array(dist) > cfg.success_tolerance)[0]
+    capture = int(out[-1]) + 2
+    assert capture <= 1.2 * t / cfg.dt + 5, (capture, t / cfg.dt)
