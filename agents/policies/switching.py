@@ -246,6 +246,11 @@ class EnergySwitchingPolicy(Policy):
     spare) to rest on the target; see :meth:`braking_arc`. It replaces riding the separatrix into
     the saddle (exponentially slow) by a finite-time arrival.
 
+    With ``arc_across="all"`` (default) the zone also covers a ``theta*`` in the half-turn just beyond the
+    pole ahead (a second curve piece before the pole, braking with the other bound: the DP's approach);
+    ``"pole"``: only for targets near 0 / pi; ``"none"``: not. ``pole_arc`` (default on): the arc also
+    for targets near 0 / pi (not those settled on the pole), replacing their pole law where it applies.
+
     ``approach_energy`` (default 0) is ``e_ref`` on the good branch: above 0 the motion passes
     the saddle with a rate ``sqrt(2 approach_energy)`` instead of riding the separatrix into it
     (a studied variant, see the README: faster only with a larger ``r_hold``, and less robust).
@@ -403,7 +408,7 @@ class EnergySwitchingPolicy(Policy):
         ``across`` (rows, e.g. the targets near 0 or pi): the zone extends over the pole ``P`` (0 or pi)
         next ahead when ``theta*`` lies in the half-turn just beyond it. The curve then has a second
         piece before the pole, where the torque ``-R alpha sin theta`` has the other sign, so the
-        braking bound is the other one (``alpha_b' = -alpha_b`` for symmetric bounds): the energy level
+        braking bound ``alpha_b'`` is the other one of the two bounds: the energy level
         of ``alpha_c' = kappa g_min alpha_b'`` through ``(P, theta_dot_P)``, where ``theta_dot_P`` is
         the first piece's rate at the pole (``J_alpha(P, .)`` does not depend on alpha at 0, and only
         by ``2 alpha R`` at pi, so the pieces join where the rates do). The same one-step rule applies,
