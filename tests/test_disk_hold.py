@@ -21,6 +21,10 @@ def test_used_only_where_one_level_step_reaches_the_tolerance():
     assert not needs_sequence_hold(EnvConfig.from_kwargs(action_type="discrete"))  # 0.04 < 0.05: default unchanged
     assert not needs_sequence_hold(EnvConfig.from_kwargs(action_type="continuous", success_tolerance=0.01))
     assert needs_sequence_hold(EnvConfig.from_kwargs(**TIGHT))
+    # nor at long control periods, where the angle moves too much per step for the rate-walk argument
+    for dt in (60.0, 120.0):
+        assert not needs_sequence_hold(EnvConfig.from_kwargs(action_type="discrete", dt=dt))
+        assert not needs_sequence_hold(EnvConfig.from_kwargs(**TIGHT, dt=dt))
     policy = make_policy("optimal", EnvConfig.from_kwargs(action_type="discrete"))
     assert policy.disk_hold is None and policy.infeasible_reason(5.0 * math.pi / 3.0) == ""
 

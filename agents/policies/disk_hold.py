@@ -21,7 +21,9 @@ none, which agrees with the rate-walk argument above (see the policies README fo
 
 :func:`needs_sequence_hold` says when this is used: discrete actions whose largest one-step rate jump,
 ``omega0 dt`` times the largest gap between neighbouring levels (``|sin theta*| <= 1``), reaches the tolerance.
-At the default settings ``0.04 < 0.05``: not used, so the default results are unchanged.
+At the default settings ``0.04 < 0.05``: not used, so the default results are unchanged. Nor for
+``omega0 dt > MAX_OMEGA_DT`` (0.05, dt > 37 s at the default orbit): the argument needs the angle to move
+little per step, and at dt 120 s the sliding mode holds targets beyond the bound.
 """
 
 from __future__ import annotations
@@ -39,15 +41,20 @@ __all__ = ["HOLD_TEST_STEPS", "SequenceHold", "holdable", "needs_sequence_hold",
 
 #: control periods of the nominal hold test (the default episode length)
 HOLD_TEST_STEPS = 400
+#: the rate-walk argument needs the angle to move little per step (``omega0 dt v``): checked at 0.0405
+#: (dt 30 s: the criterion and the hold test agree on 36 of 37 targets); at 0.16 (dt 120 s) the sliding mode
+#: holds targets with a rate jump 1.4 x the disk's width, so beyond this the module is not used
+MAX_OMEGA_DT = 0.05
 
 
 def needs_sequence_hold(config: EnvConfig) -> bool:
     """Whether the discrete hold must be the lookahead :class:`SequenceHold` (see the module docstring).
 
     True for discrete actions when ``omega0 dt`` times the largest gap between neighbouring levels (the
-    largest one-step change of the normalized rate, ``|sin theta*| <= 1``) is at least ``success_tolerance``.
+    largest one-step change of the normalized rate, ``|sin theta*| <= 1``) is at least ``success_tolerance``,
+    and ``omega0 dt <= MAX_OMEGA_DT`` (the regime the rate-walk argument holds in; see there).
     """
-    if config.action_type != "discrete":
+    if config.action_type != "discrete" or config.omega0 * config.dt > MAX_OMEGA_DT:
         return False
     levels = np.sort(np.asarray(config.alpha_levels, dtype=np.float64))
     gap = float(np.diff(levels).max()) if levels.size > 1 else math.inf
