@@ -462,7 +462,7 @@ def test_measure_success_rate_is_the_evaluate_rule(monkeypatch, name, action_typ
         return real(d, tol)
 
     monkeypatch.setattr(scoring, "capture_step", counting)
-    steps = 100  # about the energy-switching median capture step (106 with the braking arc): both outcomes occur
+    steps = 70  # about the energy-switching median capture step (~71 with the arc across the pole): both outcomes occur
     m = measure.success_rate(name, action_type, 16, 11, steps=steps, per_episode=True)
     assert calls and all(n == steps + 1 for n in calls)  # the one rule, on d_0..d_T
     per = m["per_episode"]
