@@ -13,11 +13,13 @@ at 0.01 with the 7 default levels only some can.
 
 :class:`SequenceHold` is the hold for that case: at each control step every sequence of ``depth`` (8) levels
 from ``{alpha_lo, alpha_hi}`` is simulated with the nominal model (the core's
-:func:`lorentz_gym.physics.rk4_step`, no copy), and the first level of the sequence whose largest step-end
-``d`` is smallest is applied (receding horizon). :func:`holdable` is the test a policy reports: the same hold
-run on the nominal model from ``(theta*, 0)`` for ``HOLD_TEST_STEPS`` control periods keeps every step end
-within the tolerance. It is constructive (a sequence that holds was found); where it fails, the lookahead found
-none, which agrees with the rate-walk argument above (see the policies README for the measured map).
+:func:`lorentz_gym.physics.rk4_step`, no copy) and the first level of the chosen sequence is applied (receding
+horizon): among the sequences whose step ends all stay inside, the one ending nearest ``theta*`` (the walk
+needs the disk's full width, which it has only near ``x = 0``); where none stays inside, the one ending
+nearest the target state (it re-centres). :func:`holdable` is a constructive test: the same hold run on the
+nominal model from ``(theta*, v0)`` for ``HOLD_TEST_STEPS`` control periods keeps every step end within the
+tolerance for some start rate ``v0``. :func:`rate_jump` gives ``a + b``; the optimal policy reports targets
+with ``a + b > 2 tol`` infeasible (``python -m agents.policies.hold_map`` compares the two per target).
 
 :func:`needs_sequence_hold` says when this is used: discrete actions whose largest one-step rate jump,
 ``omega0 dt`` times the largest gap between neighbouring levels (``|sin theta*| <= 1``), reaches the tolerance.
