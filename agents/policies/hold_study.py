@@ -108,6 +108,52 @@ def run_column(
     return out
 
 
+def add_capture_options(ap: argparse.ArgumentParser) -> None:
+    """The energy-switching capture options (shared with ``agents.policies.capture_study``)."""
+    ap.add_argument("--r-hold", type=float, default=None, help="energy-switching: hold radius (default 0.3)")
+    ap.add_argument("--approach-energy", type=float, default=None, help="energy-switching: e_ref on the good branch")
+    ap.add_argument(
+        "--no-braking",
+        action="store_true",
+        help="energy-switching: the separatrix approach of before (no braking curve)",
+    )
+    ap.add_argument("--braking-fraction", type=float, default=None, help="energy-switching: kappa of the curve")
+    ap.add_argument("--braking-gain", type=float, default=None, help="energy-switching: g_min of the curve")
+    ap.add_argument("--r-arc", type=float, default=None, help="energy-switching: arc-to-hold radius (tolerances)")
+    ap.add_argument(
+        "--arc-across",
+        default=None,
+        choices=("none", "pole", "all"),
+        help="energy-switching: targets whose braking arc may extend over the pole ahead (default all)",
+    )
+    ap.add_argument(
+        "--no-pole-arc",
+        action="store_true",
+        help="energy-switching: no braking arc for targets near 0 / pi (their pole law only, as before)",
+    )
+
+
+def capture_kwargs(args: argparse.Namespace) -> dict[str, Any]:
+    """EnergySwitchingPolicy keyword arguments from :func:`add_capture_options`' arguments (only those given)."""
+    pk: dict[str, Any] = {
+        k: v
+        for k, v in (
+            ("r_hold", args.r_hold),
+            ("approach_energy", args.approach_energy),
+            ("braking_fraction", args.braking_fraction),
+            ("braking_gain", args.braking_gain),
+            ("r_arc", args.r_arc),
+            ("arc_across", args.arc_across),
+        )
+        if v is not None
+    }
+    if args.no_braking:
+        pk["braking"] = False
+    if args.no_pole_arc:
+        pk["pole_arc"] = False
+    return pk
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """CLI: print the JSON of every column."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -120,16 +166,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--hold-zeta", type=float, default=None)
     ap.add_argument("--hold-p", type=float, default=None)
     ap.add_argument("--grid", type=int, nargs=2, default=None, help="optimal: n_theta n_v (default 600 400)")
-    ap.add_argument("--r-hold", type=float, default=None, help="energy-switching: hold radius (default 0.3)")
-    ap.add_argument("--approach-energy", type=float, default=None, help="energy-switching: e_ref on the good branch")
-    ap.add_argument(
-        "--no-braking",
-        action="store_true",
-        help="energy-switching: the separatrix approach of before (no braking curve)",
-    )
-    ap.add_argument("--braking-fraction", type=float, default=None, help="energy-switching: kappa of the curve")
-    ap.add_argument("--braking-gain", type=float, default=None, help="energy-switching: g_min of the curve")
-    ap.add_argument("--r-arc", type=float, default=None, help="energy-switching: arc-to-hold radius (tolerances)")
+    add_capture_options(ap)
     ap.add_argument("--vs-optimal", action="store_true", help="also: median capture / DP minimum time")
     ap.add_argument("--env-kwargs", default="{}", help='JSON: env settings the policy knows, e.g. {"max_rate": 40}')
     args = ap.parse_args(argv)
@@ -154,17 +191,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.grid and args.policy == "optimal":
         pk = {"n_theta": args.grid[0], "n_v": args.grid[1]}
     if args.policy == "energy-switching":
-        pk.update(
-            {k: v for k, v in (("r_hold", args.r_hold), ("approach_energy", args.approach_energy)) if v is not None}
-        )
-        if args.no_braking:
-            pk["braking"] = False
-        if args.braking_fraction is not None:
-            pk["braking_fraction"] = args.braking_fraction
-        if args.braking_gain is not None:
-            pk["braking_gain"] = args.braking_gain
-        if args.r_arc is not None:
-            pk["r_arc"] = args.r_arc
+        pk.update(capture_kwargs(args))
     out = {
         "policy": args.policy,
         "action_type": args.action_type,
