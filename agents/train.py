@@ -61,6 +61,7 @@ __all__ = [
     "DISCRETE_ENV_ID",
     "ENV_IDS",
     "FINAL_EVAL_SEED",
+    "PERIODIC_EVAL_EPISODES",
     "PERIODIC_EVAL_SEED",
     "VEC_ENV_KINDS",
     "artifact_paths",
@@ -73,6 +74,10 @@ __all__ = [
 ]
 
 VEC_ENV_KINDS = ("auto", "native", "native-numpy", "dummy")
+#: episodes of each periodic (model-selection) evaluation: the shipped checkpoint is the best of these
+#: evaluations, and with 100 episodes the success estimate has a standard error of ~2 points near 95%,
+#: as large as the differences between late checkpoints; 300 cost ~1 s per evaluation (batched)
+PERIODIC_EVAL_EPISODES = 300
 
 
 def _algo_class(algo: str) -> Any:
@@ -309,7 +314,7 @@ def train(
     out_dir: str | Path = "runs/train",
     log_dir: str | Path | None = None,
     eval_freq: int = 100_000,
-    n_eval_episodes: int = 100,
+    n_eval_episodes: int = PERIODIC_EVAL_EPISODES,
     n_final_episodes: int = 200,
     hyperparams_path: str | Path | None = None,
     overrides: Sequence[str] = (),
@@ -542,7 +547,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="TensorBoard logs and checkpoints (default runs/train-logs/<algo>-<type>-s<seed>)",
     )
     p.add_argument("--eval-freq", type=int, default=100_000, help="env steps between evaluations (default 100000)")
-    p.add_argument("--eval-episodes", type=int, default=100, help="episodes per periodic evaluation (default 100)")
+    p.add_argument(
+        "--eval-episodes",
+        type=int,
+        default=PERIODIC_EVAL_EPISODES,
+        help=f"episodes per periodic (model-selection) evaluation (default {PERIODIC_EVAL_EPISODES})",
+    )
     p.add_argument("--final-episodes", type=int, default=200, help="held-out episodes of the final eval (default 200)")
     p.add_argument("--hyperparams", default=None, help="Zoo-format YAML (default agents/hyperparams/<algo>.yml)")
     p.add_argument(

@@ -13,7 +13,9 @@ Both use the 64-64 tanh networks they shipped with. *Shipped* is ``agents/hyperp
 (continuous entry) as it is now, every PPO setting of it (envs, rollout, minibatch, epochs,
 network); *shipped-discrete* its discrete entry on discrete actions (more gradient steps per
 sample). All: VecNormalize of observations and rewards, torch on one thread, no evaluations;
-steps/s = env steps / wall time of ``model.learn`` (rollouts and updates). The rounds alternate
+steps/s = env steps / wall time of ``model.learn`` (rollouts and updates), and steps per CPU s = env steps
+/ CPU seconds of the process over that call (``time.process_time``: on a shared machine the wall-time
+ratio swings with the other jobs' load, the CPU-time ratio much less). The rounds alternate
 (previous, batched-64, shipped, previous, ...) so a load change on a shared machine hits all; the
 tables give every round and the medians. Writes ``benchmarks/results/training-throughput.md`` and
 ``.json``.
@@ -78,8 +80,8 @@ def _net(policy_kwargs: str) -> str:
     return "-".join(x.strip() for x in m.group(1).split(",")) if m else "?"
 
 
-def measure(config: dict[str, Any], steps: int, seed: int = 0) -> float:
-    """Env steps per second of ``PPO.learn`` for ``steps`` env steps with ``config``."""
+def measure(config: dict[str, Any], steps: int, seed: int = 0) -> tuple[float, float]:
+    """Env steps per wall second and per CPU second of ``PPO.learn`` for ``steps`` env steps with ``config``."""
     import torch
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecNormalize
@@ -95,12 +97,12 @@ def measure(config: dict[str, Any], steps: int, seed: int = 0) -> float:
     venv, _ = make_train_vec_env(config["n_envs"], seed, {"action_type": action_type}, config["vec_env"])
     venv = VecNormalize(venv, **settings["normalize"])
     model = PPO(settings["policy"], venv, seed=seed, device="cpu", verbose=0, **kwargs)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     model.learn(total_timesteps=steps)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     n = model.num_timesteps
     venv.close()
-    return n / wall
+    return n / wall, n / cpu
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -119,13 +121,19 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     configs = _configs()
     results: dict[str, list[float]] = {name: [] for name in configs}
+    cpu_results: dict[str, list[float]] = {name: [] for name in configs}
+    loads: list[float] = [os.getloadavg()[0]]
     for r in range(rounds):
         for name, cfg in configs.items():
-            sps = measure(cfg, steps)
+            sps, cps = measure(cfg, steps)
             results[name].append(sps)
-            print(f"round {r + 1}/{rounds} {name:>8}: {sps:,.0f} steps/s", flush=True)
+            cpu_results[name].append(cps)
+            loads.append(os.getloadavg()[0])
+            print(f"round {r + 1}/{rounds} {name:>8}: {sps:,.0f} steps/s, {cps:,.0f} steps/CPU s", flush=True)
     med = {name: statistics.median(v) for name, v in results.items()}
+    cpu_med = {name: statistics.median(v) for name, v in cpu_results.items()}
     ratio = med["shipped"] / med["previous"]
+    cpu_ratio = cpu_med["shipped"] / cpu_med["previous"]
     doc = {
         "command": " ".join(["python benchmarks/training_throughput.py", *(sys.argv[1:] if argv is None else argv)]),
         "steps_per_measurement": steps,
@@ -133,12 +141,18 @@ def main(argv: list[str] | None = None) -> int:
         "configs": configs,
         "steps_per_second": results,
         "median_steps_per_second": med,
+        "steps_per_cpu_second": cpu_results,
+        "median_steps_per_cpu_second": cpu_med,
         "ratio_shipped_over_previous": ratio,
         "ratio_shipped_over_batched_64": med["shipped"] / med["batched-64"],
+        "cpu_ratio_shipped_over_previous": cpu_ratio,
+        "cpu_ratio_shipped_over_batched_64": cpu_med["shipped"] / cpu_med["batched-64"],
+        "cpu_ratio_shipped_discrete_over_previous": cpu_med["shipped-discrete"] / cpu_med["previous"],
         "machine": {
             "platform": platform.platform(),
             "cpu_count": os.cpu_count(),
             "load_average_1m_at_end": os.getloadavg()[0],
+            "load_average_1m_range": [min(loads), max(loads)],
         },
     }
     (out / "training-throughput.json").write_text(json.dumps(doc, indent=1) + "\n")
@@ -148,23 +162,30 @@ def main(argv: list[str] | None = None) -> int:
         f"Written by `{doc['command']}`; {rounds} alternating rounds of {steps:,} env steps of `PPO.learn` each",
         f"(rollouts + updates, no evaluations), continuous actions unless named, torch on 1 thread; "
         f"{os.cpu_count()} CPU cores",
-        f"shared with other jobs (1-minute load average at the end: {doc['machine']['load_average_1m_at_end']:.1f}).",
+        f"shared with other jobs (1-minute load average {min(loads):.1f}-{max(loads):.1f} during the run, "
+        f"{doc['machine']['load_average_1m_at_end']:.1f} at the end).",
+        "Steps per CPU s: env steps / CPU seconds of the training process (`time.process_time`), which",
+        "depends much less on the other jobs than wall time does.",
         "",
         "| configuration | VecEnv | n_envs | n_steps | minibatch | epochs | network | steps/s per round "
-        "| median steps/s |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| median steps/s | steps per CPU s per round | median steps per CPU s |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for name, cfg in configs.items():
         venv = "DummyVecEnv (16 gym.make)" if cfg["vec_env"] == "dummy" else "lorentz_gym.make_sb3_vec_env"
         per = ", ".join(f"{v:,.0f}" for v in results[name])
+        cpu_per = ", ".join(f"{v:,.0f}" for v in cpu_results[name])
         lines.append(
             f"| {name} | {venv} | {cfg['n_envs']} | {cfg['n_steps']} | {cfg['batch_size']} | {cfg['n_epochs']} "
-            f"| {_net(cfg['policy_kwargs'])} | {per} | **{med[name]:,.0f}** |"
+            f"| {_net(cfg['policy_kwargs'])} | {per} | **{med[name]:,.0f}** | {cpu_per} | **{cpu_med[name]:,.0f}** |"
         )
     lines += [
         "",
-        f"Ratio of the medians, shipped / previous: **{ratio:.1f}x**; shipped / batched-64: "
-        f"**{doc['ratio_shipped_over_batched_64']:.1f}x**.",
+        f"Ratio of the medians, shipped / previous: **{ratio:.1f}x** in wall time, **{cpu_ratio:.1f}x** in CPU "
+        f"time; shipped / batched-64: {doc['ratio_shipped_over_batched_64']:.1f}x wall, "
+        f"{doc['cpu_ratio_shipped_over_batched_64']:.1f}x CPU; shipped-discrete / previous: "
+        f"{med['shipped-discrete'] / med['previous']:.1f}x wall, "
+        f"{doc['cpu_ratio_shipped_discrete_over_previous']:.1f}x CPU.",
         "",
         "Per sample the configurations differ in update compute as well as env stepping: gradient steps",
         "per 1 000 env steps = epochs / minibatch x 1 000: "
@@ -173,7 +194,7 @@ def main(argv: list[str] | None = None) -> int:
         "",
     ]
     (out / "training-throughput.md").write_text("\n".join(lines))
-    print(f"ratio shipped / previous {ratio:.1f}x; wrote {out / 'training-throughput.md'}", flush=True)
+    print(f"ratio shipped / previous {ratio:.1f}x wall, {cpu_ratio:.1f}x CPU; wrote {out}", flush=True)
     return 0
 
 

@@ -9,30 +9,36 @@
 #   python -m rl_zoo3.train --algo ppo --env LorentzPendulum-v0 --gym-packages lorentz_gym \
 #       --conf-file agents/hyperparams/ppo.yml
 #
-# Both entries are the best trial of an Optuna study, one per action type (the exact commands, with
+# Both entries start from the best trial of an Optuna study, one per action type (the exact commands, with
 # the hand recipe each study ran first via --enqueue: agents/README.md, "Tuning and seed sweeps"):
 #
 #   lorentz-gym tune --algo ppo --action-type TYPE --trials 10 --timesteps 1000000 --eval-freq 250000 \
 #       --eval-episodes 100 --study ppo-TYPE --enqueue JSON --export runs/tune/ppo-TYPE-best.yml
 #
-# n_timesteps: the studies' 1M (the continuous trial at 3M, i.e. a 3x slower learning-rate decay,
-# scored 86% on the learning-curve draw with seed 0: worse, not better). The regime: 256 envs
-# on lorentz_gym.make_sb3_vec_env x 32 steps = 8 192 samples per update and a high learning rate;
-# continuous 2 minibatches x 6 epochs = 12 gradient steps per update, discrete 4 x 10 = 40 (round 2's
-# 64 x 128 / minibatch 1 024 / 10 epochs took 80).
+# and change what round 4's 2-seed probes (seeds 100 and 101, 2M steps, agents/README.md "Round-4
+# probes": every command and per-seed number) found robust over seeds, because the studies scored one
+# seed per trial: gamma 0.995 with GAE lambda 0.97 (a 200-step horizon; the slow captures take 100-150
+# steps), 2M steps (the learning rate decays linearly over the whole run) and, for continuous actions,
+# ent_coef 0.005 (without it one seed of two stalled at 72-77% from 400k steps on, failing every target
+# near theta* = 0). The trainer now selects the shipped checkpoint on 300 episodes every 100k steps
+# (agents.train.PERIODIC_EVAL_EPISODES), not 100. The regime: 256 envs on lorentz_gym.make_sb3_vec_env
+# x 32 steps = 8 192 samples per update and a high learning rate; continuous 2 minibatches x 6 epochs =
+# 12 gradient steps per update, discrete 4 x 10 = 40 (round 2's 64 x 128 / minibatch 1 024 / 10 epochs
+# took 80).
 
 LorentzPendulum-v0:
-  # study ppo-continuous, trial 1 of 10: 97% on the tuner's 100 held-out episodes at 1M steps, 45 s
+  # study ppo-continuous, trial 1 of 10 (97% on the tuner's 100 held-out episodes at 1M steps, 45 s),
+  # with gamma 0.995, gae_lambda 0.97, ent_coef 0.005 and 2M steps (round-4 probe cE)
   n_envs: 256
-  n_timesteps: !!float 1e6
+  n_timesteps: !!float 2e6
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': True}"
   n_steps: 32
   batch_size: 4096
-  gamma: 0.99
-  gae_lambda: 0.95
+  gamma: 0.995
+  gae_lambda: 0.97
   n_epochs: 6
-  ent_coef: 1.248e-06
+  ent_coef: 0.005
   learning_rate: lin_1.59e-3
   clip_range: 0.2
   max_grad_norm: 0.5
@@ -40,15 +46,16 @@ LorentzPendulum-v0:
   policy_kwargs: "dict(log_std_init=-0.844, ortho_init=True, activation_fn=nn.Tanh, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
 
 LorentzPendulumDiscrete-v0:
-  # study ppo-discrete, trial 8 of 10: 99% on the tuner's 100 held-out episodes at 1M steps, 105 s
+  # study ppo-discrete, trial 8 of 10 (99% on the tuner's 100 held-out episodes at 1M steps, 105 s),
+  # with gamma 0.995, gae_lambda 0.97 and 2M steps (round-4 probe dA)
   n_envs: 256
-  n_timesteps: !!float 1e6
+  n_timesteps: !!float 2e6
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': True}"
   n_steps: 32
   batch_size: 2048
-  gamma: 0.99
-  gae_lambda: 0.95
+  gamma: 0.995
+  gae_lambda: 0.97
   n_epochs: 10
   ent_coef: 1.517e-06
   learning_rate: lin_2.84e-3
