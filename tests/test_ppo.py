@@ -11,6 +11,7 @@ import pytest
 pytest.importorskip("torch")
 
 from agents.learned import LearnedPolicy  # noqa: E402
+from agents.learned_hparams import load_hyperparams  # noqa: E402
 from agents.ppo import PPOPolicy, load_ppo_policy, load_ppo_policy_from_files, trained_paths  # noqa: E402
 
 
@@ -44,6 +45,9 @@ def test_shipped_ppo_records(action_type):
     assert manifest["timesteps_trained"] <= 3_100_000
     assert manifest["final_eval"]["n_episodes"] == 200
     assert manifest["vec_env"].startswith("lorentz_gym.make_sb3_vec_env")
+    # selected on the trainer's default 300 model-selection episodes, with the committed recipe's budget
+    assert manifest["best_checkpoint"]["periodic_eval_episodes"] == 300
+    assert manifest["timesteps_requested"] == load_hyperparams("ppo", action_type)["n_timesteps"]
 
 
 def test_rejects_other_envs_and_level_counts():

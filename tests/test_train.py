@@ -67,6 +67,22 @@ def test_smoke_training_every_algorithm_through_the_cli(tmp_path, algo, action_t
     assert state is None and env.action_space.contains(np.asarray(action, dtype=env.action_space.dtype))
 
 
+def test_model_selection_uses_the_default_episode_count(tmp_path):
+    """Without --eval-episodes the periodic (model-selection) evaluations run PERIODIC_EVAL_EPISODES episodes."""
+    from agents.cli import main
+    from agents.train import PERIODIC_EVAL_EPISODES
+
+    assert PERIODIC_EVAL_EPISODES == 300
+    out = tmp_path / "out"
+    argv = _smoke_argv("ppo", "discrete", out)
+    i = argv.index("--eval-episodes")
+    del argv[i : i + 2]
+    assert main(argv) == 0
+    manifest = json.loads(trained_paths("ppo", "discrete", out)["manifest"].read_text())
+    assert manifest["best_checkpoint"]["periodic_eval_episodes"] == PERIODIC_EVAL_EPISODES
+    assert {row["n_episodes"] for row in manifest["periodic_eval"]} == {PERIODIC_EVAL_EPISODES}
+
+
 def test_module_entry_point_and_dummy_vec_env(tmp_path):
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "agents.train", *_smoke_argv("ppo", "discrete", out)[1:], "--vec-env", "dummy"]
