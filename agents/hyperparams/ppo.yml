@@ -18,28 +18,30 @@
 # and change what round 4's 2-seed probes (seeds 100 and 101, 2M steps, agents/README.md "Round-4
 # probes": every command and per-seed number) found robust over seeds, because the studies scored one
 # seed per trial: gamma 0.995 with GAE lambda 0.97 (a 200-step horizon; the slow captures take 100-150
-# steps), 2M steps (the learning rate decays linearly over the whole run) and, for continuous actions,
-# ent_coef 0.005 (without it one seed of two stalled at 72-77% from 400k steps on, failing every target
-# near theta* = 0). The trainer now selects the shipped checkpoint on 300 episodes every 100k steps
-# (agents.train.PERIODIC_EVAL_EPISODES), not 100. The regime: 256 envs on lorentz_gym.make_sb3_vec_env
-# x 32 steps = 8 192 samples per update and a high learning rate; continuous 2 minibatches x 6 epochs =
-# 12 gradient steps per update, discrete 4 x 10 = 40 (round 2's 64 x 128 / minibatch 1 024 / 10 epochs
-# took 80).
+# steps) and 2M steps (the learning rate decays linearly over the whole run) for both; for continuous
+# actions also minibatch 1 024 x 10 epochs at learning rate 1e-3 (probe cF: 80 gradient steps per
+# update instead of 12; smooth, monotone curves on seeds 0, 100 and 101, where the 12-step recipe
+# stalled or collapsed on one seed in two at 2M steps, with or without an entropy bonus; it costs
+# about half the steps/s). The trainer now selects the shipped checkpoint on 300 episodes every 100k
+# steps (agents.train.PERIODIC_EVAL_EPISODES), not 100. The regime: 256 envs on
+# lorentz_gym.make_sb3_vec_env x 32 steps = 8 192 samples per update; continuous 8 minibatches x 10
+# epochs = 80 gradient steps per update, discrete 4 x 10 = 40 (round 2's 64 x 128 / minibatch 1 024 /
+# 10 epochs took 80).
 
 LorentzPendulum-v0:
   # study ppo-continuous, trial 1 of 10 (97% on the tuner's 100 held-out episodes at 1M steps, 45 s),
-  # with gamma 0.995, gae_lambda 0.97, ent_coef 0.005 and 2M steps (round-4 probe cE)
+  # with gamma 0.995, gae_lambda 0.97, minibatch 1024, 10 epochs, learning rate 1e-3, 2M steps (probe cF)
   n_envs: 256
   n_timesteps: !!float 2e6
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': True}"
   n_steps: 32
-  batch_size: 4096
+  batch_size: 1024
   gamma: 0.995
   gae_lambda: 0.97
-  n_epochs: 6
-  ent_coef: 0.005
-  learning_rate: lin_1.59e-3
+  n_epochs: 10
+  ent_coef: 1.248e-06
+  learning_rate: lin_1e-3
   clip_range: 0.2
   max_grad_norm: 0.5
   vf_coef: 0.5
