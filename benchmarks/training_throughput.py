@@ -12,11 +12,13 @@ Usage::
 Both use the 64-64 tanh networks they shipped with. *Shipped* is ``agents/hyperparams/ppo.yml``
 (continuous entry) as it is now, every PPO setting of it (envs, rollout, minibatch, epochs,
 network); *shipped-discrete* its discrete entry on discrete actions (more gradient steps per
-sample). All: VecNormalize of observations and rewards, torch on one thread, no evaluations;
-steps/s = env steps / wall time of ``model.learn`` (rollouts and updates), and steps per CPU s = env steps
-/ CPU seconds of the process over that call (``time.process_time``: on a shared machine the wall-time
-ratio swings with the other jobs' load, the CPU-time ratio much less). The rounds alternate
-(previous, batched-64, shipped, previous, ...) so a load change on a shared machine hits all; the
+sample); *round-3* round 3's shipped continuous recipe (minibatch 4 096, 6 epochs), for the speed
+the round-4 recipe gave up for seed robustness. All: VecNormalize of observations and rewards,
+torch on one thread, no evaluations; steps/s = env steps / wall time of ``model.learn`` (rollouts
+and updates), and steps per CPU s = env steps / CPU seconds of the process over that call
+(``time.process_time``: on a shared machine the wall-time ratio swings with the other jobs' load,
+the CPU-time ratio much less). The rounds alternate (previous, batched-64, round-3, shipped, ...)
+so a load change on a shared machine hits all; the
 tables give every round and the medians. Writes ``benchmarks/results/training-throughput.md`` and
 ``.json``.
 """
@@ -47,6 +49,17 @@ PREVIOUS = {
     "vec_env": "dummy",
     "policy_kwargs": NET_64,
 }
+#: round 3's shipped continuous recipe (256 envs x 32 steps, minibatch 4 096, 6 epochs): faster per step
+#: than the round-4 recipe, but seed-fragile (agents/README.md, "Round-4 probes")
+ROUND_3 = {
+    "n_envs": 256,
+    "n_steps": 32,
+    "batch_size": 4096,
+    "n_epochs": 6,
+    "vec_env": "native-numpy",
+    "policy_kwargs": "dict(log_std_init=-0.844, ortho_init=True, activation_fn=nn.Tanh, "
+    "net_arch=dict(pi=[64, 64], vf=[64, 64]))",
+}
 #: round 2's shipped batched recipe (64 envs x 128 steps, minibatch 1 024, 10 epochs)
 BATCHED_64 = {
     "n_envs": 64,
@@ -67,6 +80,7 @@ def _configs() -> dict[str, dict[str, Any]]:
     return {
         "previous": PREVIOUS,
         "batched-64": BATCHED_64,
+        "round-3": ROUND_3,
         "shipped": {**shipped, "vec_env": "native-numpy"},
         "shipped-discrete": {**discrete, "vec_env": "native-numpy", "action_type": "discrete"},
     }
