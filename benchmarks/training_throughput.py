@@ -205,6 +205,8 @@ def main(argv: list[str] | None = None) -> int:
         "per 1 000 env steps = epochs / minibatch x 1 000: "
         + ", ".join(f"{n} {1000 * c['n_epochs'] / c['batch_size']:.1f}" for n, c in configs.items())
         + ".",
+        "The update's compute grows with the passes over each sample (the epochs) more than with the number",
+        "of minibatches: a smaller minibatch adds per-step overhead, not arithmetic.",
         "",
     ]
     (out / "training-throughput.md").write_text("\n".join(lines))
