@@ -247,13 +247,14 @@ def advance_eccentric(
 
     ``consts.step.substeps`` classic RK4 steps of ``(theta', theta'', nu') = (theta_dot,
     eccentric_accel(theta, nu, alpha), h / r(nu)^2)``, the right-hand side
-    :func:`lorentz_gym.orbit.pitch_rates_from_sincos` written out (bit for bit), once per stage for
-    both rates. The
+    :func:`lorentz_gym.orbit.pitch_rates_from_sincos` written out once per stage for both rates,
+    its constants folded with the RK4 weights (the same sums, rounded differently: to ~1e-16;
+    tests/test_eccentric.py holds it to the textbook RK4 of that function). The
     stage angles' sin and cos come from ``xp.sincos_at`` for theta and nu alike, as in v0's
     :func:`~lorentz_gym.physics.rk4_step_sincos`: evaluated directly (the reference, SCALAR and
     ARRAY) or by angle addition from the substep's start (the compiled kernels, where
-    :func:`stage_offsets_small_eccentric` allows). On the circle this is v0's
-    :func:`~lorentz_gym.task.advance` term for term.
+    :func:`stage_offsets_small_eccentric` allows). ``nu`` must be in [0, 2pi) (a reset and a step
+    keep it there).
     Returns (theta [rad, in [0, 2pi]], theta_dot [rad/s], nu [rad, in [0, 2pi)]).
     """
     step = consts.step
@@ -262,60 +263,67 @@ def advance_eccentric(
     n_sub = step.substeps
     h = step.dt / n_sub
     half = 0.5 * h
-    sixth = h / 6.0
     at = xp.sincos_at
-    # The stage rates are pitch_rates_from_sincos written out with its per-step constants hoisted
-    # (bit for bit the same; tests/test_eccentric.py holds them equal): a Python call per stage
-    # costs about a quarter of the single env's reference step, and on arrays the hoisted
-    # products are array operations done once per step instead of once per stage.
-    p = orbit.p
-    mu = orbit.mu
-    h_orb = orbit.h
-    inv_p = 1.0 / p
-    e_p = orbit.e / p
-    two_e = 2.0 * orbit.e
-    k3 = 3.0 * k
+    # With b = (h^2 / 4) theta'' and m = (h / 2) nu' per stage, the classic RK4 of a substep is
+    #   theta stage offsets h/2 theta', h/2 theta' + b1, h theta' + 2 b2;  nu stage offsets m1, m2, 2 m3;
+    #   d theta = h theta' + 2/3 (b1 + b2 + b3),  d theta' = 2/(3h) (b1 + 2 (b2 + b3) + b4),
+    #   d nu = 1/3 (m1 + 2 (m2 + m3) + m4)
+    # (the textbook weights multiplied out), and b is pitch_rates_from_sincos's
+    #   (mu/r^2) ((1/r) [2 e sin nu - (3 k sin theta + k_a (mu e/h) sin nu) cos theta - k_a (h/r) sin theta]
+    #   + k_a omega_E sin theta)
+    # regrouped with its constants times mu h^2 / 4 (1/r = 1/p + (e/p) cos nu). Written out per
+    # stage: a Python call per stage costs about a quarter of the single env's reference step, and
+    # on arrays each operation saved is an array operation.
+    q = 0.25 * h * h * orbit.mu
     k_a = k * (orbit.k_alpha * alpha)
-    k_av = k_a * (orbit.mu_over_h * orbit.e)
-    k_ah = k_a * h_orb
-    k_aw = k_a * orbit.omega_earth
+    g_e = q * (2.0 * orbit.e)
+    g_v = q * (k_a * (orbit.mu_over_h * orbit.e))
+    g_3 = q * (3.0 * k)
+    g_h = q * (k_a * orbit.h)
+    g_w = q * (k_a * orbit.omega_earth)
+    inv_p = 1.0 / orbit.p
+    e_p = orbit.e / orbit.p
+    m_h = half * orbit.h
+    rate_w = 2.0 / (3.0 * h)
+    two_thirds = 2.0 / 3.0
+    third = 1.0 / 3.0
     s, c = xp.sin(theta), xp.cos(theta)
     sn, cn = xp.sin(nu), xp.cos(nu)
     for i in range(n_sub):
         ir = inv_p + e_p * cn
         ir2 = ir * ir
-        a1 = mu * ir2 * (ir * (two_e * sn - (k3 * s + k_av * sn) * c - k_ah * ir * s) + k_aw * s)
-        n1 = h_orb * ir2
-        w2 = theta_dot + half * a1
-        s2, c2 = at(theta, half * theta_dot, s, c, xp)
-        sn2, cn2 = at(nu, half * n1, sn, cn, xp)
+        b1 = ir2 * (ir * (sn * (g_e - g_v * c) - s * (g_3 * c + g_h * ir)) + g_w * s)
+        m1 = m_h * ir2
+        ht = half * theta_dot
+        s2, c2 = at(theta, ht, s, c, xp)
+        sn2, cn2 = at(nu, m1, sn, cn, xp)
         ir = inv_p + e_p * cn2
         ir2 = ir * ir
-        a2 = mu * ir2 * (ir * (two_e * sn2 - (k3 * s2 + k_av * sn2) * c2 - k_ah * ir * s2) + k_aw * s2)
-        n2 = h_orb * ir2
-        w3 = theta_dot + half * a2
-        s3, c3 = at(theta, half * w2, s, c, xp)
-        sn3, cn3 = at(nu, half * n2, sn, cn, xp)
+        b2 = ir2 * (ir * (sn2 * (g_e - g_v * c2) - s2 * (g_3 * c2 + g_h * ir)) + g_w * s2)
+        m2 = m_h * ir2
+        s3, c3 = at(theta, ht + b1, s, c, xp)
+        sn3, cn3 = at(nu, m2, sn, cn, xp)
         ir = inv_p + e_p * cn3
         ir2 = ir * ir
-        a3 = mu * ir2 * (ir * (two_e * sn3 - (k3 * s3 + k_av * sn3) * c3 - k_ah * ir * s3) + k_aw * s3)
-        n3 = h_orb * ir2
-        w4 = theta_dot + h * a3
-        s4, c4 = at(theta, h * w3, s, c, xp)
-        sn4, cn4 = at(nu, h * n3, sn, cn, xp)
+        b3 = ir2 * (ir * (sn3 * (g_e - g_v * c3) - s3 * (g_3 * c3 + g_h * ir)) + g_w * s3)
+        m3 = m_h * ir2
+        ht = ht + ht  # h theta'
+        s4, c4 = at(theta, ht + 2.0 * b2, s, c, xp)
+        sn4, cn4 = at(nu, m3 + m3, sn, cn, xp)
         ir = inv_p + e_p * cn4
         ir2 = ir * ir
-        a4 = mu * ir2 * (ir * (two_e * sn4 - (k3 * s4 + k_av * sn4) * c4 - k_ah * ir * s4) + k_aw * s4)
-        n4 = h_orb * ir2
-        d_theta = sixth * (theta_dot + 2.0 * (w2 + w3) + w4)
-        d_nu = sixth * (n1 + 2.0 * (n2 + n3) + n4)
+        b4 = ir2 * (ir * (sn4 * (g_e - g_v * c4) - s4 * (g_3 * c4 + g_h * ir)) + g_w * s4)
+        b23 = b2 + b3
+        d_theta = ht + two_thirds * (b1 + b23)
+        d_nu = third * (m1 + 2.0 * (m2 + m3) + m_h * ir2)
         if i + 1 < n_sub:
             s, c = at(theta, d_theta, s, c, xp)
             sn, cn = at(nu, d_nu, sn, cn, xp)
         theta = theta + d_theta
-        theta_dot = theta_dot + sixth * (a1 + 2.0 * (a2 + a3) + a4)
+        theta_dot = theta_dot + rate_w * (b1 + 2.0 * b23 + b4)
         nu = nu + d_nu
-    return xp.mod_two_pi(theta), theta_dot, _wrap(nu, xp)
+    # nu' > 0, so nu > 0 here and x % 2pi is in [0, 2pi) (no rounding up to 2pi as _wrap guards against)
+    return xp.mod_two_pi(theta), theta_dot, xp.mod_two_pi(nu)
 
 
 class EccentricRateBounds(NamedTuple):

@@ -449,9 +449,10 @@ def _rk4_with_the_rates_function(theta, theta_dot, nu, alpha, consts, xp):
 
 @pytest.mark.parametrize("e", [0.0, 0.05, 0.3])
 @pytest.mark.parametrize("r_scale", [1.0, 0.8])
-def test_advance_writes_out_the_rates_function_bit_for_bit(e, r_scale):
-    # advance_eccentric has pitch_rates_from_sincos written out with hoisted constants (for speed):
-    # on floats and on arrays it must give the RK4 of that function exactly
+def test_advance_is_the_textbook_rk4_of_the_rates_function(e, r_scale):
+    # advance_eccentric has pitch_rates_from_sincos written out, its constants folded with the RK4
+    # weights (for speed): it must give the textbook RK4 of that function to rounding (a wrong
+    # weight or stage offset is off by > 1e-9), on floats and arrays alike (bit for bit)
     from lorentz_gym.eccentric import advance_eccentric
     from lorentz_gym.physics import ARRAY, SCALAR
 
@@ -460,9 +461,10 @@ def test_advance_writes_out_the_rates_function_bit_for_bit(e, r_scale):
     th, w, nu, alpha = rng.uniform([0, -2 * W0, 0, -3], [2 * math.pi, 2 * W0, 2 * math.pi, 3], (40, 4)).T
     want_th, want_w, want_nu = _rk4_with_the_rates_function(th, w, nu, alpha, consts, np)
     got = advance_eccentric(th, w, nu, alpha, consts, ARRAY)
-    np.testing.assert_array_equal(got[0], np.mod(want_th, 2 * math.pi))
-    np.testing.assert_array_equal(got[1], want_w)
-    np.testing.assert_array_equal(got[2], np.mod(want_nu, 2 * math.pi))
+    assert np.all((got[0] >= 0.0) & (got[0] <= 2 * math.pi)) and np.all((got[2] >= 0.0) & (got[2] < 2 * math.pi))
+    np.testing.assert_allclose(got[0], np.mod(want_th, 2 * math.pi), rtol=0, atol=1e-14)
+    np.testing.assert_allclose(got[1], want_w, rtol=0, atol=1e-15 * W0)
+    np.testing.assert_allclose(got[2], np.mod(want_nu, 2 * math.pi), rtol=0, atol=1e-14)
     for i in range(len(th)):
         one = advance_eccentric(float(th[i]), float(w[i]), float(nu[i]), float(alpha[i]), consts, SCALAR)
         assert one == (got[0][i], got[1][i], got[2][i])
