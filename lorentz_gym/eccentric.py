@@ -75,7 +75,9 @@ __all__ = [
     "eccentric_observation_space",
     "eccentric_rate_bounds",
     "eccentric_reset_result",
+    "eccentric_step",
     "eccentric_transition",
+    "orbit_phase",
     "SHORT_SHIFT_MAX_OFFSET",
     "sincos_shift_short",
     "stage_offset_bound",
@@ -399,11 +401,21 @@ def sincos_shift_short(theta: Any, offset: Any, s: Any, c: Any, xp: Any = None) 
     return s * cd + c * sd, c * cd - s * sd
 
 
+def orbit_phase(nu: Any, orbit: OrbitConstants, xp: Any = ARRAY) -> tuple[Any, Any, Any]:
+    """(cos nu, sin nu, r(nu) [m]) of true anomalies ``nu`` (rad): the orbit's part of a step's outputs.
+
+    The one place they are computed (:func:`eccentric_transition` and the single env's step); the
+    radius is :func:`lorentz_gym.orbit.orbit_radius` with its cos nu shared.
+    """
+    cn = xp.cos(nu)
+    return cn, xp.sin(nu), orbit.p / (1.0 + orbit.e * cn)
+
+
 def _with_orbit(res: StepResult, nu: Any, consts: EccentricConsts, xp: Any) -> EccentricStepResult:
     """v0's StepResult extended with nu (state, cos/sin in the observation) and the radius."""
     # fields spelled out (no star-unpacking), so that numba compiles it too (lorentz_gym.eccentric_fast)
     s, o = res.state, res.obs
-    sn, cn = xp.sin(nu), xp.cos(nu)
+    cn, sn, radius = orbit_phase(nu, consts.orbit, xp)
     return EccentricStepResult(
         EccentricState(s.theta, s.theta_dot, s.target, s.energy_error, nu),
         res.reward,
@@ -413,9 +425,29 @@ def _with_orbit(res: StepResult, nu: Any, consts: EccentricConsts, xp: Any) -> E
         res.theta_wrapped,
         res.energy,
         res.q_over_m,
-        consts.orbit.p / (1.0 + consts.orbit.e * cn),  # orbit_radius(nu), its cos nu shared
+        radius,
         EccentricObservation(o[0], o[1], o[2], o[3], o[4], o[5], o[6], o[7], cn, sn),
     )
+
+
+def eccentric_step(
+    state: EccentricState,
+    alpha: Any,
+    consts: EccentricConsts,
+    xp: Any = ARRAY,
+    noise_theta: Any = 0.0,
+    noise_rate: Any = 0.0,
+) -> tuple[StepResult, Any]:
+    """The eccentric task step before its outputs are packed: :func:`advance_eccentric`, then v0's :func:`outcome`.
+
+    Returns v0's :class:`~lorentz_gym.task.StepResult` of the step (its state's ``alpha`` is the
+    applied ``alpha``, its observation v0's 8 entries) and the true anomaly nu (rad, in [0, 2pi))
+    after the step. :func:`eccentric_transition` is this and :func:`orbit_phase`, packed as an
+    :class:`EccentricStepResult`; the single env's reference step reads the two directly (three
+    NamedTuples fewer per step on Python floats).
+    """
+    theta, theta_dot, nu = advance_eccentric(state.theta, state.theta_dot, state.true_anomaly, alpha, consts, xp)
+    return outcome(state, alpha, theta, theta_dot, consts.step, xp, noise_theta, noise_rate), nu
 
 
 def eccentric_transition(
@@ -426,13 +458,13 @@ def eccentric_transition(
     noise_theta: Any = 0.0,
     noise_rate: Any = 0.0,
 ) -> EccentricStepResult:
-    """THE eccentric task step: hold ``alpha`` for ``dt`` s; :func:`advance_eccentric` then v0's :func:`outcome`.
+    """THE eccentric task step: hold ``alpha`` for ``dt`` s; :func:`eccentric_step` (:func:`advance_eccentric`
+    then v0's :func:`outcome`) with the orbit's outputs (:func:`orbit_phase`) packed in.
 
     ``alpha`` is the applied value (after the actuator gain); the observation noise is v0's
     (on theta and theta'; nu is observed exactly).
     """
-    theta, theta_dot, nu = advance_eccentric(state.theta, state.theta_dot, state.true_anomaly, alpha, consts, xp)
-    res = outcome(state, alpha, theta, theta_dot, consts.step, xp, noise_theta, noise_rate)
+    res, nu = eccentric_step(state, alpha, consts, xp, noise_theta, noise_rate)
     return _with_orbit(res, nu, consts, xp)
 
 

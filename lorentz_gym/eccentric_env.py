@@ -18,7 +18,8 @@ from lorentz_gym.eccentric import (
     eccentric_initial_state,
     eccentric_observation_space,
     eccentric_reset_result,
-    eccentric_transition,
+    eccentric_step,
+    orbit_phase,
 )
 from lorentz_gym.env import LorentzPendulumEnv
 from lorentz_gym.physics import SCALAR, TWO_PI
@@ -173,17 +174,21 @@ class LorentzPendulumEccentricEnv(LorentzPendulumEnv):
         return np.array(res.obs, dtype=np.float32), self._info(res, 0.0)
 
     def step(self, action: Any):
-        """One control step: :func:`~lorentz_gym.eccentric.eccentric_transition` on Python floats (the reference)."""
+        """One control step on Python floats (the reference): :func:`~lorentz_gym.eccentric.eccentric_transition`,
+        its two parts read directly (:func:`~lorentz_gym.eccentric.eccentric_step` and
+        :func:`~lorentz_gym.eccentric.orbit_phase`, without the packing into an EccentricStepResult)."""
         alpha = self._alpha_gain * self._commanded_alpha(action)
         noise_theta, noise_rate = self._noise() if self._obs_noise > 0.0 else (0.0, 0.0)
+        consts = self._ecc_consts
         before = EccentricState(self.theta, self.theta_dot, self.target, self._energy_error, self.true_anomaly)
-        res = eccentric_transition(before, alpha, self._ecc_consts, SCALAR, noise_theta, noise_rate)
+        res, nu = eccentric_step(before, alpha, consts, SCALAR, noise_theta, noise_rate)
+        cos_nu, sin_nu, radius = orbit_phase(nu, consts.orbit, SCALAR)
         state = res.state
         self.theta = state.theta
         self.theta_dot = theta_dot = state.theta_dot
         self._energy_error = state.energy_error
-        self.true_anomaly = nu = state.true_anomaly
-        self.radius = radius = res.radius
+        self.true_anomaly = nu
+        self.radius = radius
         self.alpha = alpha
         self.time += self._dt
         if self.render_mode == "human":
@@ -201,7 +206,8 @@ class LorentzPendulumEccentricEnv(LorentzPendulumEnv):
             "true_anomaly": nu,
             "radius": radius,
         }
-        return np.fromiter(res.obs, np.float32, ECC_OBS_DIM), res.reward, bool(res.terminated), False, info
+        obs = np.fromiter(res.obs + (cos_nu, sin_nu), np.float32, ECC_OBS_DIM)  # EccentricObservation's order
+        return obs, res.reward, bool(res.terminated), False, info
 
     def _step_compiled(self, action: Any):
         """:meth:`step` compiled (:func:`lorentz_gym.eccentric_fast.single_step_kernel`): the numba path."""

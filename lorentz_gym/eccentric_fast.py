@@ -131,6 +131,8 @@ def _register() -> None:  # pragma: no cover - needs numba
         orbit.pitch_rates_from_sincos,
         eccentric._wrap,
         eccentric._with_orbit,
+        eccentric.orbit_phase,
+        eccentric.eccentric_step,
         eccentric.eccentric_rate_bounds,
         eccentric.stage_offset_bound,
         eccentric.stage_offsets_small_eccentric,

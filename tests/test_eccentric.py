@@ -586,3 +586,33 @@ def test_short_angle_addition_is_sin_and_cos_to_rounding():
     assert np.max(np.abs(c - np.cos(theta + offset))) <= 7e-16
     s, c = sincos_shift_short(theta, 3.0 * offset, np.sin(theta), np.cos(theta))  # beyond its range: not exact
     assert np.max(np.abs(s - np.sin(theta + 3.0 * offset))) > 1e-15
+
+
+@pytest.mark.parametrize("extra", [{}, {"eccentricity": 0.1, "R_scale": 1.2, "obs_noise": 0.02}])
+def test_single_reference_step_is_the_transition(extra):
+    # the single env's reference step reads eccentric_step and orbit_phase directly (no packing into
+    # an EccentricStepResult): its outputs are eccentric_transition's, bit for bit
+    from lorentz_gym.eccentric import EccentricState, eccentric_transition
+    from lorentz_gym.physics import SCALAR
+
+    env = gym.make(ENV_ID, **extra).unwrapped
+    env.reset(seed=4)
+    probe = gym.make(ENV_ID, **extra).unwrapped  # its generator gives the observation noise env draws
+    probe.reset(seed=4)
+    rng = np.random.default_rng(4)
+    for _ in range(60):
+        action = rng.uniform(-1.0, 1.0, 1).astype(np.float32)
+        before = EccentricState(env.theta, env.theta_dot, env.target, env._energy_error, env.true_anomaly)
+        alpha = env.config.alpha_gain * env.config.commanded_alpha(action)
+        noise = probe._noise()
+        obs, reward, terminated, truncated, info = env.step(action)
+        want = eccentric_transition(before, alpha, env._ecc_consts, SCALAR, *noise)
+        np.testing.assert_array_equal(obs, np.array(want.obs, dtype=np.float32))
+        assert (reward, terminated, truncated) == (want.reward, bool(want.terminated), False)
+        assert tuple(want.state) == (env.theta, env.theta_dot, env.target, env._energy_error, env.true_anomaly)
+        assert info["true_anomaly"] == want.state.true_anomaly and info["radius"] == want.radius == env.radius
+        assert (info["theta"], info["energy"], info["distance"]) == (want.theta_wrapped, want.energy, want.distance)
+        assert info["q_over_m"] == want.q_over_m and info["is_success"] == bool(want.is_success)
+        if terminated:
+            env.reset(seed=5)
+            probe.reset(seed=5)
