@@ -12,7 +12,10 @@ equation of :mod:`lorentz_gym.orbit` (derivation: ``docs/eccentric.md``). Only t
   quantities, unchanged, with cos nu, sin nu appended to the observation and the orbit radius added.
 
 Like :mod:`lorentz_gym.task`, every function is written once with an ``xp`` namespace and runs on
-Python floats (``xp=SCALAR``: the single env) and numpy arrays (``xp=ARRAY``: the vector env).
+Python floats (``xp=SCALAR``: the single env) and numpy arrays (``xp=ARRAY``: the vector env); the
+dynamics (:func:`advance_eccentric` and the steps that call it) take those namespaces with the RK4
+stage trigonometry of theta and nu in one call added (:func:`eccentric_namespace`: :data:`ECC_SCALAR`,
+:data:`ECC_ARRAY`).
 
 The orbit: perigee radius ``params.r0``, eccentricity ``eccentricity`` (default 0.05), prograde and
 equatorial, aligned dipole, velocity relative to the co-rotating field ``v - omega_E x r`` (radial and
@@ -29,6 +32,7 @@ import math
 from collections import namedtuple
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
+from types import SimpleNamespace
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -41,7 +45,7 @@ from lorentz_gym.orbit import (
     orbit_constants,
     pitch_rates_from_sincos,
 )
-from lorentz_gym.physics import ARRAY, TAYLOR_MAX_OFFSET, TWO_PI
+from lorentz_gym.physics import ARRAY, SCALAR, TAYLOR_MAX_OFFSET, TWO_PI
 from lorentz_gym.task import (
     OBS_NAMES,
     StepConsts,
@@ -56,6 +60,8 @@ from lorentz_gym.validate import finite_real
 
 __all__ = [
     "DEFAULT_ECCENTRICITY",
+    "ECC_ARRAY",
+    "ECC_SCALAR",
     "EARTH_EQUATORIAL_RADIUS",
     "ECC_OBS_DIM",
     "ECC_OBS_NAMES",
@@ -72,6 +78,7 @@ __all__ = [
     "check_eccentric_reset_options",
     "eccentric_accel",
     "eccentric_initial_state",
+    "eccentric_namespace",
     "eccentric_observation_space",
     "eccentric_rate_bounds",
     "eccentric_reset_result",
@@ -79,6 +86,7 @@ __all__ = [
     "eccentric_transition",
     "orbit_phase",
     "SHORT_SHIFT_MAX_OFFSET",
+    "sincos_pair",
     "sincos_shift_short",
     "stage_offset_bound",
     "stage_offsets_small_eccentric",
@@ -242,8 +250,56 @@ def _wrap(x: Any, xp: Any) -> Any:
     return xp.where(y >= TWO_PI, 0.0, y)
 
 
+def sincos_pair(
+    theta: Any, d_theta: Any, s: Any, c: Any, nu: Any, d_nu: Any, sn: Any, cn: Any, xp: Any
+) -> tuple[Any, Any, Any, Any]:
+    """(sin, cos) of ``theta + d_theta`` and of ``nu + d_nu`` (rad): ``xp.sincos_at`` of each.
+
+    ``s, c`` are sin and cos of theta, ``sn, cn`` of nu (for the angle-addition stage
+    trigonometries). The RK4 stage trigonometry of :func:`advance_eccentric` (one call for both
+    angles); ``xp.sincos_pair`` of :func:`eccentric_namespace`'s namespaces.
+    """
+    s2, c2 = xp.sincos_at(theta, d_theta, s, c, xp)
+    sn2, cn2 = xp.sincos_at(nu, d_nu, sn, cn, xp)
+    return s2, c2, sn2, cn2
+
+
+def _sincos_pair_direct_float(
+    theta: float,
+    d_theta: float,
+    s: float,
+    c: float,
+    nu: float,
+    d_nu: float,
+    sn: float,
+    cn: float,
+    xp: Any,
+    _sin: Any = math.sin,
+    _cos: Any = math.cos,
+) -> tuple[float, float, float, float]:
+    """:func:`sincos_pair` with SCALAR's direct stage trigonometry, on Python floats with math.sin/cos
+    bound (one Python call where the generic one makes three; the RK4 calls it 15 times per step)."""
+    x = theta + d_theta
+    y = nu + d_nu
+    return _sin(x), _cos(x), _sin(y), _cos(y)
+
+
+def eccentric_namespace(xp: Any, pair: Any = sincos_pair) -> SimpleNamespace:
+    """A numerics namespace of :mod:`lorentz_gym.physics` (``SCALAR``, ``ARRAY`` or one like them) with
+    ``sincos_pair``, the RK4 stage trigonometry of theta and nu in one call, added (default
+    :func:`sincos_pair`, from ``xp.sincos_at``): the ``xp`` that :func:`advance_eccentric`,
+    :func:`eccentric_step` and :func:`eccentric_transition` take (:data:`ECC_SCALAR`, :data:`ECC_ARRAY`)."""
+    return SimpleNamespace(**{**vars(xp), "sincos_pair": pair})
+
+
+#: SCALAR (Python floats, the single env's reference path) with ``sincos_pair``, float-specialised.
+ECC_SCALAR = eccentric_namespace(SCALAR, _sincos_pair_direct_float)
+#: ARRAY (numpy arrays, the vector env's reference path) with ``sincos_pair``.
+ECC_ARRAY = eccentric_namespace(ARRAY)
+
+
 def advance_eccentric(
-    theta: Any, theta_dot: Any, nu: Any, alpha: Any, consts: EccentricConsts, xp: Any = ARRAY
+    theta: Any, theta_dot: Any, nu: Any, alpha: Any, consts: EccentricConsts, xp: Any = ECC_ARRAY
 ) -> tuple[Any, Any, Any]:
     """The dynamics of an eccentric step: RK4 of (theta, theta', nu) over ``dt`` seconds, alpha held.
 
@@ -252,11 +308,12 @@ def advance_eccentric(
     :func:`lorentz_gym.orbit.pitch_rates_from_sincos` written out once per stage for both rates,
     its constants folded with the RK4 weights (the same sums, rounded differently: to ~1e-16;
     tests/test_eccentric.py holds it to the textbook RK4 of that function). The
-    stage angles' sin and cos come from ``xp.sincos_at`` for theta and nu alike, as in v0's
-    :func:`~lorentz_gym.physics.rk4_step_sincos`: evaluated directly (the reference, SCALAR and
-    ARRAY) or by angle addition from the substep's start (the compiled kernels, where
-    :func:`stage_offsets_small_eccentric` allows). ``nu`` must be in [0, 2pi) (a reset and a step
-    keep it there).
+    stage angles' sin and cos come from ``xp.sincos_pair`` (:func:`eccentric_namespace`: ``xp`` is
+    ECC_SCALAR, ECC_ARRAY or another namespace with it), theta's and nu's in one call, each as
+    ``xp.sincos_at`` gives it in v0's :func:`~lorentz_gym.physics.rk4_step_sincos`: evaluated
+    directly (the reference, ECC_SCALAR and ECC_ARRAY) or by angle addition from the substep's
+    start (the vector env and the compiled kernels, where :func:`stage_offsets_small_eccentric`
+    allows). ``nu`` must be in [0, 2pi) (a reset and a step keep it there).
     Returns (theta [rad, in [0, 2pi]], theta_dot [rad/s], nu [rad, in [0, 2pi)]).
     """
     step = consts.step
@@ -265,7 +322,7 @@ def advance_eccentric(
     n_sub = step.substeps
     h = step.dt / n_sub
     half = 0.5 * h
-    at = xp.sincos_at
+    pair = xp.sincos_pair
     # With b = (h^2 / 4) theta'' and m = (h / 2) nu' per stage, the classic RK4 of a substep is
     #   theta stage offsets h/2 theta', h/2 theta' + b1, h theta' + 2 b2;  nu stage offsets m1, m2, 2 m3;
     #   d theta = h theta' + 2/3 (b1 + b2 + b3),  d theta' = 2/(3h) (b1 + 2 (b2 + b3) + b4),
@@ -297,21 +354,18 @@ def advance_eccentric(
         b1 = ir2 * (ir * (sn * (g_e - g_v * c) - s * (g_3 * c + g_h * ir)) + g_w * s)
         m1 = m_h * ir2
         ht = half * theta_dot
-        s2, c2 = at(theta, ht, s, c, xp)
-        sn2, cn2 = at(nu, m1, sn, cn, xp)
+        s2, c2, sn2, cn2 = pair(theta, ht, s, c, nu, m1, sn, cn, xp)
         ir = inv_p + e_p * cn2
         ir2 = ir * ir
         b2 = ir2 * (ir * (sn2 * (g_e - g_v * c2) - s2 * (g_3 * c2 + g_h * ir)) + g_w * s2)
         m2 = m_h * ir2
-        s3, c3 = at(theta, ht + b1, s, c, xp)
-        sn3, cn3 = at(nu, m2, sn, cn, xp)
+        s3, c3, sn3, cn3 = pair(theta, ht + b1, s, c, nu, m2, sn, cn, xp)
         ir = inv_p + e_p * cn3
         ir2 = ir * ir
         b3 = ir2 * (ir * (sn3 * (g_e - g_v * c3) - s3 * (g_3 * c3 + g_h * ir)) + g_w * s3)
         m3 = m_h * ir2
         ht = ht + ht  # h theta'
-        s4, c4 = at(theta, ht + 2.0 * b2, s, c, xp)
-        sn4, cn4 = at(nu, m3 + m3, sn, cn, xp)
+        s4, c4, sn4, cn4 = pair(theta, ht + 2.0 * b2, s, c, nu, m3 + m3, sn, cn, xp)
         ir = inv_p + e_p * cn4
         ir2 = ir * ir
         b4 = ir2 * (ir * (sn4 * (g_e - g_v * c4) - s4 * (g_3 * c4 + g_h * ir)) + g_w * s4)
@@ -319,8 +373,7 @@ def advance_eccentric(
         d_theta = ht + two_thirds * (b1 + b23)
         d_nu = third * (m1 + 2.0 * (m2 + m3) + m_h * ir2)
         if i + 1 < n_sub:
-            s, c = at(theta, d_theta, s, c, xp)
-            sn, cn = at(nu, d_nu, sn, cn, xp)
+            s, c, sn, cn = pair(theta, d_theta, s, c, nu, d_nu, sn, cn, xp)
         theta = theta + d_theta
         theta_dot = theta_dot + rate_w * (b1 + 2.0 * b23 + b4)
         nu = nu + d_nu
@@ -434,7 +487,7 @@ def eccentric_step(
     state: EccentricState,
     alpha: Any,
     consts: EccentricConsts,
-    xp: Any = ARRAY,
+    xp: Any = ECC_ARRAY,
     noise_theta: Any = 0.0,
     noise_rate: Any = 0.0,
 ) -> tuple[StepResult, Any]:
@@ -454,7 +507,7 @@ def eccentric_transition(
     state: EccentricState,
     alpha: Any,
     consts: EccentricConsts,
-    xp: Any = ARRAY,
+    xp: Any = ECC_ARRAY,
     noise_theta: Any = 0.0,
     noise_rate: Any = 0.0,
 ) -> EccentricStepResult:

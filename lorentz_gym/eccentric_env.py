@@ -12,6 +12,7 @@ from lorentz_gym.backends import resolve_backend
 from lorentz_gym.eccentric import (
     DEFAULT_ECCENTRICITY,
     ECC_OBS_DIM,
+    ECC_SCALAR,
     EccentricConfig,
     EccentricState,
     check_eccentric_reset_options,
@@ -181,7 +182,7 @@ class LorentzPendulumEccentricEnv(LorentzPendulumEnv):
         noise_theta, noise_rate = self._noise() if self._obs_noise > 0.0 else (0.0, 0.0)
         consts = self._ecc_consts
         before = EccentricState(self.theta, self.theta_dot, self.target, self._energy_error, self.true_anomaly)
-        res, nu = eccentric_step(before, alpha, consts, SCALAR, noise_theta, noise_rate)
+        res, nu = eccentric_step(before, alpha, consts, ECC_SCALAR, noise_theta, noise_rate)
         cos_nu, sin_nu, radius = orbit_phase(nu, consts.orbit, SCALAR)
         state = res.state
         self.theta = state.theta

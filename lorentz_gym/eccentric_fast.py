@@ -21,6 +21,7 @@ add only the call boundary (the constants as one float64 array, :func:`consts_ar
 
 from __future__ import annotations
 
+from collections import namedtuple
 from typing import Any
 
 import numpy as np
@@ -114,6 +115,19 @@ def _unpacker(substeps: int, constant: bool = False) -> Any:  # pragma: no cover
 #: the writer of EccentricStepResult rows (generated from its fields, as v0's)
 _write = fast.result_writer(eccentric.EccentricStepResult, eccentric.EccentricState)
 
+#: :data:`lorentz_gym.fast.XPNamespace` with ``sincos_pair`` (:func:`lorentz_gym.eccentric.eccentric_namespace`'s
+#: name): the compiled ``xp`` of the eccentric kernels.
+EccXPNamespace = namedtuple("EccXPNamespace", (*fast.XP_FIELDS, "sincos_pair"))
+
+
+def _ecc_xp(xp: Any) -> Any:  # pragma: no cover - needs numba
+    """The compiled namespace ``xp`` (:func:`lorentz_gym.fast._xp`) with the generic
+    :func:`lorentz_gym.eccentric.sincos_pair` (two ``xp.sincos_at``, inlined) added."""
+    key = ("pair",)
+    if key not in _KERNELS:
+        _KERNELS[key] = fast._numba().njit(inline="always", error_model="numpy")(eccentric.sincos_pair)
+    return EccXPNamespace(*xp, _KERNELS[key])
+
 
 def _register() -> None:  # pragma: no cover - needs numba
     global _REGISTERED
@@ -164,7 +178,7 @@ def single_step_flat(
     :data:`SINGLE_STEP_FIELDS`. Compiled, it is the single env's numba step
     (:func:`single_step_kernel`); the reference step calls
     :func:`~lorentz_gym.eccentric.eccentric_transition` itself (no flattening on that path), and
-    ``single_step_flat(..., xp=SCALAR)`` gives the same values.
+    ``single_step_flat(..., xp=ECC_SCALAR)`` gives the same values.
     """
     state = eccentric.EccentricState(theta, theta_dot, target, energy_error, nu)
     res = eccentric.eccentric_transition(state, alpha, consts, xp, noise_theta, noise_rate)
@@ -190,8 +204,8 @@ def single_step_flat(
 
 def _build_single(substeps: int) -> Any:  # pragma: no cover - needs numba
     _register()
-    xp_direct = fast._xp(False, False)
-    xp_taylor = fast._xp(False, True)
+    xp_direct = _ecc_xp(fast._xp(False, False))
+    xp_taylor = _ecc_xp(fast._xp(False, True))
     unpack = _unpacker(substeps)
     small = eccentric.stage_offsets_small_eccentric
     step = single_step_flat
@@ -226,6 +240,7 @@ def _build_vector(substeps: int, taylor: bool, short: bool) -> Any:  # pragma: n
         xp = xp._replace(
             sincos_at=fast._numba().njit(inline="always", error_model="numpy")(eccentric.sincos_shift_short)
         )
+    xp = _ecc_xp(xp)
     unpack = _unpacker(substeps, constant=True)
     advance = eccentric.advance_eccentric
     outcome = task.outcome

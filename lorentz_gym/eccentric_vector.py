@@ -19,6 +19,7 @@ from gymnasium.vector.utils import batch_space
 
 from lorentz_gym.eccentric import (
     DEFAULT_ECCENTRICITY,
+    ECC_ARRAY,
     ECC_OBS_DIM,
     SHORT_SHIFT_MAX_OFFSET,
     EccentricConfig,
@@ -39,12 +40,12 @@ from lorentz_gym.vector import INFO_KEYS, LorentzPendulumVectorEnv
 
 __all__ = ["ECC_INFO_KEYS", "LorentzPendulumEccentricVectorEnv"]
 
-#: ARRAY with the RK4 stage trigonometry by angle addition (:func:`lorentz_gym.physics.sincos_shift`,
+#: ECC_ARRAY with the RK4 stage trigonometry by angle addition (:func:`lorentz_gym.physics.sincos_shift`,
 #: valid for stage offsets up to ``TAYLOR_MAX_OFFSET``): the vector env's numpy step where it holds.
-_ARRAY_SHIFT = SimpleNamespace(**{**vars(ARRAY), "sincos_at": sincos_shift})
-#: ARRAY with the short angle-addition polynomials (:func:`lorentz_gym.eccentric.sincos_shift_short`),
+_ARRAY_SHIFT = SimpleNamespace(**{**vars(ECC_ARRAY), "sincos_at": sincos_shift})
+#: ECC_ARRAY with the short angle-addition polynomials (:func:`lorentz_gym.eccentric.sincos_shift_short`),
 #: for stage offsets up to ``SHORT_SHIFT_MAX_OFFSET``.
-_ARRAY_SHIFT_SHORT = SimpleNamespace(**{**vars(ARRAY), "sincos_at": sincos_shift_short})
+_ARRAY_SHIFT_SHORT = SimpleNamespace(**{**vars(ECC_ARRAY), "sincos_at": sincos_shift_short})
 
 #: The keys of ``info``: v0's (:data:`lorentz_gym.vector.INFO_KEYS`), the true anomaly (rad) and the radius (m).
 ECC_INFO_KEYS = (*INFO_KEYS, "true_anomaly", "radius")
@@ -182,7 +183,7 @@ class LorentzPendulumEccentricVectorEnv(LorentzPendulumVectorEnv):
         ones (:data:`_ARRAY_SHIFT`) up to ``TAYLOR_MAX_OFFSET``, else direct. Same results to ~1e-16 per
         step, at a third to a half of the cost of np.sin/np.cos."""
         consts = self._ecc_consts
-        xp = ARRAY
+        xp = ECC_ARRAY
         if len(alpha) > 0:
             bound = stage_offset_bound(float(np.abs(state.theta_dot).max()), float(np.abs(alpha).max()), consts)
             if bound <= SHORT_SHIFT_MAX_OFFSET:

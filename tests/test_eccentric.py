@@ -453,20 +453,19 @@ def test_advance_is_the_textbook_rk4_of_the_rates_function(e, r_scale):
     # advance_eccentric has pitch_rates_from_sincos written out, its constants folded with the RK4
     # weights (for speed): it must give the textbook RK4 of that function to rounding (a wrong
     # weight or stage offset is off by > 1e-9), on floats and arrays alike (bit for bit)
-    from lorentz_gym.eccentric import advance_eccentric
-    from lorentz_gym.physics import ARRAY, SCALAR
+    from lorentz_gym.eccentric import ECC_ARRAY, ECC_SCALAR, advance_eccentric
 
     consts = EccentricConfig.from_kwargs(eccentricity=e, R_scale=r_scale, substeps=3).consts()
     rng = np.random.default_rng(11)
     th, w, nu, alpha = rng.uniform([0, -2 * W0, 0, -3], [2 * math.pi, 2 * W0, 2 * math.pi, 3], (40, 4)).T
     want_th, want_w, want_nu = _rk4_with_the_rates_function(th, w, nu, alpha, consts, np)
-    got = advance_eccentric(th, w, nu, alpha, consts, ARRAY)
+    got = advance_eccentric(th, w, nu, alpha, consts, ECC_ARRAY)
     assert np.all((got[0] >= 0.0) & (got[0] <= 2 * math.pi)) and np.all((got[2] >= 0.0) & (got[2] < 2 * math.pi))
     np.testing.assert_allclose(got[0], np.mod(want_th, 2 * math.pi), rtol=0, atol=1e-14)
     np.testing.assert_allclose(got[1], want_w, rtol=0, atol=1e-15 * W0)
     np.testing.assert_allclose(got[2], np.mod(want_nu, 2 * math.pi), rtol=0, atol=1e-14)
     for i in range(len(th)):
-        one = advance_eccentric(float(th[i]), float(w[i]), float(nu[i]), float(alpha[i]), consts, SCALAR)
+        one = advance_eccentric(float(th[i]), float(w[i]), float(nu[i]), float(alpha[i]), consts, ECC_SCALAR)
         assert one == (got[0][i], got[1][i], got[2][i])
 
 
@@ -496,6 +495,7 @@ def test_vector_kernel_matches_the_numpy_transition(taylor, short):
     # the compiled vector step (the three stage trigonometries) against eccentric_transition on numpy arrays
     from lorentz_gym import eccentric_fast
     from lorentz_gym.eccentric import (
+        ECC_ARRAY,
         SHORT_SHIFT_MAX_OFFSET,
         EccentricState,
         eccentric_initial_state,
@@ -528,7 +528,7 @@ def test_vector_kernel_matches_the_numpy_transition(taylor, short):
         eccentric_fast.consts_array(consts), *[np.ascontiguousarray(x) for x in start], alpha, noise[0], noise[1],
         np.zeros(0, dtype=np.int64),
     )  # fmt: skip
-    want = eccentric_transition(EccentricState(*start), alpha, consts, ARRAY, noise[0], noise[1])
+    want = eccentric_transition(EccentricState(*start), alpha, consts, ECC_ARRAY, noise[0], noise[1])
     for name in ("theta", "theta_dot", "energy_error", "true_anomaly"):
         np.testing.assert_allclose(getattr(got.state, name), getattr(want.state, name), rtol=1e-12, atol=1e-13 * W0)
     for name in ("reward", "distance", "theta_wrapped", "energy", "q_over_m", "radius"):
@@ -543,12 +543,13 @@ def test_vector_numpy_step_with_angle_addition_matches_the_direct_transition(ext
     # polynomials) where every env's stage offsets allow, else direct: each way it is
     # eccentric_transition on ARRAY to ~1e-15
     from lorentz_gym.eccentric import (
+        ECC_ARRAY,
         SHORT_SHIFT_MAX_OFFSET,
         EccentricState,
         eccentric_transition,
         stage_offset_bound,
     )
-    from lorentz_gym.physics import ARRAY, TAYLOR_MAX_OFFSET
+    from lorentz_gym.physics import TAYLOR_MAX_OFFSET
 
     n = 64
     venv = LorentzPendulumEccentricVectorEnv(n, backend="reference", **extra)
@@ -565,7 +566,7 @@ def test_vector_numpy_step_with_angle_addition_matches_the_direct_transition(ext
         bound = stage_offset_bound(rate * W0, float(np.abs(alpha).max()), consts)
         tiers.add(int(bound > SHORT_SHIFT_MAX_OFFSET) + int(bound > TAYLOR_MAX_OFFSET))
         got = venv._transition(state, alpha, 0.0, 0.0)
-        want = eccentric_transition(EccentricState(*state), alpha, consts, ARRAY, 0.0, 0.0)
+        want = eccentric_transition(EccentricState(*state), alpha, consts, ECC_ARRAY, 0.0, 0.0)
         for name, tol in tolerances.items():
             np.testing.assert_allclose(getattr(got.state, name), getattr(want.state, name), rtol=0, atol=tol)
         np.testing.assert_allclose(got.reward, want.reward, rtol=0, atol=1e-12)
@@ -592,8 +593,7 @@ def test_short_angle_addition_is_sin_and_cos_to_rounding():
 def test_single_reference_step_is_the_transition(extra):
     # the single env's reference step reads eccentric_step and orbit_phase directly (no packing into
     # an EccentricStepResult): its outputs are eccentric_transition's, bit for bit
-    from lorentz_gym.eccentric import EccentricState, eccentric_transition
-    from lorentz_gym.physics import SCALAR
+    from lorentz_gym.eccentric import ECC_SCALAR, EccentricState, eccentric_transition
 
     env = gym.make(ENV_ID, **extra).unwrapped
     env.reset(seed=4)
@@ -606,7 +606,7 @@ def test_single_reference_step_is_the_transition(extra):
         alpha = env.config.alpha_gain * env.config.commanded_alpha(action)
         noise = probe._noise()
         obs, reward, terminated, truncated, info = env.step(action)
-        want = eccentric_transition(before, alpha, env._ecc_consts, SCALAR, *noise)
+        want = eccentric_transition(before, alpha, env._ecc_consts, ECC_SCALAR, *noise)
         np.testing.assert_array_equal(obs, np.array(want.obs, dtype=np.float32))
         assert (reward, terminated, truncated) == (want.reward, bool(want.terminated), False)
         assert tuple(want.state) == (env.theta, env.theta_dot, env.target, env._energy_error, env.true_anomaly)
