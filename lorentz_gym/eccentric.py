@@ -71,6 +71,7 @@ __all__ = [
     "EccentricConfig",
     "EccentricConsts",
     "EccentricObservation",
+    "EccentricRK4",
     "EccentricRateBounds",
     "EccentricState",
     "EccentricStepResult",
@@ -82,6 +83,7 @@ __all__ = [
     "eccentric_observation_space",
     "eccentric_rate_bounds",
     "eccentric_reset_result",
+    "eccentric_rk4_constants",
     "eccentric_step",
     "eccentric_transition",
     "orbit_phase",
@@ -121,12 +123,50 @@ class EccentricState(NamedTuple):
     true_anomaly: Any  #: true anomaly nu of the centre of mass, rad, in [0, 2pi)
 
 
+class EccentricRK4(NamedTuple):
+    """The constants of :func:`advance_eccentric`'s RK4, from the others (:func:`eccentric_rk4_constants`).
+
+    With h = dt / substeps and q = mu h^2 / 4 (the stage rates are scaled as in :func:`advance_eccentric`).
+    """
+
+    half: float  #: h / 2, s
+    rate_w: float  #: 2 / (3 h), 1/s
+    inv_p: float  #: 1 / p, 1/m
+    e_p: float  #: e / p, 1/m
+    m_h: float  #: h_orb h / 2, m^2 (nu offset per (1/r)^2)
+    g_e: float  #: q 2 e (the rotating vertical's term)
+    g_3: float  #: q 3 R_scale (the gravity gradient)
+    g_v: float  #: q R_scale k_alpha (mu/h) e per unit alpha (Lorentz, radial velocity)
+    g_h: float  #: q R_scale k_alpha h_orb per unit alpha (Lorentz, orbital along-track velocity)
+    g_w: float  #: q R_scale k_alpha omega_E per unit alpha (Lorentz, the field's rotation)
+
+
+def eccentric_rk4_constants(step: StepConsts, orbit: OrbitConstants, R_scale: float) -> EccentricRK4:
+    """:class:`EccentricRK4` of a step: computed once per env (and per compiled call), not per step."""
+    h = step.dt / step.substeps
+    q = 0.25 * h * h * orbit.mu
+    k_a = q * (R_scale * orbit.k_alpha)
+    return EccentricRK4(
+        0.5 * h,
+        2.0 / (3.0 * h),
+        1.0 / orbit.p,
+        orbit.e / orbit.p,
+        0.5 * h * orbit.h,
+        q * (2.0 * orbit.e),
+        q * (3.0 * R_scale),
+        k_a * (orbit.mu_over_h * orbit.e),
+        k_a * orbit.h,
+        k_a * orbit.omega_earth,
+    )
+
+
 class EccentricConsts(NamedTuple):
     """The constants of an eccentric step, from :meth:`EccentricConfig.consts`."""
 
     step: StepConsts  #: v0's step constants (nominal R at the perigee, dt, substeps, reward, ...)
     orbit: OrbitConstants  #: the orbit (:func:`lorentz_gym.orbit.orbit_constants`)
     R_scale: float  #: the plant's gravity-gradient and Lorentz torques are scaled by this (model error)
+    rk4: EccentricRK4  #: derived: ``eccentric_rk4_constants(step, orbit, R_scale)``
 
 
 class EccentricStepResult(NamedTuple):
@@ -200,9 +240,9 @@ class EccentricConfig:
 
     def consts(self) -> EccentricConsts:
         """The constants :func:`eccentric_transition` reads."""
-        return EccentricConsts(
-            self.env.step_consts(), orbit_constants(self.env.params, self.eccentricity), self.env.R_scale
-        )
+        step = self.env.step_consts()
+        orbit = orbit_constants(self.env.params, self.eccentricity)
+        return EccentricConsts(step, orbit, self.env.R_scale, eccentric_rk4_constants(step, orbit, self.env.R_scale))
 
     def to_kwargs(self) -> dict[str, Any]:
         """Plain-Python keyword arguments that rebuild this configuration (JSON-friendly)."""
@@ -316,12 +356,8 @@ def advance_eccentric(
     allows). ``nu`` must be in [0, 2pi) (a reset and a step keep it there).
     Returns (theta [rad, in [0, 2pi]], theta_dot [rad/s], nu [rad, in [0, 2pi)]).
     """
-    step = consts.step
-    orbit = consts.orbit
-    k = consts.R_scale
-    n_sub = step.substeps
-    h = step.dt / n_sub
-    half = 0.5 * h
+    n_sub = consts.step.substeps
+    half, rate_w, inv_p, e_p, m_h, g_e, g_3, g_v, g_h, g_w = consts.rk4
     pair = xp.sincos_pair
     # With b = (h^2 / 4) theta'' and m = (h / 2) nu' per stage, the classic RK4 of a substep is
     #   theta stage offsets h/2 theta', h/2 theta' + b1, h theta' + 2 b2;  nu stage offsets m1, m2, 2 m3;
@@ -330,20 +366,12 @@ def advance_eccentric(
     # (the textbook weights multiplied out), and b is pitch_rates_from_sincos's
     #   (mu/r^2) ((1/r) [2 e sin nu - (3 k sin theta + k_a (mu e/h) sin nu) cos theta - k_a (h/r) sin theta]
     #   + k_a omega_E sin theta)
-    # regrouped with its constants times mu h^2 / 4 (1/r = 1/p + (e/p) cos nu). Written out per
-    # stage: a Python call per stage costs about a quarter of the single env's reference step, and
-    # on arrays each operation saved is an array operation.
-    q = 0.25 * h * h * orbit.mu
-    k_a = k * (orbit.k_alpha * alpha)
-    g_e = q * (2.0 * orbit.e)
-    g_v = q * (k_a * (orbit.mu_over_h * orbit.e))
-    g_3 = q * (3.0 * k)
-    g_h = q * (k_a * orbit.h)
-    g_w = q * (k_a * orbit.omega_earth)
-    inv_p = 1.0 / orbit.p
-    e_p = orbit.e / orbit.p
-    m_h = half * orbit.h
-    rate_w = 2.0 / (3.0 * h)
+    # regrouped with its constants times mu h^2 / 4 (1/r = 1/p + (e/p) cos nu; consts.rk4, computed
+    # once per env). Written out per stage: a Python call per stage costs about a quarter of the
+    # single env's reference step, and on arrays each operation saved is an array operation.
+    g_v = g_v * alpha
+    g_h = g_h * alpha
+    g_w = g_w * alpha
     two_thirds = 2.0 / 3.0
     third = 1.0 / 3.0
     s, c = xp.sin(theta), xp.cos(theta)

@@ -63,7 +63,8 @@ _REGISTERED = False
 
 
 def consts_array(consts: EccentricConsts) -> np.ndarray:
-    """``consts`` flattened to float64: :func:`lorentz_gym.fast.consts_array` of the step, the orbit, R_scale."""
+    """``consts`` flattened to float64: :func:`lorentz_gym.fast.consts_array` of the step, the orbit, R_scale
+    (the derived ``rk4`` is computed again from them by the kernels' unpacker)."""
     return np.concatenate([fast.consts_array(consts.step), np.array([*consts.orbit, consts.R_scale], dtype=np.float64)])
 
 
@@ -101,13 +102,13 @@ def _unpacker(substeps: int, constant: bool = False) -> Any:  # pragma: no cover
     OrbitConstants = orbit.OrbitConstants
     Consts = EccentricConsts
 
+    rk4 = eccentric.eccentric_rk4_constants
+
     @numba.njit(inline="always")
     def unpack(p):  # noqa: ANN001, ANN202
-        return Consts(
-            step(p[:k]),
-            OrbitConstants(p[k], p[k + 1], p[k + 2], p[k + 3], p[k + 4], p[k + 5], p[k + 6]),
-            p[k + 7],
-        )
+        st = step(p[:k])
+        orb = OrbitConstants(p[k], p[k + 1], p[k + 2], p[k + 3], p[k + 4], p[k + 5], p[k + 6])
+        return Consts(st, orb, p[k + 7], rk4(st, orb, p[k + 7]))
 
     return unpack
 
@@ -148,6 +149,7 @@ def _register() -> None:  # pragma: no cover - needs numba
         eccentric.orbit_phase,
         eccentric.eccentric_step,
         eccentric.eccentric_rate_bounds,
+        eccentric.eccentric_rk4_constants,
         eccentric.stage_offset_bound,
         eccentric.stage_offsets_small_eccentric,
         eccentric.eccentric_transition,
