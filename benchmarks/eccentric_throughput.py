@@ -3,6 +3,7 @@
 Usage::
 
     python benchmarks/eccentric_throughput.py [--repeats 5] [--block-s 0.5] [--num-envs 4096] [--out FILE]
+        [--paths single-reference vector-reference single-numba vector-numba]
 
 One process, the cases measured in alternating timed blocks (v0, eccentric, v0, ...) after a
 warm-up (numba compiles excluded), so both see the same machine load. Each block is timed in
@@ -11,8 +12,9 @@ clock counts the time the process waits for a core, which swamps the difference 
 cases (as :mod:`benchmarks.compare_throughput` does); the rates are env-steps per CPU second. Cases: the single env
 through ``gym.make`` (constant action, reset on episode end) with the reference path, and the
 native vector env (``gym.make_vec``) at N envs, each with the reference path and (where numba is
-installed) the numba path. Prints a table of medians,
-the spread (min-max over the repeats) and the ratio eccentric / v0; ``--out`` writes it as JSON.
+installed) the numba path; ``--paths`` measures only the paths named (default: all four).
+Prints a table of medians, the spread (min-max over the repeats) and the ratio eccentric / v0;
+``--out`` writes it as JSON.
 """
 
 from __future__ import annotations
@@ -30,6 +32,9 @@ import numpy as np
 
 import lorentz_gym  # noqa: F401  (registers the envs)
 from lorentz_gym import fast
+
+#: The compute paths measured, each for both envs: ``kind-backend``.
+PATHS = ("single-reference", "vector-reference", "single-numba", "vector-numba")
 
 
 def _single(env_id: str, backend: str) -> tuple[Callable[[], None], int]:
@@ -75,23 +80,23 @@ def main() -> None:
     parser.add_argument("--block-s", type=float, default=0.5)
     parser.add_argument("--num-envs", type=int, default=4096)
     parser.add_argument("--out", type=Path, default=None)
+    parser.add_argument("--paths", nargs="+", choices=PATHS, default=list(PATHS), help="the paths to measure")
     args = parser.parse_args()
     if args.repeats < 1 or args.block_s <= 0.0 or args.num_envs < 1:
         parser.error("--repeats and --num-envs must be >= 1, --block-s > 0")
     warnings.simplefilter("ignore")
     n = args.num_envs
     v0, ecc = "LorentzPendulum-v0", "LorentzPendulumEccentric-v0"
-    cases = {
-        "single, reference: v0": _single(v0, "reference"),
-        "single, reference: eccentric": _single(ecc, "reference"),
-        f"vector N={n}, reference: v0": _vector(v0, "reference", n),
-        f"vector N={n}, reference: eccentric": _vector(ecc, "reference", n),
-    }
-    if fast.AVAILABLE:
-        cases["single, numba: v0"] = _single(v0, "numba")
-        cases["single, numba: eccentric"] = _single(ecc, "numba")
-        cases[f"vector N={n}, numba: v0"] = _vector(v0, "numba", n)
-        cases[f"vector N={n}, numba: eccentric"] = _vector(ecc, "numba", n)
+    cases = {}
+    for path in args.paths:
+        kind, backend = path.split("-")
+        if backend == "numba" and not fast.AVAILABLE:
+            continue
+        for label, env_id in (("v0", v0), ("eccentric", ecc)):
+            if kind == "single":
+                cases[f"single, {backend}: {label}"] = _single(env_id, backend)
+            else:
+                cases[f"vector N={n}, {backend}: {label}"] = _vector(env_id, backend, n)
     for step, per in cases.values():  # warm-up
         _block(step, per, 0.2)
     rates: dict[str, list[float]] = {name: [] for name in cases}

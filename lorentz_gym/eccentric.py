@@ -126,37 +126,41 @@ class EccentricState(NamedTuple):
 class EccentricRK4(NamedTuple):
     """The constants of :func:`advance_eccentric`'s RK4, from the others (:func:`eccentric_rk4_constants`).
 
-    With h = dt / substeps and q = mu h^2 / 4 (the stage rates are scaled as in :func:`advance_eccentric`).
+    With h = dt / substeps, q = mu h^2 / 4 and sigma = sqrt(h_orb h / 2), the stage rates scaled as
+    in :func:`advance_eccentric`: j = sigma / r = j0 + j1 cos nu, m = j^2 = (h/2) nu' and
+    b = (h^2/4) theta'' = m (j [sin nu (g_e - g_v alpha cos theta) - sin theta (g_3 cos theta
+    + g_h alpha j)] + g_w alpha sin theta).
     """
 
     half: float  #: h / 2, s
     rate_w: float  #: 2 / (3 h), 1/s
-    inv_p: float  #: 1 / p, 1/m
-    e_p: float  #: e / p, 1/m
-    m_h: float  #: h_orb h / 2, m^2 (nu offset per (1/r)^2)
-    g_e: float  #: q 2 e (the rotating vertical's term)
-    g_3: float  #: q 3 R_scale (the gravity gradient)
-    g_v: float  #: q R_scale k_alpha (mu/h) e per unit alpha (Lorentz, radial velocity)
-    g_h: float  #: q R_scale k_alpha h_orb per unit alpha (Lorentz, orbital along-track velocity)
-    g_w: float  #: q R_scale k_alpha omega_E per unit alpha (Lorentz, the field's rotation)
+    j0: float  #: sigma / p
+    j1: float  #: sigma e / p
+    g_e: float  #: q 2 e / sigma^3 (the rotating vertical's term)
+    g_3: float  #: q 3 R_scale / sigma^3 (the gravity gradient)
+    g_v: float  #: q R_scale k_alpha (mu/h) e / sigma^3 per unit alpha (Lorentz, radial velocity)
+    g_h: float  #: q R_scale k_alpha h_orb / sigma^4 per unit alpha (Lorentz, orbital along-track velocity)
+    g_w: float  #: q R_scale k_alpha omega_E / sigma^2 per unit alpha (Lorentz, the field's rotation)
 
 
 def eccentric_rk4_constants(step: StepConsts, orbit: OrbitConstants, R_scale: float) -> EccentricRK4:
     """:class:`EccentricRK4` of a step: computed once per env (and per compiled call), not per step."""
     h = step.dt / step.substeps
     q = 0.25 * h * h * orbit.mu
+    sigma = math.sqrt(0.5 * h * orbit.h)
+    inv_s2 = 1.0 / (sigma * sigma)
+    inv_s3 = inv_s2 / sigma
     k_a = q * (R_scale * orbit.k_alpha)
     return EccentricRK4(
         0.5 * h,
         2.0 / (3.0 * h),
-        1.0 / orbit.p,
-        orbit.e / orbit.p,
-        0.5 * h * orbit.h,
-        q * (2.0 * orbit.e),
-        q * (3.0 * R_scale),
-        k_a * (orbit.mu_over_h * orbit.e),
-        k_a * orbit.h,
-        k_a * orbit.omega_earth,
+        sigma / orbit.p,
+        sigma * orbit.e / orbit.p,
+        q * (2.0 * orbit.e) * inv_s3,
+        q * (3.0 * R_scale) * inv_s3,
+        k_a * (orbit.mu_over_h * orbit.e) * inv_s3,
+        k_a * orbit.h * (inv_s2 * inv_s2),
+        k_a * orbit.omega_earth * inv_s2,
     )
 
 
@@ -357,18 +361,18 @@ def advance_eccentric(
     Returns (theta [rad, in [0, 2pi]], theta_dot [rad/s], nu [rad, in [0, 2pi)]).
     """
     n_sub = consts.step.substeps
-    half, rate_w, inv_p, e_p, m_h, g_e, g_3, g_v, g_h, g_w = consts.rk4
+    half, rate_w, j0, j1, g_e, g_3, g_v, g_h, g_w = consts.rk4
     pair = xp.sincos_pair
     # With b = (h^2 / 4) theta'' and m = (h / 2) nu' per stage, the classic RK4 of a substep is
     #   theta stage offsets h/2 theta', h/2 theta' + b1, h theta' + 2 b2;  nu stage offsets m1, m2, 2 m3;
     #   d theta = h theta' + 2/3 (b1 + b2 + b3),  d theta' = 2/(3h) (b1 + 2 (b2 + b3) + b4),
     #   d nu = 1/3 (m1 + 2 (m2 + m3) + m4)
-    # (the textbook weights multiplied out), and b is pitch_rates_from_sincos's
-    #   (mu/r^2) ((1/r) [2 e sin nu - (3 k sin theta + k_a (mu e/h) sin nu) cos theta - k_a (h/r) sin theta]
-    #   + k_a omega_E sin theta)
-    # regrouped with its constants times mu h^2 / 4 (1/r = 1/p + (e/p) cos nu; consts.rk4, computed
-    # once per env). Written out per stage: a Python call per stage costs about a quarter of the
-    # single env's reference step, and on arrays each operation saved is an array operation.
+    # (the textbook weights multiplied out), and b, m are pitch_rates_from_sincos's
+    #   theta'' = (mu/r^2) ((1/r) [2 e sin nu - (3 k sin theta + k_a (mu e/h) sin nu) cos theta
+    #             - k_a (h/r) sin theta] + k_a omega_E sin theta),   nu' = h / r^2
+    # in j = sigma / r (sigma^2 = h_orb h / 2, so m = j^2), their constants folded (EccentricRK4,
+    # computed once per env). Written out per stage: a Python call per stage costs about a quarter
+    # of the single env's reference step, and on arrays each operation saved is an array operation.
     g_v = g_v * alpha
     g_h = g_h * alpha
     g_w = g_w * alpha
@@ -377,29 +381,26 @@ def advance_eccentric(
     s, c = xp.sin(theta), xp.cos(theta)
     sn, cn = xp.sin(nu), xp.cos(nu)
     for i in range(n_sub):
-        ir = inv_p + e_p * cn
-        ir2 = ir * ir
-        b1 = ir2 * (ir * (sn * (g_e - g_v * c) - s * (g_3 * c + g_h * ir)) + g_w * s)
-        m1 = m_h * ir2
+        j = j0 + j1 * cn
+        m1 = j * j
+        b1 = m1 * (j * (sn * (g_e - g_v * c) - s * (g_3 * c + g_h * j)) + g_w * s)
         ht = half * theta_dot
         s2, c2, sn2, cn2 = pair(theta, ht, s, c, nu, m1, sn, cn, xp)
-        ir = inv_p + e_p * cn2
-        ir2 = ir * ir
-        b2 = ir2 * (ir * (sn2 * (g_e - g_v * c2) - s2 * (g_3 * c2 + g_h * ir)) + g_w * s2)
-        m2 = m_h * ir2
+        j = j0 + j1 * cn2
+        m2 = j * j
+        b2 = m2 * (j * (sn2 * (g_e - g_v * c2) - s2 * (g_3 * c2 + g_h * j)) + g_w * s2)
         s3, c3, sn3, cn3 = pair(theta, ht + b1, s, c, nu, m2, sn, cn, xp)
-        ir = inv_p + e_p * cn3
-        ir2 = ir * ir
-        b3 = ir2 * (ir * (sn3 * (g_e - g_v * c3) - s3 * (g_3 * c3 + g_h * ir)) + g_w * s3)
-        m3 = m_h * ir2
+        j = j0 + j1 * cn3
+        m3 = j * j
+        b3 = m3 * (j * (sn3 * (g_e - g_v * c3) - s3 * (g_3 * c3 + g_h * j)) + g_w * s3)
         ht = ht + ht  # h theta'
         s4, c4, sn4, cn4 = pair(theta, ht + 2.0 * b2, s, c, nu, m3 + m3, sn, cn, xp)
-        ir = inv_p + e_p * cn4
-        ir2 = ir * ir
-        b4 = ir2 * (ir * (sn4 * (g_e - g_v * c4) - s4 * (g_3 * c4 + g_h * ir)) + g_w * s4)
+        j = j0 + j1 * cn4
+        m4 = j * j
+        b4 = m4 * (j * (sn4 * (g_e - g_v * c4) - s4 * (g_3 * c4 + g_h * j)) + g_w * s4)
         b23 = b2 + b3
         d_theta = ht + two_thirds * (b1 + b23)
-        d_nu = third * (m1 + 2.0 * (m2 + m3) + m_h * ir2)
+        d_nu = third * (m1 + 2.0 * (m2 + m3) + m4)
         if i + 1 < n_sub:
             s, c, sn, cn = pair(theta, d_theta, s, c, nu, d_nu, sn, cn, xp)
         theta = theta + d_theta
