@@ -13,8 +13,9 @@ cases (as :mod:`benchmarks.compare_throughput` does); the rates are env-steps pe
 through ``gym.make`` (constant action, reset on episode end) with the reference path, and the
 native vector env (``gym.make_vec``) at N envs, each with the reference path and (where numba is
 installed) the numba path; ``--paths`` measures only the paths named (default: all four).
-Prints a table of medians, the spread (min-max over the repeats) and the ratio eccentric / v0;
-``--out`` writes it as JSON.
+Prints a table of medians, the spread (min-max over the repeats) and the ratio eccentric / v0:
+the ratio of the medians, and the median and range of the per-repeat ratios of adjacent blocks
+(less moved by a load that changes during the run); ``--out`` writes it as JSON.
 """
 
 from __future__ import annotations
@@ -111,16 +112,31 @@ def main() -> None:
     for name, row in rows.items():
         print(f"{name:42s} {row['median']:20,.0f} {row['min']:11,.0f}-{row['max']:<11,.0f}")
     ratios = {}
+    paired = {}
     for prefix in ("single, reference", f"vector N={n}, reference", "single, numba", f"vector N={n}, numba"):
         if f"{prefix}: eccentric" not in rows:
             continue
         ratio = rows[f"{prefix}: eccentric"]["median"] / rows[f"{prefix}: v0"]["median"]
         ratios[prefix] = ratio
-        print(f"eccentric / v0, {prefix}: {ratio:.3f}")
+        # each repeat's eccentric block against the v0 block just before it: a load that changes
+        # between repeats moves both alike
+        per_repeat = [e / v for e, v in zip(rates[f"{prefix}: eccentric"], rates[f"{prefix}: v0"], strict=True)]
+        paired[prefix] = {"median": statistics.median(per_repeat), "min": min(per_repeat), "max": max(per_repeat)}
+        p = paired[prefix]
+        print(
+            f"eccentric / v0, {prefix}: {ratio:.3f} (ratio of the medians; per repeat, adjacent blocks: "
+            f"median {p['median']:.3f}, {p['min']:.3f}-{p['max']:.3f})"
+        )
     if args.out is not None:
         args.out.write_text(
             json.dumps(
-                {"clock": "process_time", "rows": rows, "ratios": ratios, "args": vars(args) | {"out": str(args.out)}}
+                {
+                    "clock": "process_time",
+                    "rows": rows,
+                    "ratios": ratios,
+                    "paired_ratios": paired,
+                    "args": vars(args) | {"out": str(args.out)},
+                }
             )
         )
 
