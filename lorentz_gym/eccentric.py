@@ -7,9 +7,10 @@ equation of :mod:`lorentz_gym.orbit` (derivation: ``docs/eccentric.md``). Only t
 * :func:`advance_eccentric` is the new ``advance``: classic RK4 of the state (theta, theta', nu) with
   :func:`lorentz_gym.orbit.eccentric_pitch_accel` and :func:`lorentz_gym.orbit.true_anomaly_rate` as
   the right-hand side, the true anomaly nu integrated with the pitch inside the RK4, dt in seconds;
-* :func:`eccentric_transition` is :func:`advance_eccentric` then :func:`lorentz_gym.task.outcome`,
-  v0's energy error, distance, tumbling test, reward, observation (with its noise) and info
-  quantities, unchanged, with cos nu, sin nu appended to the observation and the orbit radius added.
+* :func:`eccentric_transition` is :func:`advance_eccentric` then :func:`lorentz_gym.task.outcome`
+  (together :func:`eccentric_step`), v0's energy error, distance, tumbling test, reward, observation
+  (with its noise) and info quantities, unchanged, with cos nu, sin nu appended to the observation and
+  the orbit radius added (:func:`orbit_phase`).
 
 Like :mod:`lorentz_gym.task`, every function is written once with an ``xp`` namespace and runs on
 Python floats (``xp=SCALAR``: the single env) and numpy arrays (``xp=ARRAY``: the vector env); the

@@ -125,7 +125,7 @@ class LorentzPendulumEccentricEnv(LorentzPendulumEnv):
 
     def _bind_step(self) -> None:
         """Choose the compute path once, as v0 does: :meth:`step` runs
-        :func:`~lorentz_gym.eccentric.eccentric_transition` on floats (the reference); with
+        :func:`~lorentz_gym.eccentric.eccentric_transition`'s parts on floats (the reference); with
         ``backend="numba"`` the instance's ``step`` is :meth:`_step_compiled`
         (:func:`lorentz_gym.eccentric_fast.single_step_kernel`) instead."""
         if self.backend == "numba":

@@ -1,9 +1,10 @@
 """Optional numba backend of ``LorentzPendulumEccentric-v0``: the eccentric transition, compiled.
 
-Not a second copy of anything: :func:`lorentz_gym.eccentric.advance_eccentric` (and through it
-:func:`lorentz_gym.orbit.pitch_rates_from_sincos`), :func:`lorentz_gym.task.outcome` and
-:func:`lorentz_gym.eccentric.eccentric_transition` are compiled as they are (``register_jitable``),
-with one of :mod:`lorentz_gym.fast`'s namespaces of compiled scalar functions as ``xp``. The kernels
+Not a second copy of anything: :func:`lorentz_gym.eccentric.advance_eccentric` (with
+:func:`lorentz_gym.orbit.pitch_rates_from_sincos` written out in it), :func:`lorentz_gym.task.outcome`
+and :func:`lorentz_gym.eccentric.eccentric_transition` are compiled as they are (``register_jitable``),
+with one of :mod:`lorentz_gym.fast`'s namespaces of compiled scalar functions, ``sincos_pair`` added
+(:data:`EccXPNamespace`), as ``xp``. The kernels
 add only the call boundary (the constants as one float64 array, :func:`consts_array`) and the loops:
 
 * the single-env kernel is :func:`single_step_flat` (the single env's numba step) with libm's
@@ -178,8 +179,8 @@ def single_step_flat(
 
     Writes the observation into ``obs_out`` (float32, length 10) and returns the values named by
     :data:`SINGLE_STEP_FIELDS`. Compiled, it is the single env's numba step
-    (:func:`single_step_kernel`); the reference step calls
-    :func:`~lorentz_gym.eccentric.eccentric_transition` itself (no flattening on that path), and
+    (:func:`single_step_kernel`); the reference step calls the transition's parts itself
+    (:func:`~lorentz_gym.eccentric.eccentric_step`, :func:`~lorentz_gym.eccentric.orbit_phase`), and
     ``single_step_flat(..., xp=ECC_SCALAR)`` gives the same values.
     """
     state = eccentric.EccentricState(theta, theta_dot, target, energy_error, nu)

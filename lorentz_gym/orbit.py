@@ -135,8 +135,8 @@ def pitch_rates_from_sincos(
     gravity-gradient and Lorentz torques, not the kinematic term ``2 e sin nu`` of the rotating
     vertical (the plant's model error ``R_scale``; 1 is the nominal plant).
     """
-    # the per-call constants first (the RK4 of lorentz_gym.eccentric.advance_eccentric hoists them
-    # out of its stages and writes the rest out, bit for bit)
+    # the per-call constants first (the RK4 of lorentz_gym.eccentric.advance_eccentric folds them
+    # with its weights, once per env: lorentz_gym.eccentric.EccentricRK4; equal to rounding)
     k_a = torque_scale * (c.k_alpha * alpha)
     inv_r = 1.0 / c.p + c.e / c.p * cos_nu
     inv_r2 = inv_r * inv_r
