@@ -337,8 +337,11 @@ def eccentric_namespace(xp: Any, pair: Any = sincos_pair) -> SimpleNamespace:
     return SimpleNamespace(**{**vars(xp), "sincos_pair": pair})
 
 
-#: SCALAR (Python floats, the single env's reference path) with ``sincos_pair``, float-specialised.
-ECC_SCALAR = eccentric_namespace(SCALAR, _sincos_pair_direct_float)
+#: SCALAR (Python floats, the single env's reference path) with ``sincos_pair``, float-specialised, and
+#: ``mod_two_pi`` as float's own ``x % 2pi`` (the bound ``TWO_PI.__rmod__``: the same values, no Python frame).
+ECC_SCALAR = SimpleNamespace(
+    **{**vars(eccentric_namespace(SCALAR, _sincos_pair_direct_float)), "mod_two_pi": TWO_PI.__rmod__}
+)
 #: ARRAY (numpy arrays, the vector env's reference path) with ``sincos_pair``.
 ECC_ARRAY = eccentric_namespace(ARRAY)
 
