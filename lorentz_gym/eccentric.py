@@ -7,12 +7,16 @@ equation of :mod:`lorentz_gym.orbit` (derivation: ``docs/eccentric.md``). Only t
 * :func:`advance_eccentric` is the new ``advance``: classic RK4 of the state (theta, theta', nu) with
   :func:`lorentz_gym.orbit.eccentric_pitch_accel` and :func:`lorentz_gym.orbit.true_anomaly_rate` as
   the right-hand side, the true anomaly nu integrated with the pitch inside the RK4, dt in seconds;
-* :func:`eccentric_transition` is :func:`advance_eccentric` then :func:`lorentz_gym.task.outcome`,
-  v0's energy error, distance, tumbling test, reward, observation (with its noise) and info
-  quantities, unchanged, with cos nu, sin nu appended to the observation and the orbit radius added.
+* :func:`eccentric_transition` is :func:`advance_eccentric` then :func:`lorentz_gym.task.outcome`
+  (together :func:`eccentric_step`), v0's energy error, distance, tumbling test, reward, observation
+  (with its noise) and info quantities, unchanged, with cos nu, sin nu appended to the observation and
+  the orbit radius added (:func:`orbit_phase`).
 
 Like :mod:`lorentz_gym.task`, every function is written once with an ``xp`` namespace and runs on
-Python floats (``xp=SCALAR``: the single env) and numpy arrays (``xp=ARRAY``: the vector env).
+Python floats (``xp=SCALAR``: the single env) and numpy arrays (``xp=ARRAY``: the vector env); the
+dynamics (:func:`advance_eccentric` and the steps that call it) take those namespaces with the RK4
+stage trigonometry of theta and nu in one call added (:func:`eccentric_namespace`: :data:`ECC_SCALAR`,
+:data:`ECC_ARRAY`).
 
 The orbit: perigee radius ``params.r0``, eccentricity ``eccentricity`` (default 0.05), prograde and
 equatorial, aligned dipole, velocity relative to the co-rotating field ``v - omega_E x r`` (radial and
@@ -29,6 +33,7 @@ import math
 from collections import namedtuple
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
+from types import SimpleNamespace
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -41,7 +46,7 @@ from lorentz_gym.orbit import (
     orbit_constants,
     pitch_rates_from_sincos,
 )
-from lorentz_gym.physics import ARRAY, TAYLOR_MAX_OFFSET, TWO_PI
+from lorentz_gym.physics import ARRAY, SCALAR, TAYLOR_MAX_OFFSET, TWO_PI
 from lorentz_gym.task import (
     OBS_NAMES,
     StepConsts,
@@ -56,6 +61,8 @@ from lorentz_gym.validate import finite_real
 
 __all__ = [
     "DEFAULT_ECCENTRICITY",
+    "ECC_ARRAY",
+    "ECC_SCALAR",
     "EARTH_EQUATORIAL_RADIUS",
     "ECC_OBS_DIM",
     "ECC_OBS_NAMES",
@@ -65,6 +72,7 @@ __all__ = [
     "EccentricConfig",
     "EccentricConsts",
     "EccentricObservation",
+    "EccentricRK4",
     "EccentricRateBounds",
     "EccentricState",
     "EccentricStepResult",
@@ -72,11 +80,16 @@ __all__ = [
     "check_eccentric_reset_options",
     "eccentric_accel",
     "eccentric_initial_state",
+    "eccentric_namespace",
     "eccentric_observation_space",
     "eccentric_rate_bounds",
     "eccentric_reset_result",
+    "eccentric_rk4_constants",
+    "eccentric_step",
     "eccentric_transition",
+    "orbit_phase",
     "SHORT_SHIFT_MAX_OFFSET",
+    "sincos_pair",
     "sincos_shift_short",
     "stage_offset_bound",
     "stage_offsets_small_eccentric",
@@ -111,12 +124,54 @@ class EccentricState(NamedTuple):
     true_anomaly: Any  #: true anomaly nu of the centre of mass, rad, in [0, 2pi)
 
 
+class EccentricRK4(NamedTuple):
+    """The constants of :func:`advance_eccentric`'s RK4, from the others (:func:`eccentric_rk4_constants`).
+
+    With h = dt / substeps, q = mu h^2 / 4 and sigma = sqrt(h_orb h / 2), the stage rates scaled as
+    in :func:`advance_eccentric`: j = sigma / r = j0 + j1 cos nu, m = j^2 = (h/2) nu' and
+    b = (h^2/4) theta'' = m (j [sin nu (g_e - g_v alpha cos theta) - sin theta (g_3 cos theta
+    + g_h alpha j)] + g_w alpha sin theta).
+    """
+
+    half: float  #: h / 2, s
+    rate_w: float  #: 2 / (3 h), 1/s
+    j0: float  #: sigma / p
+    j1: float  #: sigma e / p
+    g_e: float  #: q 2 e / sigma^3 (the rotating vertical's term)
+    g_3: float  #: q 3 R_scale / sigma^3 (the gravity gradient)
+    g_v: float  #: q R_scale k_alpha (mu/h) e / sigma^3 per unit alpha (Lorentz, radial velocity)
+    g_h: float  #: q R_scale k_alpha h_orb / sigma^4 per unit alpha (Lorentz, orbital along-track velocity)
+    g_w: float  #: q R_scale k_alpha omega_E / sigma^2 per unit alpha (Lorentz, the field's rotation)
+
+
+def eccentric_rk4_constants(step: StepConsts, orbit: OrbitConstants, R_scale: float) -> EccentricRK4:
+    """:class:`EccentricRK4` of a step: computed once per env (and per compiled call), not per step."""
+    h = step.dt / step.substeps
+    q = 0.25 * h * h * orbit.mu
+    sigma = math.sqrt(0.5 * h * orbit.h)
+    inv_s2 = 1.0 / (sigma * sigma)
+    inv_s3 = inv_s2 / sigma
+    k_a = q * (R_scale * orbit.k_alpha)
+    return EccentricRK4(
+        0.5 * h,
+        2.0 / (3.0 * h),
+        sigma / orbit.p,
+        sigma * orbit.e / orbit.p,
+        q * (2.0 * orbit.e) * inv_s3,
+        q * (3.0 * R_scale) * inv_s3,
+        k_a * (orbit.mu_over_h * orbit.e) * inv_s3,
+        k_a * orbit.h * (inv_s2 * inv_s2),
+        k_a * orbit.omega_earth * inv_s2,
+    )
+
+
 class EccentricConsts(NamedTuple):
     """The constants of an eccentric step, from :meth:`EccentricConfig.consts`."""
 
     step: StepConsts  #: v0's step constants (nominal R at the perigee, dt, substeps, reward, ...)
     orbit: OrbitConstants  #: the orbit (:func:`lorentz_gym.orbit.orbit_constants`)
     R_scale: float  #: the plant's gravity-gradient and Lorentz torques are scaled by this (model error)
+    rk4: EccentricRK4  #: derived: ``eccentric_rk4_constants(step, orbit, R_scale)``
 
 
 class EccentricStepResult(NamedTuple):
@@ -190,9 +245,9 @@ class EccentricConfig:
 
     def consts(self) -> EccentricConsts:
         """The constants :func:`eccentric_transition` reads."""
-        return EccentricConsts(
-            self.env.step_consts(), orbit_constants(self.env.params, self.eccentricity), self.env.R_scale
-        )
+        step = self.env.step_consts()
+        orbit = orbit_constants(self.env.params, self.eccentricity)
+        return EccentricConsts(step, orbit, self.env.R_scale, eccentric_rk4_constants(step, orbit, self.env.R_scale))
 
     def to_kwargs(self) -> dict[str, Any]:
         """Plain-Python keyword arguments that rebuild this configuration (JSON-friendly)."""
@@ -240,82 +295,123 @@ def _wrap(x: Any, xp: Any) -> Any:
     return xp.where(y >= TWO_PI, 0.0, y)
 
 
+def sincos_pair(
+    theta: Any, d_theta: Any, s: Any, c: Any, nu: Any, d_nu: Any, sn: Any, cn: Any, xp: Any
+) -> tuple[Any, Any, Any, Any]:
+    """(sin, cos) of ``theta + d_theta`` and of ``nu + d_nu`` (rad): ``xp.sincos_at`` of each.
+
+    ``s, c`` are sin and cos of theta, ``sn, cn`` of nu (for the angle-addition stage
+    trigonometries). The RK4 stage trigonometry of :func:`advance_eccentric` (one call for both
+    angles); ``xp.sincos_pair`` of :func:`eccentric_namespace`'s namespaces.
+    """
+    s2, c2 = xp.sincos_at(theta, d_theta, s, c, xp)
+    sn2, cn2 = xp.sincos_at(nu, d_nu, sn, cn, xp)
+    return s2, c2, sn2, cn2
+
+
+def _sincos_pair_direct_float(
+    theta: float,
+    d_theta: float,
+    s: float,
+    c: float,
+    nu: float,
+    d_nu: float,
+    sn: float,
+    cn: float,
+    xp: Any,
+    _sin: Any = math.sin,
+    _cos: Any = math.cos,
+) -> tuple[float, float, float, float]:
+    """:func:`sincos_pair` with SCALAR's direct stage trigonometry, on Python floats with math.sin/cos
+    bound (one Python call where the generic one makes three; the RK4 calls it 15 times per step)."""
+    x = theta + d_theta
+    y = nu + d_nu
+    return _sin(x), _cos(x), _sin(y), _cos(y)
+
+
+def eccentric_namespace(xp: Any, pair: Any = sincos_pair) -> SimpleNamespace:
+    """A numerics namespace of :mod:`lorentz_gym.physics` (``SCALAR``, ``ARRAY`` or one like them) with
+    ``sincos_pair``, the RK4 stage trigonometry of theta and nu in one call, added (default
+    :func:`sincos_pair`, from ``xp.sincos_at``): the ``xp`` that :func:`advance_eccentric`,
+    :func:`eccentric_step` and :func:`eccentric_transition` take (:data:`ECC_SCALAR`, :data:`ECC_ARRAY`)."""
+    return SimpleNamespace(**{**vars(xp), "sincos_pair": pair})
+
+
+#: SCALAR (Python floats, the single env's reference path) with ``sincos_pair``, float-specialised, and
+#: ``mod_two_pi`` as float's own ``x % 2pi`` (the bound ``TWO_PI.__rmod__``: the same values, no Python frame).
+ECC_SCALAR = SimpleNamespace(
+    **{**vars(eccentric_namespace(SCALAR, _sincos_pair_direct_float)), "mod_two_pi": TWO_PI.__rmod__}
+)
+#: ARRAY (numpy arrays, the vector env's reference path) with ``sincos_pair``.
+ECC_ARRAY = eccentric_namespace(ARRAY)
+
+
 def advance_eccentric(
-    theta: Any, theta_dot: Any, nu: Any, alpha: Any, consts: EccentricConsts, xp: Any = ARRAY
+    theta: Any, theta_dot: Any, nu: Any, alpha: Any, consts: EccentricConsts, xp: Any = ECC_ARRAY
 ) -> tuple[Any, Any, Any]:
     """The dynamics of an eccentric step: RK4 of (theta, theta', nu) over ``dt`` seconds, alpha held.
 
     ``consts.step.substeps`` classic RK4 steps of ``(theta', theta'', nu') = (theta_dot,
     eccentric_accel(theta, nu, alpha), h / r(nu)^2)``, the right-hand side
-    :func:`lorentz_gym.orbit.pitch_rates_from_sincos` written out (bit for bit), once per stage for
-    both rates. The
-    stage angles' sin and cos come from ``xp.sincos_at`` for theta and nu alike, as in v0's
-    :func:`~lorentz_gym.physics.rk4_step_sincos`: evaluated directly (the reference, SCALAR and
-    ARRAY) or by angle addition from the substep's start (the compiled kernels, where
-    :func:`stage_offsets_small_eccentric` allows). On the circle this is v0's
-    :func:`~lorentz_gym.task.advance` term for term.
+    :func:`lorentz_gym.orbit.pitch_rates_from_sincos` written out once per stage for both rates,
+    its constants folded with the RK4 weights (the same sums, rounded differently: to ~1e-16;
+    tests/test_eccentric.py holds it to the textbook RK4 of that function). The
+    stage angles' sin and cos come from ``xp.sincos_pair`` (:func:`eccentric_namespace`: ``xp`` is
+    ECC_SCALAR, ECC_ARRAY or another namespace with it), theta's and nu's in one call, each as
+    ``xp.sincos_at`` gives it in v0's :func:`~lorentz_gym.physics.rk4_step_sincos`: evaluated
+    directly (the reference, ECC_SCALAR and ECC_ARRAY) or by angle addition from the substep's
+    start (the vector env and the compiled kernels, where :func:`stage_offsets_small_eccentric`
+    allows). ``nu`` must be in [0, 2pi) (a reset and a step keep it there).
     Returns (theta [rad, in [0, 2pi]], theta_dot [rad/s], nu [rad, in [0, 2pi)]).
     """
-    step = consts.step
-    orbit = consts.orbit
-    k = consts.R_scale
-    n_sub = step.substeps
-    h = step.dt / n_sub
-    half = 0.5 * h
-    sixth = h / 6.0
-    at = xp.sincos_at
-    # The stage rates are pitch_rates_from_sincos written out with its per-step constants hoisted
-    # (bit for bit the same; tests/test_eccentric.py holds them equal): a Python call per stage
-    # costs about a quarter of the single env's reference step, and on arrays the hoisted
-    # products are array operations done once per step instead of once per stage.
-    p = orbit.p
-    mu = orbit.mu
-    h_orb = orbit.h
-    inv_p = 1.0 / p
-    e_p = orbit.e / p
-    two_e = 2.0 * orbit.e
-    k3 = 3.0 * k
-    k_a = k * (orbit.k_alpha * alpha)
-    k_av = k_a * (orbit.mu_over_h * orbit.e)
-    k_ah = k_a * h_orb
-    k_aw = k_a * orbit.omega_earth
+    n_sub = consts.step.substeps
+    half, rate_w, j0, j1, g_e, g_3, g_v, g_h, g_w = consts.rk4
+    pair = xp.sincos_pair
+    # With b = (h^2 / 4) theta'' and m = (h / 2) nu' per stage, the classic RK4 of a substep is
+    #   theta stage offsets h/2 theta', h/2 theta' + b1, h theta' + 2 b2;  nu stage offsets m1, m2, 2 m3;
+    #   d theta = h theta' + 2/3 (b1 + b2 + b3),  d theta' = 2/(3h) (b1 + 2 (b2 + b3) + b4),
+    #   d nu = 1/3 (m1 + 2 (m2 + m3) + m4)
+    # (the textbook weights multiplied out), and b, m are pitch_rates_from_sincos's
+    #   theta'' = (mu/r^2) ((1/r) [2 e sin nu - (3 k sin theta + k_a (mu e/h) sin nu) cos theta
+    #             - k_a (h/r) sin theta] + k_a omega_E sin theta),   nu' = h / r^2
+    # in j = sigma / r (sigma^2 = h_orb h / 2, so m = j^2), their constants folded (EccentricRK4,
+    # computed once per env). Written out per stage: a Python call per stage costs about a quarter
+    # of the single env's reference step, and on arrays each operation saved is an array operation.
+    g_v = g_v * alpha
+    g_h = g_h * alpha
+    g_w = g_w * alpha
+    two_thirds = 2.0 / 3.0
+    third = 1.0 / 3.0
     s, c = xp.sin(theta), xp.cos(theta)
     sn, cn = xp.sin(nu), xp.cos(nu)
     for i in range(n_sub):
-        ir = inv_p + e_p * cn
-        ir2 = ir * ir
-        a1 = mu * ir2 * (ir * (two_e * sn - (k3 * s + k_av * sn) * c - k_ah * ir * s) + k_aw * s)
-        n1 = h_orb * ir2
-        w2 = theta_dot + half * a1
-        s2, c2 = at(theta, half * theta_dot, s, c, xp)
-        sn2, cn2 = at(nu, half * n1, sn, cn, xp)
-        ir = inv_p + e_p * cn2
-        ir2 = ir * ir
-        a2 = mu * ir2 * (ir * (two_e * sn2 - (k3 * s2 + k_av * sn2) * c2 - k_ah * ir * s2) + k_aw * s2)
-        n2 = h_orb * ir2
-        w3 = theta_dot + half * a2
-        s3, c3 = at(theta, half * w2, s, c, xp)
-        sn3, cn3 = at(nu, half * n2, sn, cn, xp)
-        ir = inv_p + e_p * cn3
-        ir2 = ir * ir
-        a3 = mu * ir2 * (ir * (two_e * sn3 - (k3 * s3 + k_av * sn3) * c3 - k_ah * ir * s3) + k_aw * s3)
-        n3 = h_orb * ir2
-        w4 = theta_dot + h * a3
-        s4, c4 = at(theta, h * w3, s, c, xp)
-        sn4, cn4 = at(nu, h * n3, sn, cn, xp)
-        ir = inv_p + e_p * cn4
-        ir2 = ir * ir
-        a4 = mu * ir2 * (ir * (two_e * sn4 - (k3 * s4 + k_av * sn4) * c4 - k_ah * ir * s4) + k_aw * s4)
-        n4 = h_orb * ir2
-        d_theta = sixth * (theta_dot + 2.0 * (w2 + w3) + w4)
-        d_nu = sixth * (n1 + 2.0 * (n2 + n3) + n4)
+        j = j0 + j1 * cn
+        m1 = j * j
+        b1 = m1 * (j * (sn * (g_e - g_v * c) - s * (g_3 * c + g_h * j)) + g_w * s)
+        ht = half * theta_dot
+        s2, c2, sn2, cn2 = pair(theta, ht, s, c, nu, m1, sn, cn, xp)
+        j = j0 + j1 * cn2
+        m2 = j * j
+        b2 = m2 * (j * (sn2 * (g_e - g_v * c2) - s2 * (g_3 * c2 + g_h * j)) + g_w * s2)
+        s3, c3, sn3, cn3 = pair(theta, ht + b1, s, c, nu, m2, sn, cn, xp)
+        j = j0 + j1 * cn3
+        m3 = j * j
+        b3 = m3 * (j * (sn3 * (g_e - g_v * c3) - s3 * (g_3 * c3 + g_h * j)) + g_w * s3)
+        ht = ht + ht  # h theta'
+        s4, c4, sn4, cn4 = pair(theta, ht + 2.0 * b2, s, c, nu, m3 + m3, sn, cn, xp)
+        j = j0 + j1 * cn4
+        m4 = j * j
+        b4 = m4 * (j * (sn4 * (g_e - g_v * c4) - s4 * (g_3 * c4 + g_h * j)) + g_w * s4)
+        b23 = b2 + b3
+        d_theta = ht + two_thirds * (b1 + b23)
+        d_nu = third * (m1 + 2.0 * (m2 + m3) + m4)
         if i + 1 < n_sub:
-            s, c = at(theta, d_theta, s, c, xp)
-            sn, cn = at(nu, d_nu, sn, cn, xp)
+            s, c, sn, cn = pair(theta, d_theta, s, c, nu, d_nu, sn, cn, xp)
         theta = theta + d_theta
-        theta_dot = theta_dot + sixth * (a1 + 2.0 * (a2 + a3) + a4)
+        theta_dot = theta_dot + rate_w * (b1 + 2.0 * b23 + b4)
         nu = nu + d_nu
-    return xp.mod_two_pi(theta), theta_dot, _wrap(nu, xp)
+    # nu' > 0, so nu > 0 here and x % 2pi is in [0, 2pi) (no rounding up to 2pi as _wrap guards against)
+    return xp.mod_two_pi(theta), theta_dot, xp.mod_two_pi(nu)
 
 
 class EccentricRateBounds(NamedTuple):
@@ -391,11 +487,21 @@ def sincos_shift_short(theta: Any, offset: Any, s: Any, c: Any, xp: Any = None) 
     return s * cd + c * sd, c * cd - s * sd
 
 
+def orbit_phase(nu: Any, orbit: OrbitConstants, xp: Any = ARRAY) -> tuple[Any, Any, Any]:
+    """(cos nu, sin nu, r(nu) [m]) of true anomalies ``nu`` (rad): the orbit's part of a step's outputs.
+
+    The one place they are computed (:func:`eccentric_transition` and the single env's step); the
+    radius is :func:`lorentz_gym.orbit.orbit_radius` with its cos nu shared.
+    """
+    cn = xp.cos(nu)
+    return cn, xp.sin(nu), orbit.p / (1.0 + orbit.e * cn)
+
+
 def _with_orbit(res: StepResult, nu: Any, consts: EccentricConsts, xp: Any) -> EccentricStepResult:
     """v0's StepResult extended with nu (state, cos/sin in the observation) and the radius."""
     # fields spelled out (no star-unpacking), so that numba compiles it too (lorentz_gym.eccentric_fast)
     s, o = res.state, res.obs
-    sn, cn = xp.sin(nu), xp.cos(nu)
+    cn, sn, radius = orbit_phase(nu, consts.orbit, xp)
     return EccentricStepResult(
         EccentricState(s.theta, s.theta_dot, s.target, s.energy_error, nu),
         res.reward,
@@ -405,26 +511,46 @@ def _with_orbit(res: StepResult, nu: Any, consts: EccentricConsts, xp: Any) -> E
         res.theta_wrapped,
         res.energy,
         res.q_over_m,
-        consts.orbit.p / (1.0 + consts.orbit.e * cn),  # orbit_radius(nu), its cos nu shared
+        radius,
         EccentricObservation(o[0], o[1], o[2], o[3], o[4], o[5], o[6], o[7], cn, sn),
     )
+
+
+def eccentric_step(
+    state: EccentricState,
+    alpha: Any,
+    consts: EccentricConsts,
+    xp: Any = ECC_ARRAY,
+    noise_theta: Any = 0.0,
+    noise_rate: Any = 0.0,
+) -> tuple[StepResult, Any]:
+    """The eccentric task step before its outputs are packed: :func:`advance_eccentric`, then v0's :func:`outcome`.
+
+    Returns v0's :class:`~lorentz_gym.task.StepResult` of the step (its state's ``alpha`` is the
+    applied ``alpha``, its observation v0's 8 entries) and the true anomaly nu (rad, in [0, 2pi))
+    after the step. :func:`eccentric_transition` is this and :func:`orbit_phase`, packed as an
+    :class:`EccentricStepResult`; the single env's reference step reads the two directly (three
+    NamedTuples fewer per step on Python floats).
+    """
+    theta, theta_dot, nu = advance_eccentric(state.theta, state.theta_dot, state.true_anomaly, alpha, consts, xp)
+    return outcome(state, alpha, theta, theta_dot, consts.step, xp, noise_theta, noise_rate), nu
 
 
 def eccentric_transition(
     state: EccentricState,
     alpha: Any,
     consts: EccentricConsts,
-    xp: Any = ARRAY,
+    xp: Any = ECC_ARRAY,
     noise_theta: Any = 0.0,
     noise_rate: Any = 0.0,
 ) -> EccentricStepResult:
-    """THE eccentric task step: hold ``alpha`` for ``dt`` s; :func:`advance_eccentric` then v0's :func:`outcome`.
+    """THE eccentric task step: hold ``alpha`` for ``dt`` s; :func:`eccentric_step` (:func:`advance_eccentric`
+    then v0's :func:`outcome`) with the orbit's outputs (:func:`orbit_phase`) packed in.
 
     ``alpha`` is the applied value (after the actuator gain); the observation noise is v0's
     (on theta and theta'; nu is observed exactly).
     """
-    theta, theta_dot, nu = advance_eccentric(state.theta, state.theta_dot, state.true_anomaly, alpha, consts, xp)
-    res = outcome(state, alpha, theta, theta_dot, consts.step, xp, noise_theta, noise_rate)
+    res, nu = eccentric_step(state, alpha, consts, xp, noise_theta, noise_rate)
     return _with_orbit(res, nu, consts, xp)
 
 

@@ -1,9 +1,10 @@
 """Optional numba backend of ``LorentzPendulumEccentric-v0``: the eccentric transition, compiled.
 
-Not a second copy of anything: :func:`lorentz_gym.eccentric.advance_eccentric` (and through it
-:func:`lorentz_gym.orbit.pitch_rates_from_sincos`), :func:`lorentz_gym.task.outcome` and
-:func:`lorentz_gym.eccentric.eccentric_transition` are compiled as they are (``register_jitable``),
-with one of :mod:`lorentz_gym.fast`'s namespaces of compiled scalar functions as ``xp``. The kernels
+Not a second copy of anything: :func:`lorentz_gym.eccentric.advance_eccentric` (with
+:func:`lorentz_gym.orbit.pitch_rates_from_sincos` written out in it), :func:`lorentz_gym.task.outcome`
+and :func:`lorentz_gym.eccentric.eccentric_transition` are compiled as they are (``register_jitable``),
+with one of :mod:`lorentz_gym.fast`'s namespaces of compiled scalar functions, ``sincos_pair`` added
+(:data:`EccXPNamespace`), as ``xp``. The kernels
 add only the call boundary (the constants as one float64 array, :func:`consts_array`) and the loops:
 
 * the single-env kernel is :func:`single_step_flat` (the single env's numba step) with libm's
@@ -21,6 +22,7 @@ add only the call boundary (the constants as one float64 array, :func:`consts_ar
 
 from __future__ import annotations
 
+from collections import namedtuple
 from typing import Any
 
 import numpy as np
@@ -62,7 +64,8 @@ _REGISTERED = False
 
 
 def consts_array(consts: EccentricConsts) -> np.ndarray:
-    """``consts`` flattened to float64: :func:`lorentz_gym.fast.consts_array` of the step, the orbit, R_scale."""
+    """``consts`` flattened to float64: :func:`lorentz_gym.fast.consts_array` of the step, the orbit, R_scale
+    (the derived ``rk4`` is computed again from them by the kernels' unpacker)."""
     return np.concatenate([fast.consts_array(consts.step), np.array([*consts.orbit, consts.R_scale], dtype=np.float64)])
 
 
@@ -100,19 +103,32 @@ def _unpacker(substeps: int, constant: bool = False) -> Any:  # pragma: no cover
     OrbitConstants = orbit.OrbitConstants
     Consts = EccentricConsts
 
+    rk4 = eccentric.eccentric_rk4_constants
+
     @numba.njit(inline="always")
     def unpack(p):  # noqa: ANN001, ANN202
-        return Consts(
-            step(p[:k]),
-            OrbitConstants(p[k], p[k + 1], p[k + 2], p[k + 3], p[k + 4], p[k + 5], p[k + 6]),
-            p[k + 7],
-        )
+        st = step(p[:k])
+        orb = OrbitConstants(p[k], p[k + 1], p[k + 2], p[k + 3], p[k + 4], p[k + 5], p[k + 6])
+        return Consts(st, orb, p[k + 7], rk4(st, orb, p[k + 7]))
 
     return unpack
 
 
 #: the writer of EccentricStepResult rows (generated from its fields, as v0's)
 _write = fast.result_writer(eccentric.EccentricStepResult, eccentric.EccentricState)
+
+#: :data:`lorentz_gym.fast.XPNamespace` with ``sincos_pair`` (:func:`lorentz_gym.eccentric.eccentric_namespace`'s
+#: name): the compiled ``xp`` of the eccentric kernels.
+EccXPNamespace = namedtuple("EccXPNamespace", (*fast.XP_FIELDS, "sincos_pair"))
+
+
+def _ecc_xp(xp: Any) -> Any:  # pragma: no cover - needs numba
+    """The compiled namespace ``xp`` (:func:`lorentz_gym.fast._xp`) with the generic
+    :func:`lorentz_gym.eccentric.sincos_pair` (two ``xp.sincos_at``, inlined) added."""
+    key = ("pair",)
+    if key not in _KERNELS:
+        _KERNELS[key] = fast._numba().njit(inline="always", error_model="numpy")(eccentric.sincos_pair)
+    return EccXPNamespace(*xp, _KERNELS[key])
 
 
 def _register() -> None:  # pragma: no cover - needs numba
@@ -131,7 +147,10 @@ def _register() -> None:  # pragma: no cover - needs numba
         orbit.pitch_rates_from_sincos,
         eccentric._wrap,
         eccentric._with_orbit,
+        eccentric.orbit_phase,
+        eccentric.eccentric_step,
         eccentric.eccentric_rate_bounds,
+        eccentric.eccentric_rk4_constants,
         eccentric.stage_offset_bound,
         eccentric.stage_offsets_small_eccentric,
         eccentric.eccentric_transition,
@@ -160,9 +179,9 @@ def single_step_flat(
 
     Writes the observation into ``obs_out`` (float32, length 10) and returns the values named by
     :data:`SINGLE_STEP_FIELDS`. Compiled, it is the single env's numba step
-    (:func:`single_step_kernel`); the reference step calls
-    :func:`~lorentz_gym.eccentric.eccentric_transition` itself (no flattening on that path), and
-    ``single_step_flat(..., xp=SCALAR)`` gives the same values.
+    (:func:`single_step_kernel`); the reference step calls the transition's parts itself
+    (:func:`~lorentz_gym.eccentric.eccentric_step`, :func:`~lorentz_gym.eccentric.orbit_phase`), and
+    ``single_step_flat(..., xp=ECC_SCALAR)`` gives the same values.
     """
     state = eccentric.EccentricState(theta, theta_dot, target, energy_error, nu)
     res = eccentric.eccentric_transition(state, alpha, consts, xp, noise_theta, noise_rate)
@@ -188,8 +207,8 @@ def single_step_flat(
 
 def _build_single(substeps: int) -> Any:  # pragma: no cover - needs numba
     _register()
-    xp_direct = fast._xp(False, False)
-    xp_taylor = fast._xp(False, True)
+    xp_direct = _ecc_xp(fast._xp(False, False))
+    xp_taylor = _ecc_xp(fast._xp(False, True))
     unpack = _unpacker(substeps)
     small = eccentric.stage_offsets_small_eccentric
     step = single_step_flat
@@ -224,6 +243,7 @@ def _build_vector(substeps: int, taylor: bool, short: bool) -> Any:  # pragma: n
         xp = xp._replace(
             sincos_at=fast._numba().njit(inline="always", error_model="numpy")(eccentric.sincos_shift_short)
         )
+    xp = _ecc_xp(xp)
     unpack = _unpacker(substeps, constant=True)
     advance = eccentric.advance_eccentric
     outcome = task.outcome

@@ -449,22 +449,23 @@ def _rk4_with_the_rates_function(theta, theta_dot, nu, alpha, consts, xp):
 
 @pytest.mark.parametrize("e", [0.0, 0.05, 0.3])
 @pytest.mark.parametrize("r_scale", [1.0, 0.8])
-def test_advance_writes_out_the_rates_function_bit_for_bit(e, r_scale):
-    # advance_eccentric has pitch_rates_from_sincos written out with hoisted constants (for speed):
-    # on floats and on arrays it must give the RK4 of that function exactly
-    from lorentz_gym.eccentric import advance_eccentric
-    from lorentz_gym.physics import ARRAY, SCALAR
+def test_advance_is_the_textbook_rk4_of_the_rates_function(e, r_scale):
+    # advance_eccentric has pitch_rates_from_sincos written out, its constants folded with the RK4
+    # weights (for speed): it must give the textbook RK4 of that function to rounding (a wrong
+    # weight or stage offset is off by > 1e-9), on floats and arrays alike (bit for bit)
+    from lorentz_gym.eccentric import ECC_ARRAY, ECC_SCALAR, advance_eccentric
 
     consts = EccentricConfig.from_kwargs(eccentricity=e, R_scale=r_scale, substeps=3).consts()
     rng = np.random.default_rng(11)
     th, w, nu, alpha = rng.uniform([0, -2 * W0, 0, -3], [2 * math.pi, 2 * W0, 2 * math.pi, 3], (40, 4)).T
     want_th, want_w, want_nu = _rk4_with_the_rates_function(th, w, nu, alpha, consts, np)
-    got = advance_eccentric(th, w, nu, alpha, consts, ARRAY)
-    np.testing.assert_array_equal(got[0], np.mod(want_th, 2 * math.pi))
-    np.testing.assert_array_equal(got[1], want_w)
-    np.testing.assert_array_equal(got[2], np.mod(want_nu, 2 * math.pi))
+    got = advance_eccentric(th, w, nu, alpha, consts, ECC_ARRAY)
+    assert np.all((got[0] >= 0.0) & (got[0] <= 2 * math.pi)) and np.all((got[2] >= 0.0) & (got[2] < 2 * math.pi))
+    np.testing.assert_allclose(got[0], np.mod(want_th, 2 * math.pi), rtol=0, atol=1e-14)
+    np.testing.assert_allclose(got[1], want_w, rtol=0, atol=1e-15 * W0)
+    np.testing.assert_allclose(got[2], np.mod(want_nu, 2 * math.pi), rtol=0, atol=1e-14)
     for i in range(len(th)):
-        one = advance_eccentric(float(th[i]), float(w[i]), float(nu[i]), float(alpha[i]), consts, SCALAR)
+        one = advance_eccentric(float(th[i]), float(w[i]), float(nu[i]), float(alpha[i]), consts, ECC_SCALAR)
         assert one == (got[0][i], got[1][i], got[2][i])
 
 
@@ -494,6 +495,7 @@ def test_vector_kernel_matches_the_numpy_transition(taylor, short):
     # the compiled vector step (the three stage trigonometries) against eccentric_transition on numpy arrays
     from lorentz_gym import eccentric_fast
     from lorentz_gym.eccentric import (
+        ECC_ARRAY,
         SHORT_SHIFT_MAX_OFFSET,
         EccentricState,
         eccentric_initial_state,
@@ -526,7 +528,7 @@ def test_vector_kernel_matches_the_numpy_transition(taylor, short):
         eccentric_fast.consts_array(consts), *[np.ascontiguousarray(x) for x in start], alpha, noise[0], noise[1],
         np.zeros(0, dtype=np.int64),
     )  # fmt: skip
-    want = eccentric_transition(EccentricState(*start), alpha, consts, ARRAY, noise[0], noise[1])
+    want = eccentric_transition(EccentricState(*start), alpha, consts, ECC_ARRAY, noise[0], noise[1])
     for name in ("theta", "theta_dot", "energy_error", "true_anomaly"):
         np.testing.assert_allclose(getattr(got.state, name), getattr(want.state, name), rtol=1e-12, atol=1e-13 * W0)
     for name in ("reward", "distance", "theta_wrapped", "energy", "q_over_m", "radius"):
@@ -541,12 +543,13 @@ def test_vector_numpy_step_with_angle_addition_matches_the_direct_transition(ext
     # polynomials) where every env's stage offsets allow, else direct: each way it is
     # eccentric_transition on ARRAY to ~1e-15
     from lorentz_gym.eccentric import (
+        ECC_ARRAY,
         SHORT_SHIFT_MAX_OFFSET,
         EccentricState,
         eccentric_transition,
         stage_offset_bound,
     )
-    from lorentz_gym.physics import ARRAY, TAYLOR_MAX_OFFSET
+    from lorentz_gym.physics import TAYLOR_MAX_OFFSET
 
     n = 64
     venv = LorentzPendulumEccentricVectorEnv(n, backend="reference", **extra)
@@ -563,7 +566,7 @@ def test_vector_numpy_step_with_angle_addition_matches_the_direct_transition(ext
         bound = stage_offset_bound(rate * W0, float(np.abs(alpha).max()), consts)
         tiers.add(int(bound > SHORT_SHIFT_MAX_OFFSET) + int(bound > TAYLOR_MAX_OFFSET))
         got = venv._transition(state, alpha, 0.0, 0.0)
-        want = eccentric_transition(EccentricState(*state), alpha, consts, ARRAY, 0.0, 0.0)
+        want = eccentric_transition(EccentricState(*state), alpha, consts, ECC_ARRAY, 0.0, 0.0)
         for name, tol in tolerances.items():
             np.testing.assert_allclose(getattr(got.state, name), getattr(want.state, name), rtol=0, atol=tol)
         np.testing.assert_allclose(got.reward, want.reward, rtol=0, atol=1e-12)
@@ -584,3 +587,32 @@ def test_short_angle_addition_is_sin_and_cos_to_rounding():
     assert np.max(np.abs(c - np.cos(theta + offset))) <= 7e-16
     s, c = sincos_shift_short(theta, 3.0 * offset, np.sin(theta), np.cos(theta))  # beyond its range: not exact
     assert np.max(np.abs(s - np.sin(theta + 3.0 * offset))) > 1e-15
+
+
+@pytest.mark.parametrize("extra", [{}, {"eccentricity": 0.1, "R_scale": 1.2, "obs_noise": 0.02}])
+def test_single_reference_step_is_the_transition(extra):
+    # the single env's reference step reads eccentric_step and orbit_phase directly (no packing into
+    # an EccentricStepResult): its outputs are eccentric_transition's, bit for bit
+    from lorentz_gym.eccentric import ECC_SCALAR, EccentricState, eccentric_transition
+
+    env = gym.make(ENV_ID, **extra).unwrapped
+    env.reset(seed=4)
+    probe = gym.make(ENV_ID, **extra).unwrapped  # its generator gives the observation noise env draws
+    probe.reset(seed=4)
+    rng = np.random.default_rng(4)
+    for _ in range(60):
+        action = rng.uniform(-1.0, 1.0, 1).astype(np.float32)
+        before = EccentricState(env.theta, env.theta_dot, env.target, env._energy_error, env.true_anomaly)
+        alpha = env.config.alpha_gain * env.config.commanded_alpha(action)
+        noise = probe._noise()
+        obs, reward, terminated, truncated, info = env.step(action)
+        want = eccentric_transition(before, alpha, env._ecc_consts, ECC_SCALAR, *noise)
+        np.testing.assert_array_equal(obs, np.array(want.obs, dtype=np.float32))
+        assert (reward, terminated, truncated) == (want.reward, bool(want.terminated), False)
+        assert tuple(want.state) == (env.theta, env.theta_dot, env.target, env._energy_error, env.true_anomaly)
+        assert info["true_anomaly"] == want.state.true_anomaly and info["radius"] == want.radius == env.radius
+        assert (info["theta"], info["energy"], info["distance"]) == (want.theta_wrapped, want.energy, want.distance)
+        assert info["q_over_m"] == want.q_over_m and info["is_success"] == bool(want.is_success)
+        if terminated:
+            env.reset(seed=5)
+            probe.reset(seed=5)
