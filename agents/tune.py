@@ -143,6 +143,7 @@ def _objective(
     fixed: dict[str, Any] | None,
     extra: dict[str, Any],
     hyperparams: str | None,
+    seeds_per_trial: int = 1,
 ) -> Any:
     import optuna
 
@@ -157,10 +158,10 @@ def _objective(
     def objective(trial: Any) -> float:
         if fixed is None:
             params = suggest(algo, trial, action_type)
-            seed = 0
+            seeds = list(range(seeds_per_trial))  # the same training seeds for every trial
         else:
             params = dict(fixed)
-            seed = int(trial.suggest_int("seed", 0, 1_000_000))
+            seeds = [int(trial.suggest_int("seed", 0, 1_000_000))]
         params.update(extra)  # --hp: fixed overrides on top of the search space
         trial.set_user_attr("hyperparams", params)
         run_dir = TUNE_DIR / "trials" / f"{trial.study.study_name}-{trial.number}"
@@ -194,22 +195,27 @@ def _objective(
                 raise optuna.TrialPruned(f"pruned at {row['timesteps']} steps (value {value:.3f})")
 
         verb = "sweep" if fixed is not None else "tune"
-        manifest = train(
-            action_type,
-            timesteps=timesteps,
-            seed=seed,
-            out_dir=run_dir,
-            log_dir=run_dir / "logs",
-            eval_freq=eval_freq,
-            n_final_episodes=20 if fixed is None else 200,  # a sweep seed may be shipped: the full final eval
-            hyperparams_path=hyperparams,
-            overrides=[_as_override(k, v) for k, v in params.items()],
-            progress_bar=False,
-            command=f"lorentz-gym {verb} (study {trial.study.study_name}, trial {trial.number})",
-            verbose=False,
-            algo=algo,
-            on_eval=on_eval,
-        )
+        per_seed: list[dict[str, float]] = []
+        for seed in seeds:
+            # seed after seed; the pruner sees one sequence of reports (step i continues), the same
+            # sequence for every trial of the study, so trials are compared seed by seed
+            manifest = train(
+                action_type,
+                timesteps=timesteps,
+                seed=seed,
+                out_dir=run_dir if len(seeds) == 1 else run_dir / f"s{seed}",
+                log_dir=(run_dir if len(seeds) == 1 else run_dir / f"s{seed}") / "logs",
+                eval_freq=eval_freq,
+                n_final_episodes=20 if fixed is None else 200,  # a sweep seed may be shipped: the full final eval
+                hyperparams_path=hyperparams,
+                overrides=[_as_override(k, v) for k, v in params.items()],
+                progress_bar=False,
+                command=f"lorentz-gym {verb} (study {trial.study.study_name}, trial {trial.number}, seed {seed})",
+                verbose=False,
+                algo=algo,
+                on_eval=on_eval,
+            )
+            per_seed.append(dict(last))
         if fixed is not None:
             trial.set_user_attr(
                 "curve",
@@ -226,11 +232,16 @@ def _objective(
                     "machine": manifest["machine"],
                 },
             )
-        trial.set_user_attr("success_rate", last["success"])
-        trial.set_user_attr("median_capture_time_s", None if math.isnan(last["capture"]) else last["capture"])
+        captures = [r["capture"] for r in per_seed if not math.isnan(r["capture"])]
+        trial.set_user_attr("seeds", seeds)
+        trial.set_user_attr("seed_success_rates", [r["success"] for r in per_seed])
+        trial.set_user_attr("seed_values", [r["value"] for r in per_seed])
+        trial.set_user_attr("success_rate", float(np.mean([r["success"] for r in per_seed])))
+        trial.set_user_attr("median_capture_time_s", float(np.mean(captures)) if captures else None)
         trial.set_user_attr("timesteps", manifest["timesteps_trained"])
         trial.set_user_attr("train_wall_time_s", manifest["train_wall_time_s"])
-        return float(last["value"])
+        # the objective: the mean over the trial's seeds of the last evaluation's value
+        return float(np.mean([r["value"] for r in per_seed]))
 
     return objective
 
@@ -249,12 +260,15 @@ def _worker(
     fixed: dict[str, Any] | None,
     extra: dict[str, Any],
     hyperparams: str | None,
+    seeds_per_trial: int = 1,
 ) -> None:
     import optuna
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     study = open_study(study_name, storage, seed, heartbeat)
-    objective = _objective(algo, action_type, timesteps, eval_freq, eval_episodes, fixed, extra, hyperparams)
+    objective = _objective(
+        algo, action_type, timesteps, eval_freq, eval_episodes, fixed, extra, hyperparams, seeds_per_trial
+    )
     states = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED)
     stop = optuna.study.MaxTrialsCallback(n_trials, states=states)
     while _finished(study) < n_trials:
@@ -276,14 +290,22 @@ def run_tune(
     overrides: Sequence[str] = (),
     hyperparams: str | None = None,
     enqueue: Sequence[dict[str, Any]] = (),
+    seeds_per_trial: int = 1,
 ) -> Any:
     """Run ``jobs`` local workers on the study until it has ``n_trials`` finished trials; returns the study.
 
     ``enqueue``: trials' parameters (search-space names) to run first, once per study (e.g. a
     known-good recipe for TPE to start from; Optuna's ``enqueue_trial``, skipped if already there).
+    ``seeds_per_trial``: each trial trains seeds 0 .. K-1 one after the other and its value is the
+    mean of their last evaluations (a one-seed objective picks lucky configurations).
     """
     check_algo_action_type(algo, action_type)
-    for name, value in (("trials", n_trials), ("timesteps", timesteps), ("jobs", jobs)):
+    for name, value in (
+        ("trials", n_trials),
+        ("timesteps", timesteps),
+        ("jobs", jobs),
+        ("seeds-per-trial", seeds_per_trial),
+    ):
         if isinstance(value, bool) or not isinstance(value, int) or value < 1:
             raise ValueError(f"--{name} must be an integer >= 1, got {value!r}")
     study = study or f"{algo}-{action_type}"
@@ -291,8 +313,9 @@ def run_tune(
     extra = dict(parse_override(o) for o in overrides)
     load_hyperparams(algo, action_type, hyperparams)  # a bad file fails before any work
     args = (study, storage, seed, algo, action_type, n_trials, timesteps, eval_freq, eval_episodes, heartbeat, None)
-    args += (extra, hyperparams)
+    args += (extra, hyperparams, seeds_per_trial)
     opened = open_study(study, storage, seed, heartbeat)  # validates the storage before any work
+    opened.set_user_attr("seeds_per_trial", seeds_per_trial)
     if hyperparams is not None:
         opened.set_user_attr("hyperparams_file", str(hyperparams))
     for params in enqueue:

@@ -65,6 +65,23 @@ def test_tiny_study_embedded_storage_and_export_round_trip(tmp_path, monkeypatch
     assert trained_paths("ppo", "discrete", out)["manifest"].is_file()
 
 
+def test_seeds_per_trial_averages_the_objective(tmp_path, monkeypatch):
+    from agents.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    argv = ["tune", "--algo", "ppo", "--action-type", "discrete", "--trials", "1", "--timesteps", "512"]
+    argv += ["--eval-freq", "256", "--seeds-per-trial", "2", *TINY, "--study", "two-seeds"]
+    assert main(argv) == 0
+    (trial,) = _trials(f"sqlite:///{tmp_path / 'runs' / 'tune' / 'two-seeds.db'}", "two-seeds")
+    assert trial.user_attrs["seeds"] == [0, 1]
+    values = trial.user_attrs["seed_values"]
+    assert len(values) == 2 and trial.value == pytest.approx(sum(values) / 2)
+    assert len(trial.intermediate_values) == 4  # 2 evaluations per seed, reported as one sequence
+    for seed in (0, 1):  # each seed trained and wrote its own run
+        assert (tmp_path / "runs" / "tune" / "trials" / "two-seeds-0" / f"s{seed}").is_dir()
+    assert main([*argv[:-2], "--seeds-per-trial", "0", "--study", "bad"]) == 2
+
+
 def test_two_workers_share_one_storage(tmp_path):
     url = f"sqlite:///{tmp_path / 'shared.db'}"
     args = ["tune", "--algo", "ppo", "--action-type", "continuous", "--trials", "4", "--timesteps", "512"]

@@ -21,6 +21,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--jobs", type=int, default=1, help="local worker processes (default 1)")
     p.add_argument("--eval-freq", type=int, default=None, help="env steps between pruning evaluations (default T/4)")
     p.add_argument("--eval-episodes", type=int, default=50, help="held-out episodes per evaluation (default 50)")
+    p.add_argument(
+        "--seeds-per-trial",
+        type=int,
+        default=1,
+        help="training seeds per trial (0..K-1, one after the other); the objective is their mean (default 1)",
+    )
     p.add_argument("--hyperparams", default=None, help="base Zoo YAML (default agents/hyperparams/<algo>.yml)")
     p.add_argument("--hp", action="append", default=[], metavar="KEY=VALUE", help="fixed override on every trial")
     p.add_argument("--heartbeat", type=int, default=10, help="heartbeat interval in s (0: none; default 10)")
@@ -74,6 +80,7 @@ def run(args: argparse.Namespace) -> int:
                 overrides=args.hp,
                 hyperparams=args.hyperparams,
                 enqueue=[_json(text) for text in args.enqueue],
+                seeds_per_trial=args.seeds_per_trial,
             )
         elif args.export is None:
             raise ValueError("give --trials N --timesteps T to tune, or --export FILE to export a study's best trial")
