@@ -141,7 +141,11 @@ def _make_eval_callback(
     best_dir: Path,
     verbose: bool,
     on_eval: Callable[[dict[str, Any], Any, Any], None] | None = None,
+    env_id: str = "LorentzPendulum-v0",
 ) -> Any:
+    """The periodic evaluation callback of every trainer (``lorentz-gym train`` and the eccentric one):
+    ``n_eval_episodes`` episodes of ``env_id`` with ``env_kwargs`` every ``eval_freq`` env steps, the best
+    checkpoint (zip and observation statistics) in ``best_dir``."""
     from stable_baselines3.common.callbacks import BaseCallback
 
     class SuccessEvalCallback(BaseCallback):
@@ -175,7 +179,7 @@ def _make_eval_callback(
             t_eval = time.perf_counter()
             vn = self.model.get_vec_normalize_env()
             ev = evaluate_policy_success(
-                _model_predictor(self.model, vn), env_kwargs, n_eval_episodes, PERIODIC_EVAL_SEED
+                _model_predictor(self.model, vn), env_kwargs, n_eval_episodes, PERIODIC_EVAL_SEED, env_id=env_id
             )
             self.eval_wall_s += time.perf_counter() - t_eval
             row = {

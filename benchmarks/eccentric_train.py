@@ -30,12 +30,10 @@ import time
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from agents.learned import load_learned_policy_from_files, sha256_of, trained_paths, write_obs_stats
+from agents.learned import load_learned_policy_from_files, sha256_of, trained_paths
 from agents.learned_eval import FINAL_EVAL_SEED, PERIODIC_EVAL_SEED, evaluate_policy_success, summary
 from agents.learned_hparams import activation_name, hyperparams_path, parse_override, prepare_hyperparams
-from agents.train import _git_state, _jsonable, _self_check, _StatsOnly, _versions, _zero
+from agents.train import _git_state, _jsonable, _make_eval_callback, _self_check, _StatsOnly, _versions, _zero
 from lorentz_gym import ECCENTRIC_DISCRETE_ENV_ID, ECCENTRIC_ENV_ID
 from lorentz_gym.eccentric import DEFAULT_ECCENTRICITY, ECC_OBS_DIM, EccentricConfig
 
@@ -58,14 +56,6 @@ def load_eccentric_hyperparams(action_type: str, path: str | Path | None = None)
     if not isinstance(data, dict) or not isinstance(data.get(key), dict):
         raise ValueError(f"hyperparams {path}: no entry {key!r}")
     return dict(data[key])
-
-
-def _predictor(model: Any, vec_normalize: Any) -> Any:
-    def predict(obs: np.ndarray) -> np.ndarray:
-        o = vec_normalize.normalize_obs(obs) if vec_normalize is not None else obs
-        return model.predict(o, deterministic=True)[0]
-
-    return predict
 
 
 def train_eccentric(
@@ -107,7 +97,6 @@ def train_eccentric(
 
     import torch
     from stable_baselines3 import PPO
-    from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.utils import set_random_seed
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
@@ -126,51 +115,9 @@ def train_eccentric(
     def evaluate(predict: Any, n: int, first_seed: int) -> dict[str, Any]:
         return evaluate_policy_success(predict, env_kwargs, n, first_seed, batch=n, env_id=ECCENTRIC_ENV_ID)
 
-    class EvalCallback(BaseCallback):
-        """Every ``eval_freq`` env steps: held-out success evaluation and the best checkpoint."""
-
-        def __init__(self) -> None:
-            super().__init__()
-            self.next = eval_freq
-            self.best = -1.0
-            self.best_timestep = 0
-            self.history: list[dict[str, Any]] = []
-            self.eval_wall_s = 0.0
-            self.t0 = time.perf_counter()
-
-        def _on_step(self) -> bool:
-            if self.num_timesteps >= self.next:
-                while self.next <= self.num_timesteps:
-                    self.next += eval_freq
-                self.run_eval()
-            return True
-
-        def run_eval(self) -> None:
-            t = time.perf_counter()
-            ev = evaluate(_predictor(self.model, vec_normalize), n_eval_episodes, PERIODIC_EVAL_SEED)
-            self.eval_wall_s += time.perf_counter() - t
-            row = {
-                "timesteps": int(self.num_timesteps),
-                "train_wall_time_s": round(time.perf_counter() - self.t0 - self.eval_wall_s, 2),
-                **summary(ev),
-            }
-            self.history.append(row)
-            better = ev["success_rate"] >= self.best
-            if better:
-                self.best, self.best_timestep = ev["success_rate"], int(self.num_timesteps)
-                self.model.save(best_dir / "best_model.zip")
-                if vec_normalize is not None:
-                    rms = vec_normalize.obs_rms
-                    clip, eps = vec_normalize.clip_obs, vec_normalize.epsilon
-                    write_obs_stats(best_dir / "best_obs_stats.npz", rms.mean, rms.var, clip, eps)
-            print(
-                f"[eval] t={self.num_timesteps:>9d}  success={ev['success_rate']:.3f}  "
-                f"tumble={ev['tumble_rate']:.3f}  capture={ev['median_capture_time_s']:.0f}s  "
-                f"wall={row['train_wall_time_s']:.0f}s" + ("  *best*" if better else ""),
-                flush=True,
-            )
-
-    callback = EvalCallback()
+    callback = _make_eval_callback(
+        eval_freq, n_eval_episodes, env_kwargs, best_dir, verbose=True, env_id=ECCENTRIC_ENV_ID
+    )
     print(
         f"training PPO ({action_type}) on {ECCENTRIC_ENV_ID} e={eccentricity}: {total} steps, seed {seed}", flush=True
     )
@@ -215,7 +162,7 @@ def train_eccentric(
         "normalize": settings["normalize"],
         "best_checkpoint": {
             "timesteps": callback.best_timestep,
-            "periodic_eval_success_rate": callback.best,
+            "periodic_eval_success_rate": callback.best_success,
             "periodic_eval_episodes": n_eval_episodes,
             "periodic_eval_seed": PERIODIC_EVAL_SEED,
         },
