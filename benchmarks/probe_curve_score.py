@@ -1,0 +1,87 @@
+"""Score trained probe runs on the learning-curve draw and print one JSON line per run.
+
+Usage::
+
+    python benchmarks/probe_curve_score.py runs/probe/cF_g995_b1024e10/s100 runs/probe/cM_w128/s100 ...
+
+Each argument is a ``lorentz-gym train --out`` folder (its ``<algo>-<action>.zip``, ``.vecnormalize.npz``
+and ``.manifest.json``; the manifest's SHA-256s are checked on load). The selected checkpoint (the one
+the trainer wrote) is rolled out deterministically on the fixed held-out draw of
+``benchmarks/learning.py`` (``--curve-episodes`` episodes, episode i reset with seed
+:data:`agents.learned_eval.CURVE_EVAL_SEED` + i; default 100, the report's draw), so a probe's number
+compares with the "selected" column of ``benchmarks/results/learning.md``. Printed per run: the
+trainer's held-out success (``final_eval``, 200 episodes, seed 10 000 000 + i) and median capture (s),
+the selected checkpoint's step, the curve-draw success and median capture (s), and the failed
+curve-draw episodes (index, start theta rad, theta_dot / omega0, target rad).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from agents.learned import load_learned_policy_from_files  # noqa: E402
+from agents.learned_eval import CURVE_EVAL_SEED, evaluate_policy_success  # noqa: E402
+
+
+def score_run(run_dir: Path, n_episodes: int) -> dict[str, Any]:
+    """Curve-draw score of the checkpoint in ``run_dir`` (see the module docstring)."""
+    from lorentz_gym import SatelliteParams
+
+    manifests = sorted(run_dir.glob("*.manifest.json"))
+    if len(manifests) != 1:
+        raise ValueError(f"run_dir must hold exactly one *.manifest.json, found {len(manifests)} in {run_dir}")
+    manifest_path = manifests[0]
+    stem = manifest_path.name[: -len(".manifest.json")]
+    manifest = json.loads(manifest_path.read_text())
+    policy = load_learned_policy_from_files(
+        run_dir / f"{stem}.zip", run_dir / f"{stem}.vecnormalize.npz", manifest_path
+    )
+    ev = evaluate_policy_success(policy, manifest.get("env_kwargs") or {}, n_episodes, CURVE_EVAL_SEED)
+    omega0 = SatelliteParams().omega0
+    failed = [
+        {"episode": i, "theta": round(s[0], 3), "rate_over_omega0": round(s[1] / omega0, 3), "target": round(s[2], 3)}
+        for i, (ok, s) in enumerate(zip(ev["success"], ev["start"], strict=True))
+        if not ok
+    ]
+    final = manifest.get("final_eval") or {}
+    return {
+        "run": str(run_dir),
+        "seed": manifest.get("seed"),
+        "held_out_success": final.get("success_rate"),
+        "held_out_median_capture_s": final.get("median_capture_time_s"),
+        "selected_timesteps": (manifest.get("best_checkpoint") or {}).get("timesteps"),
+        "steps_per_second": manifest.get("steps_per_second"),
+        "curve_success": ev["success_rate"],
+        "curve_median_capture_s": None if math.isnan(ev["median_capture_time_s"]) else ev["median_capture_time_s"],
+        "curve_failed": failed,
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Command-line entry point; returns the exit status."""
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("runs", nargs="+", type=Path, help="lorentz-gym train --out folders")
+    p.add_argument("--curve-episodes", type=int, default=100, help="episodes of the curve draw (default 100)")
+    args = p.parse_args(argv)
+    if args.curve_episodes < 1:
+        p.error(f"--curve-episodes must be an integer >= 1, got {args.curve_episodes}")
+    for run in args.runs:
+        try:
+            row = score_run(run, args.curve_episodes)
+        except (OSError, ValueError) as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+        print(json.dumps(row), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,57 @@
+"""benchmarks/probe_curve_score.py: a train --out folder scored on the learning-curve draw."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import shutil
+from pathlib import Path
+
+import gymnasium as gym
+import pytest
+
+pytest.importorskip("torch")
+
+ROOT = Path(__file__).resolve().parent.parent
+TRAINED = ROOT / "agents" / "trained"
+
+
+def _script():
+    spec = importlib.util.spec_from_file_location("probe_curve_score", ROOT / "benchmarks" / "probe_curve_score.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _copy(dst: Path, stem: str) -> None:
+    for suffix in (".zip", ".vecnormalize.npz", ".manifest.json"):
+        shutil.copy(TRAINED / f"{stem}{suffix}", dst / f"{stem}{suffix}")
+
+
+def test_score_matches_the_curve_draw_of_the_shipped_agent(tmp_path, capsys):
+    from agents.learned_eval import CURVE_EVAL_SEED, evaluate_policy_success
+    from agents.policies import make_policy
+
+    script = _script()
+    _copy(tmp_path, "ppo-continuous")
+    assert script.main([str(tmp_path), "--curve-episodes", "6"]) == 0
+    row = json.loads(capsys.readouterr().out.strip())
+    policy = make_policy("ppo", gym.make("LorentzPendulum-v0", action_type="continuous"), directory=tmp_path)
+    ev = evaluate_policy_success(policy, {"action_type": "continuous"}, 6, CURVE_EVAL_SEED)
+    assert row["curve_success"] == ev["success_rate"]
+    assert [f["episode"] for f in row["curve_failed"]] == [i for i, ok in enumerate(ev["success"]) if not ok]
+    manifest = json.loads((tmp_path / "ppo-continuous.manifest.json").read_text())
+    assert row["held_out_success"] == manifest["final_eval"]["success_rate"]
+    assert row["seed"] == manifest["seed"]
+
+
+def test_bad_folders_and_counts_exit_2(tmp_path, capsys):
+    script = _script()
+    assert script.main([str(tmp_path / "missing")]) == 2
+    assert "exactly one" in capsys.readouterr().err
+    _copy(tmp_path, "ppo-continuous")
+    _copy(tmp_path, "ppo-discrete")
+    assert script.main([str(tmp_path)]) == 2
+    with pytest.raises(SystemExit) as exc:
+        script.main([str(tmp_path), "--curve-episodes", "0"])
+    assert exc.value.code == 2
