@@ -213,6 +213,25 @@ def _make_eval_callback(
     return SuccessEvalCallback()
 
 
+def _file_records(paths: dict[str, Path]) -> dict[str, dict[str, Any]]:
+    """The manifest's ``files``: name, size and sha256 of every written agent file but the manifest."""
+    return {
+        name: {"path": p.name, "bytes": p.stat().st_size, "sha256": sha256_of(p)}
+        for name, p in paths.items()
+        if name != "manifest" and p.exists()
+    }
+
+
+def _best_checkpoint(callback: Any, n_eval_episodes: int) -> dict[str, Any]:
+    """The manifest's ``best_checkpoint``: when the shipped checkpoint was taken and what it scored."""
+    return {
+        "timesteps": callback.best_timestep,
+        "periodic_eval_success_rate": callback.best_success,
+        "periodic_eval_episodes": n_eval_episodes,
+        "periodic_eval_seed": PERIODIC_EVAL_SEED,
+    }
+
+
 # -- manifest helpers ----------------------------------------------------------------------------
 def artifact_paths(out_dir: str | Path, action_type: str, algo: str = "ppo") -> dict[str, Path]:
     """Paths of the model zip, observation statistics and manifest of ``algo``/``action_type`` in ``out_dir``."""
@@ -415,11 +434,7 @@ def train(
         shutil.copyfile(logs / "best" / "best_obs_stats.npz", paths["vecnormalize"])
     elif paths["vecnormalize"].exists():
         paths["vecnormalize"].unlink()
-    files = {
-        name: {"path": p.name, "bytes": p.stat().st_size, "sha256": sha256_of(p)}
-        for name, p in paths.items()
-        if name != "manifest" and p.exists()
-    }
+    files = _file_records(paths)
     manifest: dict[str, Any] = {
         "algo": algo,
         "env_id": ENV_ID,
@@ -443,12 +458,7 @@ def train(
         "hyperparams_overrides": list(overrides),
         "normalize": settings["normalize"],
         "replay_ratio": _replay_ratio(algo, algo_kwargs, n_envs),
-        "best_checkpoint": {
-            "timesteps": callback.best_timestep,
-            "periodic_eval_success_rate": callback.best_success,
-            "periodic_eval_episodes": n_eval_episodes,
-            "periodic_eval_seed": PERIODIC_EVAL_SEED,
-        },
+        "best_checkpoint": _best_checkpoint(callback, n_eval_episodes),
         "periodic_eval": callback.history,
         "versions": _versions(),
         "git": git_state,

@@ -30,10 +30,20 @@ import time
 from pathlib import Path
 from typing import Any
 
-from agents.learned import load_learned_policy_from_files, sha256_of, trained_paths
-from agents.learned_eval import FINAL_EVAL_SEED, PERIODIC_EVAL_SEED, evaluate_policy_success, summary
+from agents.learned import load_learned_policy_from_files, trained_paths
+from agents.learned_eval import FINAL_EVAL_SEED, evaluate_policy_success, summary
 from agents.learned_hparams import activation_name, hyperparams_path, parse_override, prepare_hyperparams
-from agents.train import _git_state, _jsonable, _make_eval_callback, _self_check, _StatsOnly, _versions, _zero
+from agents.train import (
+    _best_checkpoint,
+    _file_records,
+    _git_state,
+    _jsonable,
+    _make_eval_callback,
+    _self_check,
+    _StatsOnly,
+    _versions,
+    _zero,
+)
 from lorentz_gym import ECCENTRIC_DISCRETE_ENV_ID, ECCENTRIC_ENV_ID
 from lorentz_gym.eccentric import DEFAULT_ECCENTRICITY, ECC_OBS_DIM, EccentricConfig
 
@@ -131,11 +141,7 @@ def train_eccentric(
     shutil.copyfile(best_dir / "best_model.zip", paths["model"])
     if vec_normalize is not None:
         shutil.copyfile(best_dir / "best_obs_stats.npz", paths["vecnormalize"])
-    files = {
-        name: {"path": p.name, "bytes": p.stat().st_size, "sha256": sha256_of(p)}
-        for name, p in paths.items()
-        if name != "manifest" and p.exists()
-    }
+    files = _file_records(paths)
     if command is None:
         command = "python benchmarks/eccentric_train.py " + shlex.join(sys.argv[1:])
     manifest: dict[str, Any] = {
@@ -160,12 +166,7 @@ def train_eccentric(
         "hyperparams": raw,
         "hyperparams_overrides": list(overrides),
         "normalize": settings["normalize"],
-        "best_checkpoint": {
-            "timesteps": callback.best_timestep,
-            "periodic_eval_success_rate": callback.best_success,
-            "periodic_eval_episodes": n_eval_episodes,
-            "periodic_eval_seed": PERIODIC_EVAL_SEED,
-        },
+        "best_checkpoint": _best_checkpoint(callback, n_eval_episodes),
         "periodic_eval": callback.history,
         "versions": _versions(),
         "git": git_state,
