@@ -30,7 +30,7 @@ __all__ = [
 #: action_type -> the env id that keys its entry in a hyperparameter file
 ENV_IDS = {"continuous": ENV_ID, "discrete": DISCRETE_ENV_ID}
 HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
-_UNSUPPORTED = ("env_wrapper", "frame_stack", "callback", "vec_env_wrapper")
+_UNSUPPORTED = ("env_wrapper", "frame_stack", "callback")
 
 
 def hyperparams_path(algo: str) -> Path:
@@ -104,7 +104,8 @@ def prepare_hyperparams(
     """Split a Zoo entry into (run settings, algorithm keyword arguments) like the Zoo does.
 
     Run settings: ``n_envs``, ``n_timesteps``, ``normalize`` (None or VecNormalize kwargs),
-    ``policy``. ``n_actions`` sizes the action noise of TD3/SAC.
+    ``policy``, ``vec_env_wrapper`` (None or (class path, kwargs): the Zoo's key, limited to
+    :data:`agents.curriculum.WRAPPERS`). ``n_actions`` sizes the action noise of TD3/SAC.
     """
     import numpy as np
 
@@ -131,6 +132,12 @@ def prepare_hyperparams(
     if normalize is not None and "gamma" in hp:
         normalize.setdefault("gamma", float(hp["gamma"]))
     settings["normalize"] = normalize
+    wrapper = hp.pop("vec_env_wrapper", None)
+    if wrapper is not None:
+        from agents.curriculum import wrapper_spec
+
+        wrapper = wrapper_spec(wrapper)
+    settings["vec_env_wrapper"] = wrapper
     for key in ("learning_rate", "clip_range"):
         if key in hp:
             hp[key] = _schedule(hp[key], key)

@@ -403,6 +403,12 @@ def train(
     venv, venv_kind = make_train_vec_env(n_envs, seed, kwargs, vec_env)
     venv.seed(seed)
     venv.action_space.seed(seed)
+    if settings["vec_env_wrapper"] is not None:
+        from agents.curriculum import WRAPPERS
+
+        wrapper_name, wrapper_kwargs = settings["vec_env_wrapper"]
+        venv = WRAPPERS[wrapper_name](venv, seed=seed, **wrapper_kwargs)
+        venv_kind += f" + {wrapper_name}({', '.join(f'{k}={v}' for k, v in wrapper_kwargs.items())})"
     vec_normalize = None
     if settings["normalize"] is not None:
         venv = vec_normalize = VecNormalize(venv, **settings["normalize"])
@@ -522,7 +528,8 @@ def _check_algo_kwargs(algo: str, kwargs: dict[str, Any], source: Path) -> None:
     if unknown:
         raise ValueError(
             f"hyperparameters {unknown} (from {source} or --hp) are not {algo.upper()} arguments; "
-            f"valid: {sorted(params)} plus n_envs, n_timesteps, policy, normalize, noise_type, noise_std"
+            f"valid: {sorted(params)} plus n_envs, n_timesteps, policy, normalize, noise_type, noise_std, "
+            "vec_env_wrapper"
         )
 
 

@@ -1,0 +1,127 @@
+"""A training-start curriculum: oversample near-rest starts at a stable attitude during TRAINING only.
+
+Why (round 6's diagnosis, agents/README.md): the continuous PPO agents fail the same curve-draw
+episodes in nearly every run, starts near rest by theta = 0 or pi (|theta_dot| well below omega0)
+with a far target. Rolled out, the shipped agent does not capture them late: it never pumps. Its
+deterministic charge stays at |alpha| <= 0.5 alpha_max, the swing never grows and the distance
+stays at 1.2-2.8 rad for all 400 steps, where energy-switching (bang-bang) captures in 85-158
+steps. Under the env's own start distribution (theta uniform, theta_dot uniform in
+[-2 omega0, 2 omega0]) such low-energy starts are a few per cent of the episodes, too rare for the
+agent to learn the long pumping from them.
+
+:class:`RestStartCurriculum` is an SB3 ``VecEnvWrapper``: at every reset it re-resets a fraction of
+the envs that just started an episode through the env's public reset options (``theta``,
+``theta_dot``; the target stays the env's own uniform draw), with theta uniform within
+``max_angle`` rad of 0 or pi (each with probability 1/2) and theta_dot uniform in
+``[-max_rate, max_rate] * omega0``. The env, its reset distribution and every evaluation (model
+selection, held-out, learning curves) are unchanged; only the training episodes' mixture is.
+
+Configured in a Zoo-format YAML entry with the Zoo's ``vec_env_wrapper`` key::
+
+    vec_env_wrapper:
+      - agents.curriculum.RestStartCurriculum:
+          fraction: 0.25
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
+from stable_baselines3.common.vec_env.base_vec_env import VecEnvObs, VecEnvStepReturn
+
+from lorentz_gym.validate import finite_real
+
+__all__ = ["WRAPPERS", "RestStartCurriculum", "wrapper_spec"]
+
+
+class RestStartCurriculum(VecEnvWrapper):
+    """Re-reset a fraction of new training episodes to a near-rest start at theta = 0 or pi.
+
+    ``fraction`` in [0, 1]: probability that a new episode (at :meth:`reset` and at every
+    SAME_STEP autoreset) becomes a near-rest start; ``max_angle`` (rad, in (0, pi/2]): half-width
+    of the theta window about 0 and pi; ``max_rate`` (in units of omega0, in [0, 2]): half-width
+    of the theta_dot window; ``omega0`` (rad/s): the orbit rate (default: the env's
+    ``config.omega0`` read through ``get_attr``); ``seed``: the wrapper's own generator (the
+    trainer passes the training seed). ``n_rest_starts`` counts the episodes it re-reset.
+    """
+
+    def __init__(
+        self,
+        venv: VecEnv,
+        fraction: float = 0.25,
+        max_angle: float = 0.35,
+        max_rate: float = 0.4,
+        omega0: float | None = None,
+        seed: int | None = None,
+    ) -> None:
+        super().__init__(venv)
+        self.fraction = finite_real("fraction", fraction, low=0.0, high=1.0)
+        self.max_angle = finite_real("max_angle", max_angle, low=0.0, high=math.pi / 2, low_open=True, unit="rad")
+        self.max_rate = finite_real("max_rate", max_rate, low=0.0, high=2.0, unit="omega0")
+        if omega0 is None:
+            omega0 = float(venv.get_attr("config", [0])[0].omega0)
+        self.omega0 = finite_real("omega0", omega0, low=0.0, low_open=True, unit="rad/s")
+        self.rng = np.random.default_rng(seed)
+        self.n_rest_starts = 0
+
+    def draw(self, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """``n`` near-rest starts: (theta rad, theta_dot rad/s)."""
+        pole = np.where(self.rng.random(n) < 0.5, 0.0, math.pi)
+        theta = np.mod(pole + self.rng.uniform(-self.max_angle, self.max_angle, n), 2.0 * math.pi)
+        rate = self.rng.uniform(-self.max_rate, self.max_rate, n) * self.omega0
+        return theta, rate
+
+    def _rerest(self, obs: np.ndarray, new_episode: np.ndarray) -> np.ndarray:
+        """Re-reset a ``fraction`` of the envs flagged in ``new_episode``; their new first obs go into ``obs``."""
+        idx = np.flatnonzero(new_episode)
+        if idx.size == 0 or self.fraction <= 0.0:
+            return obs
+        chosen = idx[self.rng.random(idx.size) < self.fraction]
+        if chosen.size == 0:
+            return obs
+        theta, rate = self.draw(chosen.size)
+        obs = np.array(obs, copy=True)
+        for i, th, w in zip(chosen.tolist(), theta.tolist(), rate.tolist(), strict=True):
+            (first,) = self.venv.env_method("reset", indices=[i], options={"theta": th, "theta_dot": w})
+            obs[i] = first[0] if isinstance(first, tuple) else first  # gym envs return (obs, info)
+        self.n_rest_starts += int(chosen.size)
+        return obs
+
+    def reset(self) -> VecEnvObs:
+        """Reset every env, then re-reset a fraction of them to near-rest starts."""
+        obs = self.venv.reset()
+        return self._rerest(np.asarray(obs), np.ones(self.num_envs, dtype=bool))
+
+    def step_wait(self) -> VecEnvStepReturn:
+        """Step; of the envs that ended (and were auto-reset), re-reset a fraction to near-rest starts."""
+        obs, rewards, dones, infos = self.venv.step_wait()
+        return self._rerest(np.asarray(obs), np.asarray(dones, dtype=bool)), rewards, dones, infos
+
+
+#: the ``vec_env_wrapper`` classes a hyperparameter file may name (nothing else is imported)
+WRAPPERS: dict[str, type[VecEnvWrapper]] = {"agents.curriculum.RestStartCurriculum": RestStartCurriculum}
+
+
+def wrapper_spec(value: Any) -> tuple[str, dict[str, Any]]:
+    """(class path, kwargs) from a Zoo ``vec_env_wrapper`` value: a name, or a one-item list/dict of name -> kwargs."""
+    if isinstance(value, list):
+        if len(value) != 1:
+            raise ValueError(f"vec_env_wrapper: one wrapper is supported, got {len(value)}")
+        value = value[0]
+    if isinstance(value, str):
+        name, kwargs = value, {}
+    elif isinstance(value, dict) and len(value) == 1:
+        ((name, kwargs),) = value.items()
+        kwargs = dict(kwargs or {})
+    else:
+        raise ValueError(f"vec_env_wrapper must be a class name or {{name: kwargs}}, got {value!r}")
+    if name not in WRAPPERS:
+        raise ValueError(f"vec_env_wrapper must be one of {sorted(WRAPPERS)}, got {name!r}")
+    allowed = {"fraction", "max_angle", "max_rate"}
+    unknown = set(kwargs) - allowed
+    if unknown:
+        raise ValueError(f"vec_env_wrapper {name}: unknown argument(s) {sorted(unknown)}; allowed: {sorted(allowed)}")
+    return name, kwargs

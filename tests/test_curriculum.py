@@ -1,0 +1,128 @@
+"""The training-start curriculum (agents.curriculum): near-rest re-resets, its YAML key, bad input."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+from stable_baselines3.common.vec_env import VecMonitor  # noqa: E402
+
+from agents.curriculum import RestStartCurriculum, wrapper_spec  # noqa: E402
+from agents.learned_hparams import prepare_hyperparams  # noqa: E402
+from lorentz_gym import make_sb3_vec_env  # noqa: E402
+
+SPEC = "agents.curriculum.RestStartCurriculum"
+
+
+def _venv(n: int, seed: int = 0, **kwargs):
+    return VecMonitor(make_sb3_vec_env(n, seed=seed, backend="reference", **kwargs))
+
+
+def _near_rest(venv: RestStartCurriculum) -> np.ndarray:
+    """Per env: is its state inside the curriculum's window (theta near 0 or pi, small rate)?"""
+    th = np.asarray(venv.get_attr("theta"))
+    w = np.asarray(venv.get_attr("theta_dot")) / venv.omega0
+    off = np.minimum(np.abs(np.angle(np.exp(1j * th))), np.abs(np.angle(np.exp(1j * (th - math.pi)))))
+    return (off <= venv.max_angle + 1e-12) & (np.abs(w) <= venv.max_rate + 1e-12)
+
+
+def test_fraction_one_puts_every_start_near_rest_and_obs_match_the_state():
+    v = RestStartCurriculum(_venv(32), fraction=1.0, max_angle=0.2, max_rate=0.1, seed=5)
+    obs = v.reset()
+    assert _near_rest(v).all() and v.n_rest_starts == 32
+    th = np.asarray(v.get_attr("theta"))
+    np.testing.assert_allclose(obs[:, 0], np.cos(th), atol=1e-6)
+    np.testing.assert_allclose(obs[:, 1], np.sin(th), atol=1e-6)
+    # both stable attitudes are drawn, and the targets stay the env's own uniform draw (not all equal)
+    assert (np.abs(np.cos(th)) > 0.9).all() and (np.cos(th) > 0).any() and (np.cos(th) < 0).any()
+    assert np.unique(np.round(v.get_attr("target"), 6)).size > 1
+
+
+def test_fraction_zero_is_the_unwrapped_env():
+    a, b = RestStartCurriculum(_venv(8, seed=3), fraction=0.0, seed=1), _venv(8, seed=3)
+    np.testing.assert_array_equal(a.reset(), b.reset())
+    act = np.full((8, 1), 0.3, dtype=np.float32)
+    for _ in range(5):
+        oa, ra, da, _ = a.step(act)
+        ob, rb, db, _ = b.step(act)
+        np.testing.assert_array_equal(oa, ob)
+        np.testing.assert_array_equal(ra, rb)
+    assert a.n_rest_starts == 0
+
+
+def test_ended_episodes_are_re_reset_and_keep_their_terminal_observation():
+    v = RestStartCurriculum(_venv(16, max_episode_steps=3), fraction=1.0, seed=2)
+    v.reset()
+    act = np.zeros((16, 1), dtype=np.float32)
+    for _ in range(2):
+        v.step(act)
+    before = np.asarray(v.get_attr("theta")).copy()
+    obs, _, dones, infos = v.step(act)  # the third step ends every episode (time limit)
+    assert dones.all() and v.n_rest_starts == 32
+    assert all("terminal_observation" in info for info in infos)
+    terminal = np.stack([info["terminal_observation"] for info in infos])
+    # the ended episode's last observation (one 30 s step after `before`), not the new start
+    np.testing.assert_allclose(terminal[:, 0], np.cos(before), atol=0.05)
+    assert not np.allclose(terminal, obs)
+    assert _near_rest(v).all()
+    assert (np.asarray(v.get_attr("elapsed_steps")) == 0).all()
+    th = np.asarray(v.get_attr("theta"))
+    np.testing.assert_allclose(obs[:, 0], np.cos(th), atol=1e-6)
+
+
+def test_a_fraction_re_resets_about_that_share():
+    v = RestStartCurriculum(_venv(400), fraction=0.25, seed=0)
+    v.reset()
+    assert 60 <= v.n_rest_starts <= 140  # binomial(400, 0.25): mean 100, sd 8.7
+    assert _near_rest(v).sum() >= v.n_rest_starts
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"fraction": 1.5}, "fraction"),
+        ({"fraction": float("nan")}, "fraction"),
+        ({"max_angle": 0.0}, "max_angle"),
+        ({"max_angle": 2.0}, "max_angle"),
+        ({"max_rate": -0.1}, "max_rate"),
+        ({"omega0": 0.0}, "omega0"),
+    ],
+)
+def test_bad_arguments_name_the_parameter(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        RestStartCurriculum(_venv(2), **kwargs)
+
+
+def test_yaml_key_is_the_zoo_vec_env_wrapper_and_only_the_curriculum_is_allowed():
+    raw = {"n_timesteps": 10, "n_envs": 4, "vec_env_wrapper": [{SPEC: {"fraction": 0.3}}]}
+    settings, kwargs = prepare_hyperparams(raw)
+    assert settings["vec_env_wrapper"] == (SPEC, {"fraction": 0.3}) and "vec_env_wrapper" not in kwargs
+    assert prepare_hyperparams({"n_timesteps": 10})[0]["vec_env_wrapper"] is None
+    assert wrapper_spec(SPEC) == (SPEC, {})
+    with pytest.raises(ValueError, match="must be one of"):
+        wrapper_spec("os.system")
+    with pytest.raises(ValueError, match="unknown argument"):
+        wrapper_spec({SPEC: {"seed": 3}})
+    with pytest.raises(ValueError, match="one wrapper"):
+        wrapper_spec([SPEC, SPEC])
+
+
+def test_training_with_the_curriculum_through_the_cli(tmp_path):
+    from agents.cli import main
+
+    out = tmp_path / "out"
+    argv = ["train", "--algo", "ppo", "--action-type", "continuous", "--seed", "1", "--out", str(out)]
+    argv += ["--log-dir", str(out / "logs"), "--timesteps", "1024", "--n-envs", "4", "--eval-freq", "1024"]
+    argv += ["--eval-episodes", "2", "--final-episodes", "2", "--no-progress-bar"]
+    for hp in ("n_steps=128", "batch_size=256", "n_epochs=1", "policy_kwargs=dict(net_arch=[16])"):
+        argv += ["--hp", hp]
+    argv += ["--hp", f"vec_env_wrapper=[{{{SPEC}: {{fraction: 0.5}}}}]"]
+    assert main(argv) == 0
+    manifest = json.loads((out / "ppo-continuous.manifest.json").read_text())
+    assert f"{SPEC}(fraction=0.5)" in manifest["vec_env"]
+    assert manifest["hyperparams"]["vec_env_wrapper"] == [{SPEC: {"fraction": 0.5}}]
