@@ -74,9 +74,9 @@ BATCHED_64 = {
 def _configs() -> dict[str, dict[str, Any]]:
     from agents.learned_hparams import load_hyperparams
 
-    keys = ("n_envs", "n_steps", "batch_size", "n_epochs", "policy_kwargs")
-    shipped = {k: load_hyperparams("ppo", "continuous")[k] for k in keys}
-    discrete = {k: load_hyperparams("ppo", "discrete")[k] for k in keys}
+    keys = ("n_envs", "n_steps", "batch_size", "n_epochs", "policy_kwargs", "vec_env_wrapper")
+    shipped = {k: v for k, v in load_hyperparams("ppo", "continuous").items() if k in keys}
+    discrete = {k: v for k, v in load_hyperparams("ppo", "discrete").items() if k in keys}
     return {
         "previous": PREVIOUS,
         "batched-64": BATCHED_64,
@@ -106,9 +106,15 @@ def measure(config: dict[str, Any], steps: int, seed: int = 0) -> tuple[float, f
     torch.set_num_threads(1)
     action_type = config.get("action_type", "continuous")
     raw = load_hyperparams("ppo", action_type)
-    raw.update({k: config[k] for k in ("n_steps", "batch_size", "n_epochs", "policy_kwargs")})
+    raw.pop("vec_env_wrapper", None)
+    raw.update({k: v for k, v in config.items() if k not in ("n_envs", "vec_env", "action_type")})
     settings, kwargs = prepare_hyperparams(raw, "ppo")
     venv, _ = make_train_vec_env(config["n_envs"], seed, {"action_type": action_type}, config["vec_env"])
+    if settings["vec_env_wrapper"] is not None:  # the shipped recipe's training curriculum, as agents.train applies it
+        from agents.curriculum import WRAPPERS
+
+        name, wrapper_kwargs = settings["vec_env_wrapper"]
+        venv = WRAPPERS[name](venv, seed=seed, **wrapper_kwargs)
     venv = VecNormalize(venv, **settings["normalize"])
     model = PPO(settings["policy"], venv, seed=seed, device="cpu", verbose=0, **kwargs)
     t0, c0 = time.perf_counter(), time.process_time()
