@@ -3,12 +3,13 @@
 Usage::
 
     python benchmarks/probe_curve_score.py runs/probe/cF_g995_b1024e10/s100 runs/probe/cM_w128/s100 ...
+    python benchmarks/probe_curve_score.py RUN ... --seed 40000000 --curve-episodes 500   # a fresh draw
 
 Each argument is a ``lorentz-gym train --out`` folder (its ``<algo>-<action>.zip``, ``.vecnormalize.npz``
 and ``.manifest.json``; the manifest's SHA-256s are checked on load). The selected checkpoint (the one
 the trainer wrote) is rolled out deterministically on the fixed held-out draw of
 ``benchmarks/learning.py`` (``--curve-episodes`` episodes, episode i reset with seed
-:data:`agents.learned_eval.CURVE_EVAL_SEED` + i; default 100, the report's draw), so a probe's number
+:data:`agents.learned_eval.CURVE_EVAL_SEED` + i, or ``--seed`` + i; default 100, the report's draw), so a probe's number
 compares with the "selected" column of ``benchmarks/results/learning.md``. Printed per run: the
 trainer's held-out success (``final_eval``, 200 episodes, seed 10 000 000 + i) and median capture (s),
 the selected checkpoint's step, the curve-draw success and median capture (s), and the failed
@@ -31,8 +32,8 @@ from agents.learned import load_learned_policy_from_files  # noqa: E402
 from agents.learned_eval import CURVE_EVAL_SEED, evaluate_policy_success  # noqa: E402
 
 
-def score_run(run_dir: Path, n_episodes: int) -> dict[str, Any]:
-    """Curve-draw score of the checkpoint in ``run_dir`` (see the module docstring)."""
+def score_run(run_dir: Path, n_episodes: int, seed: int = CURVE_EVAL_SEED) -> dict[str, Any]:
+    """Curve-draw score of the checkpoint in ``run_dir`` (see the module docstring); ``seed``: first episode seed."""
     from lorentz_gym import SatelliteParams
 
     manifests = sorted(run_dir.glob("*.manifest.json"))
@@ -44,7 +45,7 @@ def score_run(run_dir: Path, n_episodes: int) -> dict[str, Any]:
     policy = load_learned_policy_from_files(
         run_dir / f"{stem}.zip", run_dir / f"{stem}.vecnormalize.npz", manifest_path
     )
-    ev = evaluate_policy_success(policy, manifest.get("env_kwargs") or {}, n_episodes, CURVE_EVAL_SEED)
+    ev = evaluate_policy_success(policy, manifest.get("env_kwargs") or {}, n_episodes, seed)
     omega0 = SatelliteParams().omega0
     failed = [
         {"episode": i, "theta": round(s[0], 3), "rate_over_omega0": round(s[1] / omega0, 3), "target": round(s[2], 3)}
@@ -59,6 +60,8 @@ def score_run(run_dir: Path, n_episodes: int) -> dict[str, Any]:
         "held_out_median_capture_s": final.get("median_capture_time_s"),
         "selected_timesteps": (manifest.get("best_checkpoint") or {}).get("timesteps"),
         "steps_per_second": manifest.get("steps_per_second"),
+        "curve_seed": int(seed),
+        "curve_n_episodes": int(n_episodes),
         "curve_success": ev["success_rate"],
         "curve_median_capture_s": None if math.isnan(ev["median_capture_time_s"]) else ev["median_capture_time_s"],
         "curve_failed": failed,
@@ -70,12 +73,20 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("runs", nargs="+", type=Path, help="lorentz-gym train --out folders")
     p.add_argument("--curve-episodes", type=int, default=100, help="episodes of the curve draw (default 100)")
+    p.add_argument(
+        "--seed",
+        type=int,
+        default=CURVE_EVAL_SEED,
+        help=f"first episode seed (default {CURVE_EVAL_SEED}, the curve draw; another value scores a fresh draw)",
+    )
     args = p.parse_args(argv)
     if args.curve_episodes < 1:
         p.error(f"--curve-episodes must be an integer >= 1, got {args.curve_episodes}")
+    if args.seed < 0:
+        p.error(f"--seed must be an integer >= 0, got {args.seed}")
     for run in args.runs:
         try:
-            row = score_run(run, args.curve_episodes)
+            row = score_run(run, args.curve_episodes, args.seed)
         except (OSError, ValueError) as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 2

@@ -45,6 +45,23 @@ def test_score_matches_the_curve_draw_of_the_shipped_agent(tmp_path, capsys):
     assert row["seed"] == manifest["seed"]
 
 
+def test_seed_scores_another_draw(tmp_path, capsys):
+    from agents.learned_eval import evaluate_policy_success
+    from agents.policies import make_policy
+
+    script = _script()
+    _copy(tmp_path, "ppo-continuous")
+    assert script.main([str(tmp_path), "--curve-episodes", "4", "--seed", "40000000"]) == 0
+    row = json.loads(capsys.readouterr().out.strip())
+    policy = make_policy("ppo", gym.make("LorentzPendulum-v0", action_type="continuous"), directory=tmp_path)
+    ev = evaluate_policy_success(policy, {"action_type": "continuous"}, 4, 40_000_000)
+    assert row["curve_seed"] == 40_000_000 and row["curve_n_episodes"] == 4
+    assert row["curve_success"] == ev["success_rate"]
+    with pytest.raises(SystemExit) as exc:
+        script.main([str(tmp_path), "--seed", "-1"])
+    assert exc.value.code == 2
+
+
 def test_bad_folders_and_counts_exit_2(tmp_path, capsys):
     script = _script()
     assert script.main([str(tmp_path / "missing")]) == 2
