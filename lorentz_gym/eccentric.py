@@ -40,6 +40,7 @@ import numpy as np
 from gymnasium import spaces
 
 from lorentz_gym.config import EnvConfig
+from lorentz_gym.eccentric_inline import inline_call
 from lorentz_gym.orbit import (
     OrbitConstants,
     check_eccentricity,
@@ -127,21 +128,23 @@ class EccentricState(NamedTuple):
 class EccentricRK4(NamedTuple):
     """The constants of :func:`advance_eccentric`'s RK4, from the others (:func:`eccentric_rk4_constants`).
 
-    With h = dt / substeps, q = mu h^2 / 4 and sigma = sqrt(h_orb h / 2), the stage rates scaled as
-    in :func:`advance_eccentric`: j = sigma / r = j0 + j1 cos nu, m = j^2 = (h/2) nu' and
-    b = (h^2/4) theta'' = m (j [sin nu (g_e - g_v alpha cos theta) - sin theta (g_3 cos theta
-    + g_h alpha j)] + g_w alpha sin theta).
+    With h = dt / substeps, q = mu h^2 / 4, sigma = sqrt(h_orb h / 2) and k = q 3 R_scale / sigma^3,
+    the stage rates scaled as in :func:`advance_eccentric`: j = sigma / r = j0 + j1 cos nu,
+    m = j^2 = (h/2) nu' and b = (h^2/4) theta'' / k = m (j [sin nu (g_e - g_v alpha cos theta)
+    - sin theta (cos theta + g_h alpha j)] + g_w alpha sin theta).
     """
 
     half: float  #: h / 2, s
-    rate_w: float  #: 2 / (3 h), 1/s
+    k: float  #: q 3 R_scale / sigma^3 (the gravity gradient's coefficient: b's unit, rad)
+    two_k: float  #: 2 k, rad
+    theta_w: float  #: 2 k / 3, rad
+    rate_w: float  #: 2 k / (3 h), rad/s
     j0: float  #: sigma / p
     j1: float  #: sigma e / p
-    g_e: float  #: q 2 e / sigma^3 (the rotating vertical's term)
-    g_3: float  #: q 3 R_scale / sigma^3 (the gravity gradient)
-    g_v: float  #: q R_scale k_alpha (mu/h) e / sigma^3 per unit alpha (Lorentz, radial velocity)
-    g_h: float  #: q R_scale k_alpha h_orb / sigma^4 per unit alpha (Lorentz, orbital along-track velocity)
-    g_w: float  #: q R_scale k_alpha omega_E / sigma^2 per unit alpha (Lorentz, the field's rotation)
+    g_e: float  #: q 2 e / (sigma^3 k) (the rotating vertical's term)
+    g_v: float  #: q R_scale k_alpha (mu/h) e / (sigma^3 k) per unit alpha (Lorentz, radial velocity)
+    g_h: float  #: q R_scale k_alpha h_orb / (sigma^4 k) per unit alpha (Lorentz, orbital along-track velocity)
+    g_w: float  #: q R_scale k_alpha omega_E / (sigma^2 k) per unit alpha (Lorentz, the field's rotation)
 
 
 def eccentric_rk4_constants(step: StepConsts, orbit: OrbitConstants, R_scale: float) -> EccentricRK4:
@@ -151,14 +154,17 @@ def eccentric_rk4_constants(step: StepConsts, orbit: OrbitConstants, R_scale: fl
     sigma = math.sqrt(0.5 * h * orbit.h)
     inv_s2 = 1.0 / (sigma * sigma)
     inv_s3 = inv_s2 / sigma
-    k_a = q * (R_scale * orbit.k_alpha)
+    k = q * (3.0 * R_scale) * inv_s3
+    k_a = q * (R_scale * orbit.k_alpha) / k
     return EccentricRK4(
         0.5 * h,
-        2.0 / (3.0 * h),
+        k,
+        2.0 * k,
+        2.0 * k / 3.0,
+        2.0 * k / (3.0 * h),
         sigma / orbit.p,
         sigma * orbit.e / orbit.p,
-        q * (2.0 * orbit.e) * inv_s3,
-        q * (3.0 * R_scale) * inv_s3,
+        q * (2.0 * orbit.e) * inv_s3 / k,
         k_a * (orbit.mu_over_h * orbit.e) * inv_s3,
         k_a * orbit.h * (inv_s2 * inv_s2),
         k_a * orbit.omega_earth * inv_s2,
@@ -329,12 +335,19 @@ def _sincos_pair_direct_float(
     return _sin(x), _cos(x), _sin(y), _cos(y)
 
 
+def _advance_generic(theta: Any, theta_dot: Any, nu: Any, alpha: Any, consts: Any, xp: Any) -> tuple[Any, Any, Any]:
+    """:func:`advance_eccentric` itself: the ``advance`` of the namespaces :func:`eccentric_namespace` makes."""
+    return advance_eccentric(theta, theta_dot, nu, alpha, consts, xp)
+
+
 def eccentric_namespace(xp: Any, pair: Any = sincos_pair) -> SimpleNamespace:
     """A numerics namespace of :mod:`lorentz_gym.physics` (``SCALAR``, ``ARRAY`` or one like them) with
     ``sincos_pair``, the RK4 stage trigonometry of theta and nu in one call, added (default
-    :func:`sincos_pair`, from ``xp.sincos_at``): the ``xp`` that :func:`advance_eccentric`,
-    :func:`eccentric_step` and :func:`eccentric_transition` take (:data:`ECC_SCALAR`, :data:`ECC_ARRAY`)."""
-    return SimpleNamespace(**{**vars(xp), "sincos_pair": pair})
+    :func:`sincos_pair`, from ``xp.sincos_at``), and ``advance``, the dynamics :func:`eccentric_step`
+    runs (:func:`advance_eccentric`; on :data:`ECC_SCALAR` the same function with its ``sincos_pair``
+    inlined): the ``xp`` that :func:`advance_eccentric`, :func:`eccentric_step` and
+    :func:`eccentric_transition` take (:data:`ECC_SCALAR`, :data:`ECC_ARRAY`)."""
+    return SimpleNamespace(**{**vars(xp), "sincos_pair": pair, "advance": _advance_generic})
 
 
 #: SCALAR (Python floats, the single env's reference path) with ``sincos_pair``, float-specialised, and
@@ -361,57 +374,76 @@ def advance_eccentric(
     ``xp.sincos_at`` gives it in v0's :func:`~lorentz_gym.physics.rk4_step_sincos`: evaluated
     directly (the reference, ECC_SCALAR and ECC_ARRAY) or by angle addition from the substep's
     start (the vector env and the compiled kernels, where :func:`stage_offsets_small_eccentric`
-    allows). ``nu`` must be in [0, 2pi) (a reset and a step keep it there).
+    allows). ``nu`` must be in [0, 2pi) (a reset and a step keep it there). :func:`eccentric_step`
+    runs it as ``xp.advance``: this function, or on :data:`ECC_SCALAR` (the single env's reference
+    step) this function with ``ECC_SCALAR.sincos_pair`` inlined (no Python call per stage; the same
+    values bit for bit).
     Returns (theta [rad, in [0, 2pi]], theta_dot [rad/s], nu [rad, in [0, 2pi)]).
     """
     n_sub = consts.step.substeps
-    half, rate_w, j0, j1, g_e, g_3, g_v, g_h, g_w = consts.rk4
+    half, k, two_k, theta_w, rate_w, j0, j1, g_e, g_v, g_h, g_w = consts.rk4
     pair = xp.sincos_pair
-    # With b = (h^2 / 4) theta'' and m = (h / 2) nu' per stage, the classic RK4 of a substep is
-    #   theta stage offsets h/2 theta', h/2 theta' + b1, h theta' + 2 b2;  nu stage offsets m1, m2, 2 m3;
-    #   d theta = h theta' + 2/3 (b1 + b2 + b3),  d theta' = 2/(3h) (b1 + 2 (b2 + b3) + b4),
+    # With b = (h^2 / 4) theta'' / k and m = (h / 2) nu' per stage, the classic RK4 of a substep is
+    #   theta stage offsets h/2 theta', h/2 theta' + k b1, h theta' + 2k b2;  nu stage offsets m1, m2, 2 m3;
+    #   d theta = h theta' + 2k/3 (b1 + b2 + b3),  d theta' = 2k/(3h) (b1 + 2 (b2 + b3) + b4),
     #   d nu = 1/3 (m1 + 2 (m2 + m3) + m4)
     # (the textbook weights multiplied out), and b, m are pitch_rates_from_sincos's
     #   theta'' = (mu/r^2) ((1/r) [2 e sin nu - (3 k sin theta + k_a (mu e/h) sin nu) cos theta
     #             - k_a (h/r) sin theta] + k_a omega_E sin theta),   nu' = h / r^2
     # in j = sigma / r (sigma^2 = h_orb h / 2, so m = j^2), their constants folded (EccentricRK4,
-    # computed once per env). Written out per stage: a Python call per stage costs about a quarter
-    # of the single env's reference step, and on arrays each operation saved is an array operation.
+    # computed once per env; the gravity gradient's k taken out of b saves a product per stage).
+    # Written out per stage: on arrays each operation saved is an array operation, and on floats
+    # (ECC_SCALAR.advance: this function with xp.sincos_pair inlined) each is ~1 % of the step.
     g_v = g_v * alpha
     g_h = g_h * alpha
     g_w = g_w * alpha
-    two_thirds = 2.0 / 3.0
     third = 1.0 / 3.0
     s, c = xp.sin(theta), xp.cos(theta)
     sn, cn = xp.sin(nu), xp.cos(nu)
-    for i in range(n_sub):
+    for left in range(n_sub - 1, -1, -1):  # left: the substeps after this one
         j = j0 + j1 * cn
         m1 = j * j
-        b1 = m1 * (j * (sn * (g_e - g_v * c) - s * (g_3 * c + g_h * j)) + g_w * s)
+        b1 = m1 * (j * (sn * (g_e - g_v * c) - s * (c + g_h * j)) + g_w * s)
         ht = half * theta_dot
         s2, c2, sn2, cn2 = pair(theta, ht, s, c, nu, m1, sn, cn, xp)
         j = j0 + j1 * cn2
         m2 = j * j
-        b2 = m2 * (j * (sn2 * (g_e - g_v * c2) - s2 * (g_3 * c2 + g_h * j)) + g_w * s2)
-        s3, c3, sn3, cn3 = pair(theta, ht + b1, s, c, nu, m2, sn, cn, xp)
+        b2 = m2 * (j * (sn2 * (g_e - g_v * c2) - s2 * (c2 + g_h * j)) + g_w * s2)
+        s3, c3, sn3, cn3 = pair(theta, ht + k * b1, s, c, nu, m2, sn, cn, xp)
         j = j0 + j1 * cn3
         m3 = j * j
-        b3 = m3 * (j * (sn3 * (g_e - g_v * c3) - s3 * (g_3 * c3 + g_h * j)) + g_w * s3)
+        b3 = m3 * (j * (sn3 * (g_e - g_v * c3) - s3 * (c3 + g_h * j)) + g_w * s3)
         ht = ht + ht  # h theta'
-        s4, c4, sn4, cn4 = pair(theta, ht + 2.0 * b2, s, c, nu, m3 + m3, sn, cn, xp)
+        s4, c4, sn4, cn4 = pair(theta, ht + two_k * b2, s, c, nu, m3 + m3, sn, cn, xp)
         j = j0 + j1 * cn4
         m4 = j * j
-        b4 = m4 * (j * (sn4 * (g_e - g_v * c4) - s4 * (g_3 * c4 + g_h * j)) + g_w * s4)
+        b4 = m4 * (j * (sn4 * (g_e - g_v * c4) - s4 * (c4 + g_h * j)) + g_w * s4)
         b23 = b2 + b3
-        d_theta = ht + two_thirds * (b1 + b23)
+        b123 = b1 + b23
+        d_theta = ht + theta_w * b123
         d_nu = third * (m1 + 2.0 * (m2 + m3) + m4)
-        if i + 1 < n_sub:
+        if left:
             s, c, sn, cn = pair(theta, d_theta, s, c, nu, d_nu, sn, cn, xp)
         theta = theta + d_theta
-        theta_dot = theta_dot + rate_w * (b1 + 2.0 * b23 + b4)
+        theta_dot = theta_dot + rate_w * (b123 + b23 + b4)
         nu = nu + d_nu
     # nu' > 0, so nu > 0 here and x % 2pi is in [0, 2pi) (no rounding up to 2pi as _wrap guards against)
     return xp.mod_two_pi(theta), theta_dot, xp.mod_two_pi(nu)
+
+
+def _advance_for_floats() -> Any:
+    """:func:`advance_eccentric` with ECC_SCALAR's ``sincos_pair`` inlined
+    (:func:`lorentz_gym.eccentric_inline.inline_call`): the same operations without 15 Python calls per
+    step; the generic function where the source is not available (the same values, slower)."""
+    try:
+        return inline_call(advance_eccentric, "pair", _sincos_pair_direct_float)
+    except OSError:  # pragma: no cover - an install without the .py sources
+        return advance_eccentric
+
+
+# ``xp.advance``: the dynamics that eccentric_step runs, advance_eccentric specialised to the namespace
+ECC_ARRAY.advance = advance_eccentric
+ECC_SCALAR.advance = _advance_for_floats()
 
 
 class EccentricRateBounds(NamedTuple):
@@ -524,7 +556,7 @@ def eccentric_step(
     noise_theta: Any = 0.0,
     noise_rate: Any = 0.0,
 ) -> tuple[StepResult, Any]:
-    """The eccentric task step before its outputs are packed: :func:`advance_eccentric`, then v0's :func:`outcome`.
+    """The eccentric task step before its outputs are packed: ``xp.advance`` (:func:`advance_eccentric`), then :func:`outcome`.
 
     Returns v0's :class:`~lorentz_gym.task.StepResult` of the step (its state's ``alpha`` is the
     applied ``alpha``, its observation v0's 8 entries) and the true anomaly nu (rad, in [0, 2pi))
@@ -532,7 +564,7 @@ def eccentric_step(
     :class:`EccentricStepResult`; the single env's reference step reads the two directly (three
     NamedTuples fewer per step on Python floats).
     """
-    theta, theta_dot, nu = advance_eccentric(state.theta, state.theta_dot, state.true_anomaly, alpha, consts, xp)
+    theta, theta_dot, nu = xp.advance(state.theta, state.theta_dot, state.true_anomaly, alpha, consts, xp)
     return outcome(state, alpha, theta, theta_dot, consts.step, xp, noise_theta, noise_rate), nu
 
 

@@ -117,18 +117,23 @@ def _unpacker(substeps: int, constant: bool = False) -> Any:  # pragma: no cover
 #: the writer of EccentricStepResult rows (generated from its fields, as v0's)
 _write = fast.result_writer(eccentric.EccentricStepResult, eccentric.EccentricState)
 
-#: :data:`lorentz_gym.fast.XPNamespace` with ``sincos_pair`` (:func:`lorentz_gym.eccentric.eccentric_namespace`'s
-#: name): the compiled ``xp`` of the eccentric kernels.
-EccXPNamespace = namedtuple("EccXPNamespace", (*fast.XP_FIELDS, "sincos_pair"))
+#: :data:`lorentz_gym.fast.XPNamespace` with ``sincos_pair`` and ``advance``
+#: (:func:`lorentz_gym.eccentric.eccentric_namespace`'s names): the compiled ``xp`` of the eccentric kernels.
+EccXPNamespace = namedtuple("EccXPNamespace", (*fast.XP_FIELDS, "sincos_pair", "advance"))
 
 
 def _ecc_xp(xp: Any) -> Any:  # pragma: no cover - needs numba
     """The compiled namespace ``xp`` (:func:`lorentz_gym.fast._xp`) with the generic
-    :func:`lorentz_gym.eccentric.sincos_pair` (two ``xp.sincos_at``, inlined) added."""
+    :func:`lorentz_gym.eccentric.sincos_pair` (two ``xp.sincos_at``, inlined) and
+    :func:`lorentz_gym.eccentric.advance_eccentric` (compiled as its own function) added."""
     key = ("pair",)
     if key not in _KERNELS:
-        _KERNELS[key] = fast._numba().njit(inline="always", error_model="numpy")(eccentric.sincos_pair)
-    return EccXPNamespace(*xp, _KERNELS[key])
+        njit = fast._numba().njit
+        _KERNELS[key] = (
+            njit(inline="always", error_model="numpy")(eccentric.sincos_pair),
+            njit(error_model="numpy")(eccentric.advance_eccentric),
+        )
+    return EccXPNamespace(*xp, *_KERNELS[key])
 
 
 def _register() -> None:  # pragma: no cover - needs numba

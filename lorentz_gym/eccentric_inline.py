@@ -1,0 +1,166 @@
+"""Inline a small helper into a function's source: the eccentric RK4's float path without its 15 calls.
+
+:func:`lorentz_gym.eccentric.advance_eccentric` is written once for every numerics namespace ``xp`` and
+gets its RK4 stage sines and cosines from ``xp.sincos_pair`` (15 calls per control step). On Python
+floats a Python call costs about as much as five float operations, and those calls were a sixth of
+the single env's reference step. :func:`inline_call` builds, from the function's own source, the same
+function with the calls of the helper replaced by the helper's body (as numba's ``inline="always"``
+does for the compiled paths): the same operations in the same order, so the same values bit for bit
+(``tests/test_eccentric.py`` holds it), at the cost of one ``ast`` transform per process at import.
+:data:`lorentz_gym.eccentric.ECC_SCALAR`'s ``advance`` is :func:`advance_eccentric` with
+``ECC_SCALAR.sincos_pair`` inlined.
+
+The helper must be a plain function of positional parameters (defaults allowed: they are bound as
+constants) whose body is assignments to names followed by ``return`` of a tuple; the calls replaced
+are the statements ``t1, ..., tk = name(a1, ..., an)`` (any nesting depth), and an argument whose
+parameter the helper does not use must be free of side effects (a name, a constant or arithmetic).
+"""
+
+from __future__ import annotations
+
+import ast
+import copy
+import inspect
+import itertools
+import textwrap
+from collections.abc import Callable
+from typing import Any
+
+__all__ = ["inline_call"]
+
+#: Expression nodes an unused argument may consist of (no calls, so no side effects to keep).
+_PURE = (ast.Name, ast.Constant, ast.BinOp, ast.UnaryOp, ast.operator, ast.unaryop, ast.expr_context)
+
+
+def _function_def(fn: Callable[..., Any]) -> ast.FunctionDef:
+    tree = ast.parse(textwrap.dedent(inspect.getsource(fn)))
+    node = tree.body[0]
+    if not isinstance(node, ast.FunctionDef):
+        raise ValueError(f"{fn.__qualname__} is not a plain function definition")
+    return node
+
+
+class _Helper:
+    """The parsed helper: parameters, the defaults' values, its assignments and its returned tuple."""
+
+    def __init__(self, helper: Callable[..., Any]) -> None:
+        node = _function_def(helper)
+        args = node.args
+        if args.posonlyargs or args.vararg or args.kwonlyargs or args.kwarg:
+            raise ValueError(f"{helper.__qualname__} must take positional parameters only")
+        self.params = [a.arg for a in args.args]
+        defaults = helper.__defaults__ or ()
+        self.n_required = len(self.params) - len(defaults)
+        self.defaults = dict(zip(self.params[self.n_required :], defaults, strict=True))
+        body = node.body
+        if body and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant):
+            body = body[1:]  # the docstring
+        *assigns, ret = body
+        if not (isinstance(ret, ast.Return) and isinstance(ret.value, ast.Tuple)):
+            raise ValueError(f"{helper.__qualname__} must end with `return` of a tuple")
+        for stmt in assigns:
+            if not (isinstance(stmt, ast.Assign) and all(isinstance(t, ast.Name) for t in stmt.targets)):
+                raise ValueError(f"{helper.__qualname__}'s body must be assignments to names, then the return")
+        self.assigns = assigns
+        self.result = ret.value
+        self.locals = {t.id for stmt in assigns for t in stmt.targets}
+        self.uses = {p: 0 for p in self.params}
+        for stmt in body:
+            for sub in ast.walk(stmt):
+                if isinstance(sub, ast.Name) and sub.id in self.uses and isinstance(sub.ctx, ast.Load):
+                    self.uses[sub.id] += 1
+
+
+class _Substitute(ast.NodeTransformer):
+    """Replace loads of names by expressions (fresh copies) and rename stores."""
+
+    def __init__(self, loads: dict[str, ast.expr], stores: dict[str, str]) -> None:
+        self.loads = loads
+        self.stores = stores
+
+    def visit_Name(self, node: ast.Name) -> ast.expr:
+        if isinstance(node.ctx, ast.Load) and node.id in self.loads:
+            return copy.deepcopy(self.loads[node.id])
+        if isinstance(node.ctx, ast.Store) and node.id in self.stores:
+            return ast.Name(self.stores[node.id], ast.Store())
+        return node
+
+
+class _Inliner(ast.NodeTransformer):
+    def __init__(self, name: str, helper: _Helper, constants: dict[str, str]) -> None:
+        self.name = name
+        self.helper = helper
+        self.constants = constants  # default parameter -> the global name bound to its value
+        self.count = itertools.count()
+        self.replaced = 0
+
+    def visit_Assign(self, node: ast.Assign) -> Any:
+        call = node.value
+        if not (
+            isinstance(call, ast.Call)
+            and isinstance(call.func, ast.Name)
+            and call.func.id == self.name
+            and not call.keywords
+        ):
+            return node
+        h = self.helper
+        if len(call.args) != h.n_required or any(isinstance(a, ast.Starred) for a in call.args):
+            raise ValueError(f"call of {self.name} with {len(call.args)} arguments, the helper takes {h.n_required}")
+        k = next(self.count)
+        out: list[ast.stmt] = []
+        loads: dict[str, ast.expr] = {p: ast.Name(g, ast.Load()) for p, g in self.constants.items()}
+        for param, arg in zip(h.params, call.args, strict=False):
+            if h.uses[param] == 0:
+                if not all(isinstance(sub, _PURE) for sub in ast.walk(arg)):
+                    raise ValueError(f"argument {ast.unparse(arg)!r} of an unused parameter may have side effects")
+            elif h.uses[param] == 1 or isinstance(arg, (ast.Name, ast.Constant)):
+                loads[param] = arg  # used once, or a name: substituted in place, evaluated where the helper does
+            else:
+                temp = f"_inline{k}_{param}"
+                out.append(ast.Assign([ast.Name(temp, ast.Store())], arg))
+                loads[param] = ast.Name(temp, ast.Load())
+        stores = {local: f"_inline{k}_{local}" for local in h.locals}
+        sub = _Substitute(loads, stores)
+        for stmt in h.assigns:
+            new = copy.deepcopy(stmt)
+            new.value = sub.visit(new.value)  # the right-hand side with the caller's expressions
+            new.targets = [sub.visit(t) for t in new.targets]
+            out.append(new)
+            for t in stmt.targets:  # later loads of the local read the renamed variable
+                loads[t.id] = ast.Name(stores[t.id], ast.Load())
+        out.append(ast.Assign(node.targets, sub.visit(copy.deepcopy(h.result))))
+        self.replaced += 1
+        return [ast.copy_location(stmt, node) for stmt in out]
+
+
+def inline_call(fn: Callable[..., Any], name: str, helper: Callable[..., Any]) -> Callable[..., Any]:
+    """``fn`` with every statement ``t1, ..., tk = name(...)`` replaced by ``helper``'s body (module docstring).
+
+    Built from ``fn``'s source, compiled with ``fn``'s module globals (a copy, plus the helper's
+    default values) and ``fn``'s defaults; the line numbers are ``fn``'s, so tracebacks point into
+    its source. Raises ``ValueError`` if ``name`` is never called so in ``fn`` or the helper is not of
+    the form described, ``OSError`` if the source is not available.
+    """
+    node = _function_def(fn)
+    h = _Helper(helper)
+    constants = {p: f"_inline_{name}_{p}" for p in h.defaults}
+    inliner = _Inliner(name, h, constants)
+    node = inliner.visit(node)
+    if inliner.replaced == 0:
+        raise ValueError(f"{fn.__qualname__} has no statement `... = {name}(...)`")
+    node.decorator_list = []
+    for p in h.defaults:  # bound as keyword-only parameters with the helper's defaults: fast locals
+        node.args.kwonlyargs.append(ast.arg(constants[p]))
+        node.args.kw_defaults.append(ast.Name(constants[p], ast.Load()))
+    module = ast.Module([node], type_ignores=[])
+    ast.fix_missing_locations(module)
+    ast.increment_lineno(module, fn.__code__.co_firstlineno - 1)
+    scope = {**fn.__globals__, **{constants[p]: v for p, v in h.defaults.items()}}
+    exec(compile(module, inspect.getsourcefile(fn) or "<inline_call>", "exec"), scope)
+    new = scope[node.name]
+    new.__defaults__ = fn.__defaults__
+    new.__kwdefaults__ = {**(fn.__kwdefaults__ or {}), **{constants[p]: v for p, v in h.defaults.items()}}
+    new.__doc__ = fn.__doc__
+    new.__qualname__ = fn.__qualname__
+    new.__module__ = fn.__module__
+    return new
