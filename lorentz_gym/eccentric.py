@@ -556,7 +556,7 @@ def eccentric_step(
     noise_theta: Any = 0.0,
     noise_rate: Any = 0.0,
 ) -> tuple[StepResult, Any]:
-    """The eccentric task step before its outputs are packed: ``xp.advance`` (:func:`advance_eccentric`), then :func:`outcome`.
+    """The eccentric task step before its outputs are packed: ``xp.advance`` (advance_eccentric), then v0's outcome.
 
     Returns v0's :class:`~lorentz_gym.task.StepResult` of the step (its state's ``alpha`` is the
     applied ``alpha``, its observation v0's 8 entries) and the true anomaly nu (rad, in [0, 2pi))
