@@ -436,7 +436,7 @@ def _advance_for_floats() -> Any:
     (:func:`lorentz_gym.eccentric_inline.inline_call`): the same operations without 15 Python calls per
     step; the generic function where the source is not available (the same values, slower)."""
     try:
-        return inline_call(advance_eccentric, "pair", _sincos_pair_direct_float)
+        return inline_call(advance_eccentric, "pair", _sincos_pair_direct_float, bind=("xp", ECC_SCALAR))
     except OSError:  # pragma: no cover - an install without the .py sources
         return advance_eccentric
 

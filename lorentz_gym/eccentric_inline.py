@@ -133,13 +133,44 @@ class _Inliner(ast.NodeTransformer):
         return [ast.copy_location(stmt, node) for stmt in out]
 
 
-def inline_call(fn: Callable[..., Any], name: str, helper: Callable[..., Any]) -> Callable[..., Any]:
+class _BindAttributes(ast.NodeTransformer):
+    """Replace loads of ``owner.attr`` by the names of constants (recorded in ``bound``)."""
+
+    def __init__(self, owner: str, namespace: Any) -> None:
+        self.owner = owner
+        self.namespace = namespace
+        self.bound: dict[str, Any] = {}
+
+    def visit_Attribute(self, node: ast.Attribute) -> ast.expr:
+        self.generic_visit(node)
+        if (
+            isinstance(node.value, ast.Name)
+            and node.value.id == self.owner
+            and isinstance(node.ctx, ast.Load)
+            and hasattr(self.namespace, node.attr)
+        ):
+            name = f"_bound_{self.owner}_{node.attr}"
+            self.bound[name] = getattr(self.namespace, node.attr)
+            return ast.Name(name, ast.Load())
+        return node
+
+
+def inline_call(
+    fn: Callable[..., Any],
+    name: str,
+    helper: Callable[..., Any],
+    bind: tuple[str, Any] | None = None,
+) -> Callable[..., Any]:
     """``fn`` with every statement ``t1, ..., tk = name(...)`` replaced by ``helper``'s body (module docstring).
 
-    Built from ``fn``'s source, compiled with ``fn``'s module globals (a copy, plus the helper's
-    default values) and ``fn``'s defaults; the line numbers are ``fn``'s, so tracebacks point into
-    its source. Raises ``ValueError`` if ``name`` is never called so in ``fn`` or the helper is not of
-    the form described, ``OSError`` if the source is not available.
+    With ``bind = (parameter, namespace)``, the loads of ``parameter.attr`` in ``fn`` become the
+    constants ``namespace.attr`` (the function specialised to that namespace: ``fn(..., parameter=
+    namespace)`` gives the same values, one attribute lookup fewer per use). The helper's default
+    values and the bound constants are keyword-only parameters of the new function with those
+    defaults (fast locals). Built from ``fn``'s source, compiled with ``fn``'s module globals (a copy)
+    and ``fn``'s defaults; the line numbers are ``fn``'s, so tracebacks point into its source. Raises
+    ``ValueError`` if ``name`` is never called so in ``fn`` or the helper is not of the form described,
+    ``OSError`` if the source is not available.
     """
     node = _function_def(fn)
     h = _Helper(helper)
@@ -148,18 +179,23 @@ def inline_call(fn: Callable[..., Any], name: str, helper: Callable[..., Any]) -
     node = inliner.visit(node)
     if inliner.replaced == 0:
         raise ValueError(f"{fn.__qualname__} has no statement `... = {name}(...)`")
+    values = {constants[p]: v for p, v in h.defaults.items()}
+    if bind is not None:
+        binder = _BindAttributes(*bind)
+        node.body = [binder.visit(stmt) for stmt in node.body]
+        values.update(binder.bound)
     node.decorator_list = []
-    for p in h.defaults:  # bound as keyword-only parameters with the helper's defaults: fast locals
-        node.args.kwonlyargs.append(ast.arg(constants[p]))
-        node.args.kw_defaults.append(ast.Name(constants[p], ast.Load()))
+    for const in values:  # keyword-only parameters with the constants as defaults: fast locals
+        node.args.kwonlyargs.append(ast.arg(const))
+        node.args.kw_defaults.append(ast.Name(const, ast.Load()))
     module = ast.Module([node], type_ignores=[])
     ast.fix_missing_locations(module)
     ast.increment_lineno(module, fn.__code__.co_firstlineno - 1)
-    scope = {**fn.__globals__, **{constants[p]: v for p, v in h.defaults.items()}}
+    scope = {**fn.__globals__, **values}
     exec(compile(module, inspect.getsourcefile(fn) or "<inline_call>", "exec"), scope)
     new = scope[node.name]
     new.__defaults__ = fn.__defaults__
-    new.__kwdefaults__ = {**(fn.__kwdefaults__ or {}), **{constants[p]: v for p, v in h.defaults.items()}}
+    new.__kwdefaults__ = {**(fn.__kwdefaults__ or {}), **values}
     new.__doc__ = fn.__doc__
     new.__qualname__ = fn.__qualname__
     new.__module__ = fn.__module__

@@ -89,3 +89,19 @@ def test_scalar_namespace_runs_advance_eccentric_with_its_pair_inlined():
         for th, w, nu, alpha in rng.uniform([0, -3 * w0, 0, -3], [2 * math.pi, 3 * w0, 2 * math.pi, 3], (300, 4)):
             want = advance_eccentric(th, w, nu, alpha, consts, ECC_SCALAR)
             assert ECC_SCALAR.advance(th, w, nu, alpha, consts, ECC_SCALAR) == want
+
+
+def _caller_with_namespace(p: float, ns: object) -> tuple[float, float]:
+    u, v = _helper(ns.shift(p), ns.scale, p)  # noqa: F841 - the unused parameter's argument is a name
+    return u, v
+
+
+def test_bound_namespace_attributes_become_constants():
+    from types import SimpleNamespace
+
+    ns = SimpleNamespace(shift=math.sin, scale=0.5)
+    fn = inline_call(_caller_with_namespace, "_helper", _helper, bind=("ns", ns))
+    assert "shift" not in fn.__code__.co_names and "scale" not in fn.__code__.co_names  # no lookups left
+    assert fn.__kwdefaults__["_bound_ns_shift"] is math.sin and fn.__kwdefaults__["_bound_ns_scale"] == 0.5
+    for p in (0.1, -2.0, 3.5):
+        assert fn(p, ns) == _caller_with_namespace(p, ns)
