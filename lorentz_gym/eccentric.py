@@ -87,6 +87,7 @@ __all__ = [
     "eccentric_reset_result",
     "eccentric_rk4_constants",
     "eccentric_step",
+    "eccentric_step_with_phase",
     "eccentric_transition",
     "orbit_phase",
     "SHORT_SHIFT_MAX_OFFSET",
@@ -436,7 +437,7 @@ def _advance_for_floats() -> Any:
     (:func:`lorentz_gym.eccentric_inline.inline_call`): the same operations without 15 Python calls per
     step; the generic function where the source is not available (the same values, slower)."""
     try:
-        return inline_call(advance_eccentric, "pair", _sincos_pair_direct_float, bind=("xp", ECC_SCALAR))
+        return inline_call(advance_eccentric, {"pair": _sincos_pair_direct_float}, bind=("xp", ECC_SCALAR))
     except OSError:  # pragma: no cover - an install without the .py sources
         return advance_eccentric
 
@@ -566,6 +567,42 @@ def eccentric_step(
     """
     theta, theta_dot, nu = xp.advance(state.theta, state.theta_dot, state.true_anomaly, alpha, consts, xp)
     return outcome(state, alpha, theta, theta_dot, consts.step, xp, noise_theta, noise_rate), nu
+
+
+def eccentric_step_with_phase(
+    state: EccentricState,
+    alpha: Any,
+    consts: EccentricConsts,
+    xp: Any = ECC_ARRAY,
+    noise_theta: Any = 0.0,
+    noise_rate: Any = 0.0,
+) -> tuple[StepResult, Any, Any, Any, Any]:
+    """:func:`eccentric_step` and the :func:`orbit_phase` of the new nu: (StepResult, nu [rad], cos nu,
+    sin nu, radius [m]), :func:`eccentric_transition`'s values unpacked.
+
+    What the single env's reference step reads, as ``ECC_SCALAR.step_with_phase``: this function on
+    floats with :func:`eccentric_step` and :func:`orbit_phase` inlined and ECC_SCALAR bound
+    (:func:`lorentz_gym.eccentric_inline.inline_call`; the same values, two Python calls fewer).
+    """
+    res, nu = eccentric_step(state, alpha, consts, xp, noise_theta, noise_rate)
+    cos_nu, sin_nu, radius = orbit_phase(nu, consts.orbit, xp)
+    return res, nu, cos_nu, sin_nu, radius
+
+
+def _step_with_phase_for_floats() -> Any:
+    """``ECC_SCALAR.step_with_phase`` (:func:`eccentric_step_with_phase`); the generic function where the
+    source is not available (the same values, slower)."""
+    try:
+        return inline_call(
+            eccentric_step_with_phase,
+            {"eccentric_step": eccentric_step, "orbit_phase": orbit_phase},
+            bind=("xp", ECC_SCALAR),
+        )
+    except OSError:  # pragma: no cover - an install without the .py sources
+        return eccentric_step_with_phase
+
+
+ECC_SCALAR.step_with_phase = _step_with_phase_for_floats()
 
 
 def eccentric_transition(

@@ -19,8 +19,6 @@ from lorentz_gym.eccentric import (
     eccentric_initial_state,
     eccentric_observation_space,
     eccentric_reset_result,
-    eccentric_step,
-    orbit_phase,
 )
 from lorentz_gym.env import LorentzPendulumEnv
 from lorentz_gym.physics import SCALAR, TWO_PI
@@ -176,14 +174,15 @@ class LorentzPendulumEccentricEnv(LorentzPendulumEnv):
 
     def step(self, action: Any):
         """One control step on Python floats (the reference): :func:`~lorentz_gym.eccentric.eccentric_transition`,
-        its two parts read directly (:func:`~lorentz_gym.eccentric.eccentric_step` and
-        :func:`~lorentz_gym.eccentric.orbit_phase`, without the packing into an EccentricStepResult)."""
+        its parts read directly (:func:`~lorentz_gym.eccentric.eccentric_step_with_phase`, specialised to
+        floats as ``ECC_SCALAR.step_with_phase``, without the packing into an EccentricStepResult)."""
         alpha = self._alpha_gain * self._commanded_alpha(action)
         noise_theta, noise_rate = self._noise() if self._obs_noise > 0.0 else (0.0, 0.0)
         consts = self._ecc_consts
         before = EccentricState(self.theta, self.theta_dot, self.target, self._energy_error, self.true_anomaly)
-        res, nu = eccentric_step(before, alpha, consts, ECC_SCALAR, noise_theta, noise_rate)
-        cos_nu, sin_nu, radius = orbit_phase(nu, consts.orbit, SCALAR)
+        res, nu, cos_nu, sin_nu, radius = ECC_SCALAR.step_with_phase(
+            before, alpha, consts, ECC_SCALAR, noise_theta, noise_rate
+        )
         state = res.state
         self.theta = state.theta
         self.theta_dot = theta_dot = state.theta_dot

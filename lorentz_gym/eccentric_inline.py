@@ -1,19 +1,23 @@
-"""Inline a small helper into a function's source: the eccentric RK4's float path without its 15 calls.
+"""Inline small helpers into a function's source: the eccentric env's float path without its Python calls.
 
 :func:`lorentz_gym.eccentric.advance_eccentric` is written once for every numerics namespace ``xp`` and
 gets its RK4 stage sines and cosines from ``xp.sincos_pair`` (15 calls per control step). On Python
 floats a Python call costs about as much as five float operations, and those calls were a sixth of
 the single env's reference step. :func:`inline_call` builds, from the function's own source, the same
-function with the calls of the helper replaced by the helper's body (as numba's ``inline="always"``
-does for the compiled paths): the same operations in the same order, so the same values bit for bit
-(``tests/test_eccentric.py`` holds it), at the cost of one ``ast`` transform per process at import.
-:data:`lorentz_gym.eccentric.ECC_SCALAR`'s ``advance`` is :func:`advance_eccentric` with
-``ECC_SCALAR.sincos_pair`` inlined.
+function with the calls of the helpers replaced by the helpers' bodies (as numba's ``inline="always"``
+does for the compiled paths) and, optionally, a namespace's attributes bound as constants: the same
+operations in the same order, so the same values bit for bit (``tests/test_eccentric_inline.py``
+holds it), at the cost of one ``ast`` transform per process at import. On
+:data:`lorentz_gym.eccentric.ECC_SCALAR`, ``advance`` is :func:`~lorentz_gym.eccentric.advance_eccentric`
+with ``sincos_pair`` inlined and ``step_with_phase`` is
+:func:`~lorentz_gym.eccentric.eccentric_step_with_phase` with ``eccentric_step`` and ``orbit_phase``
+inlined, both with ECC_SCALAR bound.
 
-The helper must be a plain function of positional parameters (defaults allowed: they are bound as
-constants) whose body is assignments to names followed by ``return`` of a tuple; the calls replaced
-are the statements ``t1, ..., tk = name(a1, ..., an)`` (any nesting depth), and an argument whose
-parameter the helper does not use must be free of side effects (a name, a constant or arithmetic).
+A helper must be a plain function of positional parameters (those with defaults may be left out of a
+call: the defaults are bound as constants), defined in the function's module, whose body is
+assignments to names (or tuples of names) followed by ``return`` of a tuple; the calls replaced are the
+statements ``t1, ..., tk = name(a1, ..., an)`` (any nesting depth), and an argument whose parameter the
+helper does not use must be free of side effects (a name, a constant or arithmetic).
 """
 
 from __future__ import annotations
@@ -23,7 +27,7 @@ import copy
 import inspect
 import itertools
 import textwrap
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import Any
 
 __all__ = ["inline_call"]
@@ -59,16 +63,23 @@ class _Helper:
         if not (isinstance(ret, ast.Return) and isinstance(ret.value, ast.Tuple)):
             raise ValueError(f"{helper.__qualname__} must end with `return` of a tuple")
         for stmt in assigns:
-            if not (isinstance(stmt, ast.Assign) and all(isinstance(t, ast.Name) for t in stmt.targets)):
+            if not (isinstance(stmt, ast.Assign) and all(_is_names(t) for t in stmt.targets)):
                 raise ValueError(f"{helper.__qualname__}'s body must be assignments to names, then the return")
         self.assigns = assigns
         self.result = ret.value
-        self.locals = {t.id for stmt in assigns for t in stmt.targets}
+        self.locals = {n.id for stmt in assigns for t in stmt.targets for n in ast.walk(t) if isinstance(n, ast.Name)}
         self.uses = {p: 0 for p in self.params}
         for stmt in body:
             for sub in ast.walk(stmt):
                 if isinstance(sub, ast.Name) and sub.id in self.uses and isinstance(sub.ctx, ast.Load):
                     self.uses[sub.id] += 1
+
+
+def _is_names(target: ast.expr) -> bool:
+    """A name or a tuple of names (an assignment target the inliner can rename)."""
+    if isinstance(target, ast.Tuple):
+        return all(isinstance(t, ast.Name) for t in target.elts)
+    return isinstance(target, ast.Name)
 
 
 class _Substitute(ast.NodeTransformer):
@@ -87,28 +98,32 @@ class _Substitute(ast.NodeTransformer):
 
 
 class _Inliner(ast.NodeTransformer):
-    def __init__(self, name: str, helper: _Helper, constants: dict[str, str]) -> None:
-        self.name = name
-        self.helper = helper
-        self.constants = constants  # default parameter -> the global name bound to its value
+    def __init__(self, helpers: dict[str, _Helper]) -> None:
+        self.helpers = helpers
         self.count = itertools.count()
-        self.replaced = 0
+        self.replaced = dict.fromkeys(helpers, 0)
+        self.constants: dict[str, Any] = {}  # the defaults of parameters not passed, by their bound names
 
     def visit_Assign(self, node: ast.Assign) -> Any:
         call = node.value
         if not (
             isinstance(call, ast.Call)
             and isinstance(call.func, ast.Name)
-            and call.func.id == self.name
+            and call.func.id in self.helpers
             and not call.keywords
         ):
             return node
-        h = self.helper
-        if len(call.args) != h.n_required or any(isinstance(a, ast.Starred) for a in call.args):
-            raise ValueError(f"call of {self.name} with {len(call.args)} arguments, the helper takes {h.n_required}")
+        name = call.func.id
+        h = self.helpers[name]
+        if not h.n_required <= len(call.args) <= len(h.params) or any(isinstance(a, ast.Starred) for a in call.args):
+            raise ValueError(f"call of {name} with {len(call.args)} arguments, the helper takes {h.n_required}")
         k = next(self.count)
         out: list[ast.stmt] = []
-        loads: dict[str, ast.expr] = {p: ast.Name(g, ast.Load()) for p, g in self.constants.items()}
+        loads: dict[str, ast.expr] = {}
+        for param in h.params[len(call.args) :]:  # not passed: the default, a constant
+            const = f"_inline_{name}_{param}"
+            self.constants[const] = h.defaults[param]
+            loads[param] = ast.Name(const, ast.Load())
         for param, arg in zip(h.params, call.args, strict=False):
             if h.uses[param] == 0:
                 if not all(isinstance(sub, _PURE) for sub in ast.walk(arg)):
@@ -126,10 +141,12 @@ class _Inliner(ast.NodeTransformer):
             new.value = sub.visit(new.value)  # the right-hand side with the caller's expressions
             new.targets = [sub.visit(t) for t in new.targets]
             out.append(new)
-            for t in stmt.targets:  # later loads of the local read the renamed variable
-                loads[t.id] = ast.Name(stores[t.id], ast.Load())
+            for t in stmt.targets:  # later loads of the locals read the renamed variables
+                for n in ast.walk(t):
+                    if isinstance(n, ast.Name):
+                        loads[n.id] = ast.Name(stores[n.id], ast.Load())
         out.append(ast.Assign(node.targets, sub.visit(copy.deepcopy(h.result))))
-        self.replaced += 1
+        self.replaced[name] += 1
         return [ast.copy_location(stmt, node) for stmt in out]
 
 
@@ -157,37 +174,34 @@ class _BindAttributes(ast.NodeTransformer):
 
 def inline_call(
     fn: Callable[..., Any],
-    name: str,
-    helper: Callable[..., Any],
+    helpers: Mapping[str, Callable[..., Any]],
     bind: tuple[str, Any] | None = None,
 ) -> Callable[..., Any]:
-    """``fn`` with every statement ``t1, ..., tk = name(...)`` replaced by ``helper``'s body (module docstring).
+    """``fn`` with every statement ``t1, ..., tk = name(...)`` replaced by the body of ``helpers[name]``.
 
-    With ``bind = (parameter, namespace)``, the loads of ``parameter.attr`` in ``fn`` become the
-    constants ``namespace.attr`` (the function specialised to that namespace: ``fn(..., parameter=
-    namespace)`` gives the same values, one attribute lookup fewer per use). The helper's default
-    values and the bound constants are keyword-only parameters of the new function with those
-    defaults (fast locals). Built from ``fn``'s source, compiled with ``fn``'s module globals (a copy)
-    and ``fn``'s defaults; the line numbers are ``fn``'s, so tracebacks point into its source. Raises
-    ``ValueError`` if ``name`` is never called so in ``fn`` or the helper is not of the form described,
-    ``OSError`` if the source is not available.
+    The helpers must be of the form the module docstring describes and live in ``fn``'s module (their
+    bodies are compiled with its globals); their parameters not passed in a call take their defaults.
+    With ``bind = (parameter, namespace)``, the loads of ``parameter.attr`` in ``fn`` (and in the
+    inlined bodies) become the constants ``namespace.attr``: the function specialised to that
+    namespace, ``fn(..., parameter=namespace)``'s values with one attribute lookup fewer per use. The
+    defaults and the bound constants are globals of the new function (a copy of ``fn``'s module
+    globals with them added: a global load is cached, where keyword-only defaults would cost a lookup
+    per call). Built from ``fn``'s source, compiled with those globals and ``fn``'s defaults; the line
+    numbers are ``fn``'s, so tracebacks point into its source. Raises ``ValueError`` if a helper is
+    never called so in ``fn`` or is not of the form described, ``OSError`` if a source is not available.
     """
     node = _function_def(fn)
-    h = _Helper(helper)
-    constants = {p: f"_inline_{name}_{p}" for p in h.defaults}
-    inliner = _Inliner(name, h, constants)
+    inliner = _Inliner({name: _Helper(helper) for name, helper in helpers.items()})
     node = inliner.visit(node)
-    if inliner.replaced == 0:
-        raise ValueError(f"{fn.__qualname__} has no statement `... = {name}(...)`")
-    values = {constants[p]: v for p, v in h.defaults.items()}
+    missing = [name for name, count in inliner.replaced.items() if count == 0]
+    if missing:
+        raise ValueError(f"{fn.__qualname__} has no statement `... = {missing[0]}(...)`")
+    values = dict(inliner.constants)
     if bind is not None:
         binder = _BindAttributes(*bind)
         node.body = [binder.visit(stmt) for stmt in node.body]
         values.update(binder.bound)
     node.decorator_list = []
-    for const in values:  # keyword-only parameters with the constants as defaults: fast locals
-        node.args.kwonlyargs.append(ast.arg(const))
-        node.args.kw_defaults.append(ast.Name(const, ast.Load()))
     module = ast.Module([node], type_ignores=[])
     ast.fix_missing_locations(module)
     ast.increment_lineno(module, fn.__code__.co_firstlineno - 1)
@@ -195,7 +209,7 @@ def inline_call(
     exec(compile(module, inspect.getsourcefile(fn) or "<inline_call>", "exec"), scope)
     new = scope[node.name]
     new.__defaults__ = fn.__defaults__
-    new.__kwdefaults__ = {**(fn.__kwdefaults__ or {}), **values}
+    new.__kwdefaults__ = fn.__kwdefaults__
     new.__doc__ = fn.__doc__
     new.__qualname__ = fn.__qualname__
     new.__module__ = fn.__module__

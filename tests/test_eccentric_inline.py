@@ -34,7 +34,7 @@ def _caller(p: float, q: float) -> tuple[float, float, float]:
 
 
 def test_inlined_function_gives_the_callers_values_without_the_call():
-    fn = inline_call(_caller, "_helper", _helper)
+    fn = inline_call(_caller, {"_helper": _helper})
     assert fn is not _caller and fn.__name__ == "_caller" and fn.__doc__ == _caller.__doc__
     assert "_helper" not in fn.__code__.co_names  # no call of the helper left
     assert fn.__code__.co_firstlineno == _caller.__code__.co_firstlineno  # tracebacks point into the source
@@ -63,17 +63,17 @@ def test_bad_helpers_and_calls_raise():
         return p
 
     with pytest.raises(ValueError, match="return"):
-        inline_call(calls_it_oddly, "no_tuple", no_tuple)
+        inline_call(calls_it_oddly, {"no_tuple": no_tuple})
     with pytest.raises(ValueError, match="assignments"):
-        inline_call(calls_it_oddly, "no_tuple", not_assignments)
+        inline_call(calls_it_oddly, {"no_tuple": not_assignments})
     with pytest.raises(ValueError, match="no statement"):
-        inline_call(_caller, "missing", _helper)
+        inline_call(_caller, {"missing": _helper})
     with pytest.raises(ValueError, match="takes 1"):
-        inline_call(calls_it_oddly, "no_tuple", one)
+        inline_call(calls_it_oddly, {"no_tuple": one})
     with pytest.raises(ValueError, match="plain function"):
-        inline_call(calls_it_oddly, "no_tuple", lambda a: (a,))  # a lambda: its source is not a def
+        inline_call(calls_it_oddly, {"no_tuple": lambda a: (a,)})  # a lambda: its source is not a def
     with pytest.raises(ValueError, match="side effects"):
-        inline_call(side_effect, "_helper", _helper)
+        inline_call(side_effect, {"_helper": _helper})
 
 
 def test_scalar_namespace_runs_advance_eccentric_with_its_pair_inlined():
@@ -100,8 +100,8 @@ def test_bound_namespace_attributes_become_constants():
     from types import SimpleNamespace
 
     ns = SimpleNamespace(shift=math.sin, scale=0.5)
-    fn = inline_call(_caller_with_namespace, "_helper", _helper, bind=("ns", ns))
+    fn = inline_call(_caller_with_namespace, {"_helper": _helper}, bind=("ns", ns))
     assert "shift" not in fn.__code__.co_names and "scale" not in fn.__code__.co_names  # no lookups left
-    assert fn.__kwdefaults__["_bound_ns_shift"] is math.sin and fn.__kwdefaults__["_bound_ns_scale"] == 0.5
+    assert fn.__globals__["_bound_ns_shift"] is math.sin and fn.__globals__["_bound_ns_scale"] == 0.5
     for p in (0.1, -2.0, 3.5):
         assert fn(p, ns) == _caller_with_namespace(p, ns)
