@@ -105,3 +105,20 @@ def test_bound_namespace_attributes_become_constants():
     assert fn.__globals__["_bound_ns_shift"] is math.sin and fn.__globals__["_bound_ns_scale"] == 0.5
     for p in (0.1, -2.0, 3.5):
         assert fn(p, ns) == _caller_with_namespace(p, ns)
+
+
+def test_scalar_step_with_phase_is_the_generic_one():
+    # ECC_SCALAR.step_with_phase (the single env's reference step) is eccentric_step_with_phase with
+    # eccentric_step and orbit_phase inlined: the same results, bit for bit, noise included
+    from lorentz_gym.eccentric import EccentricState, eccentric_step_with_phase
+
+    assert ECC_SCALAR.step_with_phase is not eccentric_step_with_phase
+    consts = EccentricConfig.from_kwargs(eccentricity=0.1, obs_noise=0.02).consts()
+    w0 = consts.step.omega0
+    rng = np.random.default_rng(5)
+    for th, w, target, nu, alpha, n1, n2 in rng.uniform(
+        [0, -3 * w0, 0, 0, -3, -0.05, -0.05], [2 * math.pi, 3 * w0, 2 * math.pi, 2 * math.pi, 3, 0.05, 0.05], (100, 7)
+    ):
+        state = EccentricState(th, w, target, 0.3, nu)
+        want = eccentric_step_with_phase(state, alpha, consts, ECC_SCALAR, n1, n2)
+        assert ECC_SCALAR.step_with_phase(state, alpha, consts, ECC_SCALAR, n1, n2) == want
