@@ -16,7 +16,10 @@ Like :mod:`lorentz_gym.task`, every function is written once with an ``xp`` name
 Python floats (``xp=SCALAR``: the single env) and numpy arrays (``xp=ARRAY``: the vector env); the
 dynamics (:func:`advance_eccentric` and the steps that call it) take those namespaces with the RK4
 stage trigonometry of theta and nu in one call added (:func:`eccentric_namespace`: :data:`ECC_SCALAR`,
-:data:`ECC_ARRAY`).
+:data:`ECC_ARRAY`), and ``advance``, the dynamics the steps run: :func:`advance_eccentric`, on
+:data:`ECC_SCALAR` the same function with that call inlined (:mod:`lorentz_gym.eccentric_inline`; the
+single env's reference step, ``ECC_SCALAR.step_with_phase``, is :func:`eccentric_step_with_phase` built
+the same way).
 
 The orbit: perigee radius ``params.r0``, eccentricity ``eccentricity`` (default 0.05), prograde and
 equatorial, aligned dipole, velocity relative to the co-rotating field ``v - omega_E x r`` (radial and
@@ -129,23 +132,23 @@ class EccentricState(NamedTuple):
 class EccentricRK4(NamedTuple):
     """The constants of :func:`advance_eccentric`'s RK4, from the others (:func:`eccentric_rk4_constants`).
 
-    With h = dt / substeps, q = mu h^2 / 4, sigma = sqrt(h_orb h / 2) and k = q 3 R_scale / sigma^3,
+    With h = dt / substeps, q = mu h^2 / 4, sigma = sqrt(h_orb h / 2) and g_3 = q 3 R_scale / sigma^3,
     the stage rates scaled as in :func:`advance_eccentric`: j = sigma / r = j0 + j1 cos nu,
-    m = j^2 = (h/2) nu' and b = (h^2/4) theta'' / k = m (j [sin nu (g_e - g_v alpha cos theta)
+    m = j^2 = (h/2) nu' and b = (h^2/4) theta'' / g_3 = m (j [sin nu (g_e - g_v alpha cos theta)
     - sin theta (cos theta + g_h alpha j)] + g_w alpha sin theta).
     """
 
     half: float  #: h / 2, s
-    k: float  #: q 3 R_scale / sigma^3 (the gravity gradient's coefficient: b's unit, rad)
-    two_k: float  #: 2 k, rad
-    theta_w: float  #: 2 k / 3, rad
-    rate_w: float  #: 2 k / (3 h), rad/s
+    g_3: float  #: q 3 R_scale / sigma^3 (the gravity gradient's coefficient: b's unit, rad)
+    two_g_3: float  #: 2 g_3, rad
+    theta_w: float  #: 2 g_3 / 3, rad
+    rate_w: float  #: 2 g_3 / (3 h), rad/s
     j0: float  #: sigma / p
     j1: float  #: sigma e / p
-    g_e: float  #: q 2 e / (sigma^3 k) (the rotating vertical's term)
-    g_v: float  #: q R_scale k_alpha (mu/h) e / (sigma^3 k) per unit alpha (Lorentz, radial velocity)
-    g_h: float  #: q R_scale k_alpha h_orb / (sigma^4 k) per unit alpha (Lorentz, orbital along-track velocity)
-    g_w: float  #: q R_scale k_alpha omega_E / (sigma^2 k) per unit alpha (Lorentz, the field's rotation)
+    g_e: float  #: q 2 e / (sigma^3 g_3) (the rotating vertical's term)
+    g_v: float  #: q R_scale k_alpha (mu/h) e / (sigma^3 g_3) per unit alpha (Lorentz, radial velocity)
+    g_h: float  #: q R_scale k_alpha h_orb / (sigma^4 g_3) per unit alpha (Lorentz, orbital along-track velocity)
+    g_w: float  #: q R_scale k_alpha omega_E / (sigma^2 g_3) per unit alpha (Lorentz, the field's rotation)
 
 
 def eccentric_rk4_constants(step: StepConsts, orbit: OrbitConstants, R_scale: float) -> EccentricRK4:
@@ -155,17 +158,17 @@ def eccentric_rk4_constants(step: StepConsts, orbit: OrbitConstants, R_scale: fl
     sigma = math.sqrt(0.5 * h * orbit.h)
     inv_s2 = 1.0 / (sigma * sigma)
     inv_s3 = inv_s2 / sigma
-    k = q * (3.0 * R_scale) * inv_s3
-    k_a = q * (R_scale * orbit.k_alpha) / k
+    g_3 = q * (3.0 * R_scale) * inv_s3
+    k_a = q * (R_scale * orbit.k_alpha) / g_3
     return EccentricRK4(
         0.5 * h,
-        k,
-        2.0 * k,
-        2.0 * k / 3.0,
-        2.0 * k / (3.0 * h),
+        g_3,
+        2.0 * g_3,
+        2.0 * g_3 / 3.0,
+        2.0 * g_3 / (3.0 * h),
         sigma / orbit.p,
         sigma * orbit.e / orbit.p,
-        q * (2.0 * orbit.e) * inv_s3 / k,
+        q * (2.0 * orbit.e) * inv_s3 / g_3,
         k_a * (orbit.mu_over_h * orbit.e) * inv_s3,
         k_a * orbit.h * (inv_s2 * inv_s2),
         k_a * orbit.omega_earth * inv_s2,
@@ -382,17 +385,17 @@ def advance_eccentric(
     Returns (theta [rad, in [0, 2pi]], theta_dot [rad/s], nu [rad, in [0, 2pi)]).
     """
     n_sub = consts.step.substeps
-    half, k, two_k, theta_w, rate_w, j0, j1, g_e, g_v, g_h, g_w = consts.rk4
+    half, g_3, two_g_3, theta_w, rate_w, j0, j1, g_e, g_v, g_h, g_w = consts.rk4
     pair = xp.sincos_pair
-    # With b = (h^2 / 4) theta'' / k and m = (h / 2) nu' per stage, the classic RK4 of a substep is
-    #   theta stage offsets h/2 theta', h/2 theta' + k b1, h theta' + 2k b2;  nu stage offsets m1, m2, 2 m3;
-    #   d theta = h theta' + 2k/3 (b1 + b2 + b3),  d theta' = 2k/(3h) (b1 + 2 (b2 + b3) + b4),
+    # With b = (h^2 / 4) theta'' / g_3 and m = (h / 2) nu' per stage, the classic RK4 of a substep is
+    #   theta stage offsets h/2 theta', h/2 theta' + g_3 b1, h theta' + 2 g_3 b2;  nu stage offsets m1, m2, 2 m3;
+    #   d theta = h theta' + 2 g_3/3 (b1 + b2 + b3),  d theta' = 2 g_3/(3h) (b1 + 2 (b2 + b3) + b4),
     #   d nu = 1/3 (m1 + 2 (m2 + m3) + m4)
     # (the textbook weights multiplied out), and b, m are pitch_rates_from_sincos's
     #   theta'' = (mu/r^2) ((1/r) [2 e sin nu - (3 k sin theta + k_a (mu e/h) sin nu) cos theta
     #             - k_a (h/r) sin theta] + k_a omega_E sin theta),   nu' = h / r^2
     # in j = sigma / r (sigma^2 = h_orb h / 2, so m = j^2), their constants folded (EccentricRK4,
-    # computed once per env; the gravity gradient's k taken out of b saves a product per stage).
+    # computed once per env; the gravity gradient's coefficient g_3 taken out of b saves a product per stage).
     # Written out per stage: on arrays each operation saved is an array operation, and on floats
     # (ECC_SCALAR.advance: this function with xp.sincos_pair inlined) each is ~1 % of the step.
     g_v = g_v * alpha
@@ -410,12 +413,12 @@ def advance_eccentric(
         j = j0 + j1 * cn2
         m2 = j * j
         b2 = m2 * (j * (sn2 * (g_e - g_v * c2) - s2 * (c2 + g_h * j)) + g_w * s2)
-        s3, c3, sn3, cn3 = pair(theta, ht + k * b1, s, c, nu, m2, sn, cn, xp)
+        s3, c3, sn3, cn3 = pair(theta, ht + g_3 * b1, s, c, nu, m2, sn, cn, xp)
         j = j0 + j1 * cn3
         m3 = j * j
         b3 = m3 * (j * (sn3 * (g_e - g_v * c3) - s3 * (c3 + g_h * j)) + g_w * s3)
         ht = ht + ht  # h theta'
-        s4, c4, sn4, cn4 = pair(theta, ht + two_k * b2, s, c, nu, m3 + m3, sn, cn, xp)
+        s4, c4, sn4, cn4 = pair(theta, ht + two_g_3 * b2, s, c, nu, m3 + m3, sn, cn, xp)
         j = j0 + j1 * cn4
         m4 = j * j
         b4 = m4 * (j * (sn4 * (g_e - g_v * c4) - s4 * (c4 + g_h * j)) + g_w * s4)
