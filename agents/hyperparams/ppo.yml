@@ -30,9 +30,16 @@
 
 LorentzPendulum-v0:
   # study ppo-continuous, trial 1 of 10 (97% on the tuner's 100 held-out episodes at 1M steps, 45 s),
-  # with gamma 0.995, gae_lambda 0.97, minibatch 1024, 10 epochs, learning rate 1e-3, 2M steps (probe cF)
-  n_envs: 256
-  n_timesteps: !!float 2e6
+  # with gamma 0.995, gae_lambda 0.97, minibatch 1024, 10 epochs, learning rate 1e-3 (round-4 probe cF),
+  # and round 6's probe cZ: 512 envs (16 384 samples, 160 gradient steps per update), 3M steps, and the
+  # training-start curriculum agents.curriculum.RestStartCurriculum (a quarter of the training episodes
+  # start near rest within 0.35 rad of theta = 0 or pi, |theta_dot| <= 0.4 omega0; training only, the
+  # env and every evaluation unchanged): the shipped agent never pumped from such starts
+  n_envs: 512
+  n_timesteps: !!float 3e6
+  vec_env_wrapper:
+    - agents.curriculum.RestStartCurriculum:
+        fraction: 0.25
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': True}"
   n_steps: 32
