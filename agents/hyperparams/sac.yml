@@ -10,10 +10,18 @@
 # batched env step of 32 envs costs ~0.1 ms, so replay ratio 1 would be ~30x slower per env
 # step; the 400-step episodes with a dense reward and 32 decorrelated envs make the
 # cheaper ratio learn (agents/README.md reports what it reaches).
+#
+# Round 6: gamma 0.99 -> 0.995 and 100k -> 150k steps. The slow captures (long swing-ups from
+# near rest) take 100-150 steps and gamma 0.99 is a 100-step horizon (the change that made PPO
+# seed-robust); the 100k curves were still rising and seed 2 dropped 86 -> 76% at its last
+# checkpoint. 5 seeds (curve draw, benchmarks/learning.py --eval-freq 25000 --timesteps 150000
+# --hp gamma=0.995): 94.4% mean [91.4, 97.0], seeds 99, 89, 94, 94, 96 (was 90.0% [82.6, 95.2],
+# seeds 94, 96, 76, 95, 89). At 100k steps the same runs score 89.6% mean: the budget, with
+# gamma 0.995, is what gains.
 
 LorentzPendulum-v0:
   n_envs: 32
-  n_timesteps: !!float 1e5
+  n_timesteps: !!float 1.5e5
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': False}"
   buffer_size: 1000000
@@ -21,7 +29,7 @@ LorentzPendulum-v0:
   batch_size: 512
   train_freq: 1
   gradient_steps: 4
-  gamma: 0.99
+  gamma: 0.995
   tau: 0.01
   learning_rate: !!float 1e-3
   ent_coef: 'auto'
