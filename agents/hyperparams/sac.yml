@@ -11,13 +11,13 @@
 # step; the 400-step episodes with a dense reward and 32 decorrelated envs make the
 # cheaper ratio learn (agents/README.md reports what it reaches).
 #
-# Round 6: gamma 0.99 -> 0.995 and 100k -> 150k steps. The slow captures (long swing-ups from
-# near rest) take 100-150 steps and gamma 0.99 is a 100-step horizon (the change that made PPO
-# seed-robust); the 100k curves were still rising and seed 2 dropped 86 -> 76% at its last
-# checkpoint. 5 seeds (curve draw, benchmarks/learning.py --eval-freq 25000 --timesteps 150000
-# --hp gamma=0.995): 94.4% mean [91.4, 97.0], seeds 99, 89, 94, 94, 96 (was 90.0% [82.6, 95.2],
-# seeds 94, 96, 76, 95, 89). At 100k steps the same runs score 89.6% mean: the budget, with
-# gamma 0.995, is what gains.
+# Round 6: 100k -> 150k steps (gamma stays 0.99). The 100k curves were still rising and seed 2
+# dropped 86 -> 76% at its last checkpoint. 5 seeds (curve draw, benchmarks/learning.py
+# --eval-freq 25000 --timesteps 150000 --hp gamma=0.99): 95.4% mean [93.8, 97.0], seeds 94, 95,
+# 93, 98, 97 (was 90.0% [82.6, 95.2], seeds 94, 96, 76, 95, 89; the 150k runs' 100k checkpoints
+# reproduce those five numbers exactly). gamma 0.995 at 150k (the change that made PPO
+# seed-robust) was measured too: 94.4% [91.4, 97.0], seeds 99, 89, 94, 94, 96, with slower
+# captures (1.78-2.00x the DP time against 1.68-1.97x): the budget is what gains, not gamma.
 
 LorentzPendulum-v0:
   n_envs: 32
@@ -29,7 +29,7 @@ LorentzPendulum-v0:
   batch_size: 512
   train_freq: 1
   gradient_steps: 4
-  gamma: 0.995
+  gamma: 0.99
   tau: 0.01
   learning_rate: !!float 1e-3
   ent_coef: 'auto'
