@@ -11,6 +11,9 @@
 # fell from 70% to 58-63% after 50k). 5 seeds (curve draw, benchmarks/learning.py --eval-freq
 # 25000 --timesteps 150000 --hp gamma=0.995): 96.4% mean [93.4, 98.8], seeds 97, 91, 97, 97, 100
 # (was 85.0% [73.4, 93.0], seeds 96, 91, 89, 86, 63). The same runs' 100k checkpoints: 87.4% mean.
+# Control, gamma 0.99 at 150k (--hp gamma=0.99): 95.8% [93.8, 97.8], seeds 93, 95, 94, 98, 99 (its
+# 100k checkpoints reproduce round 5's 96, 91, 90, 86, 63 exactly): the budget is what gains; the
+# 0.6-point edge of gamma 0.995 is within the noise. gamma 0.995 is kept for its higher mean.
 
 LorentzPendulum-v0:
   n_envs: 32
