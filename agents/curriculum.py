@@ -16,11 +16,24 @@ the envs that just started an episode through the env's public reset options (``
 ``[-max_rate, max_rate] * omega0``. The env, its reset distribution and every evaluation (model
 selection, held-out, learning curves) are unchanged; only the training episodes' mixture is.
 
+Round 6b adds a target curriculum for the second failure class: targets at theta* ~ 0 or pi,
+approached slowly and left hovering 0.06-0.2 rad away, just outside the 0.05 rad tolerance. There
+the control torque -alpha R sin(theta) vanishes with sin(theta*) ~ 0, so holding within 0.05 rad
+takes a sustained, well-timed charge, learned only from the last part of the episodes that have
+such a target (under the env's uniform target, about 6 % lie within 0.1 rad of 0 or pi). With
+``target_fraction`` > 0 each new training episode, independently of the rest start, gets with that
+probability a target uniform within ``target_window`` rad of 0 or pi (each with probability 1/2),
+through the env's public ``target`` reset option; its start is the rest start if it was drawn one,
+else the env's own draw. With ``target_fraction = 0`` (the default) the wrapper draws exactly what
+it drew before (same generator calls), so cZ's runs are unchanged.
+
 Configured in a Zoo-format YAML entry with the Zoo's ``vec_env_wrapper`` key::
 
     vec_env_wrapper:
       - agents.curriculum.RestStartCurriculum:
           fraction: 0.25
+          target_fraction: 0.2   # optional, default 0
+          target_window: 0.1     # rad, optional
 """
 
 from __future__ import annotations
@@ -45,7 +58,9 @@ class RestStartCurriculum(VecEnvWrapper):
     of the theta window about 0 and pi; ``max_rate`` (in units of omega0, in [0, 2]): half-width
     of the theta_dot window; ``omega0`` (rad/s): the orbit rate (default: the env's
     ``config.omega0`` read through ``get_attr``); ``seed``: the wrapper's own generator (the
-    trainer passes the training seed). ``n_rest_starts`` counts the episodes it re-reset.
+    trainer passes the training seed). ``n_rest_starts`` counts the episodes it re-reset to rest.
+    ``target_fraction`` in [0, 1]: probability that a new episode gets a target within
+    ``target_window`` rad (in (0, pi/2]) of 0 or pi; ``n_pole_targets`` counts them.
     """
 
     def __init__(
@@ -56,6 +71,8 @@ class RestStartCurriculum(VecEnvWrapper):
         max_rate: float = 0.4,
         omega0: float | None = None,
         seed: int | None = None,
+        target_fraction: float = 0.0,
+        target_window: float = 0.1,
     ) -> None:
         super().__init__(venv)
         self.fraction = finite_real("fraction", fraction, low=0.0, high=1.0)
@@ -64,8 +81,13 @@ class RestStartCurriculum(VecEnvWrapper):
         if omega0 is None:
             omega0 = float(venv.get_attr("config", [0])[0].omega0)
         self.omega0 = finite_real("omega0", omega0, low=0.0, low_open=True, unit="rad/s")
+        self.target_fraction = finite_real("target_fraction", target_fraction, low=0.0, high=1.0)
+        self.target_window = finite_real(
+            "target_window", target_window, low=0.0, high=math.pi / 2, low_open=True, unit="rad"
+        )
         self.rng = np.random.default_rng(seed)
         self.n_rest_starts = 0
+        self.n_pole_targets = 0
 
     def draw(self, n: int) -> tuple[np.ndarray, np.ndarray]:
         """``n`` near-rest starts: (theta rad, theta_dot rad/s)."""
@@ -74,24 +96,39 @@ class RestStartCurriculum(VecEnvWrapper):
         rate = self.rng.uniform(-self.max_rate, self.max_rate, n) * self.omega0
         return theta, rate
 
+    def draw_targets(self, n: int) -> np.ndarray:
+        """``n`` targets (rad, in [0, 2pi)) uniform within ``target_window`` of 0 or pi."""
+        pole = np.where(self.rng.random(n) < 0.5, 0.0, math.pi)
+        return np.mod(pole + self.rng.uniform(-self.target_window, self.target_window, n), 2.0 * math.pi)
+
     def _rerest(self, obs: np.ndarray, new_episode: np.ndarray) -> np.ndarray:
-        """Re-reset a ``fraction`` of the envs flagged in ``new_episode``; their new first obs go into ``obs``."""
+        """Re-reset the envs in ``new_episode`` that draw a rest start or a pole target; new obs into ``obs``."""
         idx = np.flatnonzero(new_episode)
-        if idx.size == 0 or self.fraction <= 0.0:
+        if idx.size == 0 or (self.fraction <= 0.0 and self.target_fraction <= 0.0):
             return obs
-        chosen = idx[self.rng.random(idx.size) < self.fraction]
-        if chosen.size == 0:
+        rest = self.rng.random(idx.size) < self.fraction
+        options: dict[int, dict[str, float]] = {}
+        if rest.any():
+            theta, rate = self.draw(int(rest.sum()))
+            for i, th, w in zip(idx[rest].tolist(), theta.tolist(), rate.tolist(), strict=True):
+                options[i] = {"theta": th, "theta_dot": w}
+        if self.target_fraction > 0.0:
+            pole = self.rng.random(idx.size) < self.target_fraction
+            if pole.any():
+                for i, t in zip(idx[pole].tolist(), self.draw_targets(int(pole.sum())).tolist(), strict=True):
+                    options.setdefault(i, {})["target"] = t
+                self.n_pole_targets += int(pole.sum())
+        if not options:
             return obs
-        theta, rate = self.draw(chosen.size)
         obs = np.array(obs, copy=True)
-        for i, th, w in zip(chosen.tolist(), theta.tolist(), rate.tolist(), strict=True):
-            (first,) = self.venv.env_method("reset", indices=[i], options={"theta": th, "theta_dot": w})
+        for i in sorted(options):
+            (first,) = self.venv.env_method("reset", indices=[i], options=options[i])
             obs[i] = first[0] if isinstance(first, tuple) else first  # gym envs return (obs, info)
-        self.n_rest_starts += int(chosen.size)
+        self.n_rest_starts += int(rest.sum())
         return obs
 
     def reset(self) -> VecEnvObs:
-        """Reset every env, then re-reset a fraction of them to near-rest starts."""
+        """Reset every env, then re-reset a fraction of them to near-rest starts (and pole targets)."""
         obs = self.venv.reset()
         return self._rerest(np.asarray(obs), np.ones(self.num_envs, dtype=bool))
 
@@ -120,7 +157,7 @@ def wrapper_spec(value: Any) -> tuple[str, dict[str, Any]]:
         raise ValueError(f"vec_env_wrapper must be a class name or {{name: kwargs}}, got {value!r}")
     if name not in WRAPPERS:
         raise ValueError(f"vec_env_wrapper must be one of {sorted(WRAPPERS)}, got {name!r}")
-    allowed = {"fraction", "max_angle", "max_rate"}
+    allowed = {"fraction", "max_angle", "max_rate", "target_fraction", "target_window"}
     unknown = set(kwargs) - allowed
     if unknown:
         raise ValueError(f"vec_env_wrapper {name}: unknown argument(s) {sorted(unknown)}; allowed: {sorted(allowed)}")

@@ -1,4 +1,4 @@
-"""The training-start curriculum (agents.curriculum): near-rest re-resets, its YAML key, bad input."""
+"""The training-start curriculum (agents.curriculum): near-rest re-resets, pole targets, its YAML key, bad input."""
 
 from __future__ import annotations
 
@@ -82,6 +82,54 @@ def test_a_fraction_re_resets_about_that_share():
     assert _near_rest(v).sum() >= v.n_rest_starts
 
 
+def _pole_offset(angle: np.ndarray) -> np.ndarray:
+    """Distance (rad) of each angle from the nearer of 0 and pi."""
+    return np.minimum(np.abs(np.angle(np.exp(1j * angle))), np.abs(np.angle(np.exp(1j * (angle - math.pi)))))
+
+
+def test_target_fraction_one_puts_every_target_next_to_0_or_pi_and_obs_show_it():
+    v = RestStartCurriculum(_venv(64), fraction=0.0, target_fraction=1.0, target_window=0.05, seed=4)
+    obs = v.reset()
+    target = np.asarray(v.get_attr("target"))
+    assert v.n_pole_targets == 64 and v.n_rest_starts == 0
+    assert (_pole_offset(target) <= 0.05 + 1e-12).all()
+    assert (np.cos(target) > 0).any() and (np.cos(target) < 0).any()  # both poles
+    np.testing.assert_allclose(obs[:, 3], np.cos(target), atol=1e-6)
+    np.testing.assert_allclose(obs[:, 4], np.sin(target), atol=1e-6)
+    # the starts stay the env's own draw (theta uniform): not all near rest
+    assert not _near_rest(v).all()
+
+
+def test_target_and_rest_curricula_combine_on_one_episode():
+    v = RestStartCurriculum(_venv(32), fraction=1.0, target_fraction=1.0, target_window=0.1, seed=6)
+    v.reset()
+    assert _near_rest(v).all() and (_pole_offset(np.asarray(v.get_attr("target"))) <= 0.1 + 1e-12).all()
+    assert v.n_rest_starts == 32 and v.n_pole_targets == 32
+
+
+def test_a_target_fraction_re_targets_about_that_share_also_after_autoreset():
+    v = RestStartCurriculum(_venv(400, max_episode_steps=2), fraction=0.25, target_fraction=0.2, seed=1)
+    v.reset()
+    assert 50 <= v.n_pole_targets <= 110  # binomial(400, 0.2): mean 80, sd 8
+    act = np.zeros((400, 1), dtype=np.float32)
+    v.step(act)
+    v.step(act)  # every episode ends and is auto-reset: a second round of draws
+    assert 110 <= v.n_pole_targets <= 210
+    # under the env's own uniform target ~6 % fall within 0.1 rad of a pole; with the curriculum ~25 %
+    near = (_pole_offset(np.asarray(v.get_attr("target"))) <= 0.1 + 1e-12).mean()
+    assert 0.15 <= near <= 0.36
+
+
+def test_target_fraction_zero_draws_what_the_rest_curriculum_alone_drew():
+    a = RestStartCurriculum(_venv(64, seed=2, max_episode_steps=2), fraction=0.3, seed=9)
+    b = RestStartCurriculum(_venv(64, seed=2, max_episode_steps=2), fraction=0.3, seed=9, target_fraction=0.0)
+    np.testing.assert_array_equal(a.reset(), b.reset())
+    act = np.full((64, 1), -0.5, dtype=np.float32)
+    for _ in range(4):
+        np.testing.assert_array_equal(a.step(act)[0], b.step(act)[0])
+    assert a.n_rest_starts == b.n_rest_starts > 0 and b.n_pole_targets == 0
+
+
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
@@ -91,6 +139,10 @@ def test_a_fraction_re_resets_about_that_share():
         ({"max_angle": 2.0}, "max_angle"),
         ({"max_rate": -0.1}, "max_rate"),
         ({"omega0": 0.0}, "omega0"),
+        ({"target_fraction": -0.1}, "target_fraction"),
+        ({"target_fraction": float("inf")}, "target_fraction"),
+        ({"target_window": 0.0}, "target_window"),
+        ({"target_window": 1.6}, "target_window"),
     ],
 )
 def test_bad_arguments_name_the_parameter(kwargs, message):
@@ -102,6 +154,11 @@ def test_yaml_key_is_the_zoo_vec_env_wrapper_and_only_the_curriculum_is_allowed(
     raw = {"n_timesteps": 10, "n_envs": 4, "vec_env_wrapper": [{SPEC: {"fraction": 0.3}}]}
     settings, kwargs = prepare_hyperparams(raw)
     assert settings["vec_env_wrapper"] == (SPEC, {"fraction": 0.3}) and "vec_env_wrapper" not in kwargs
+    pole = {"fraction": 0.25, "target_fraction": 0.2, "target_window": 0.1}
+    assert prepare_hyperparams({"n_timesteps": 10, "vec_env_wrapper": [{SPEC: pole}]})[0]["vec_env_wrapper"] == (
+        SPEC,
+        pole,
+    )
     assert prepare_hyperparams({"n_timesteps": 10})[0]["vec_env_wrapper"] is None
     assert wrapper_spec(SPEC) == (SPEC, {})
     with pytest.raises(ValueError, match="must be one of"):
