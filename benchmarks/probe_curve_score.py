@@ -13,7 +13,9 @@ the trainer wrote) is rolled out deterministically on the fixed held-out draw of
 compares with the "selected" column of ``benchmarks/results/learning.md``. Printed per run: the
 trainer's held-out success (``final_eval``, 200 episodes, seed 10 000 000 + i) and median capture (s),
 the selected checkpoint's step, the curve-draw success and median capture (s), and the failed
-curve-draw episodes (index, start theta rad, theta_dot / omega0, target rad).
+curve-draw episodes (index, start theta rad, theta_dot / omega0, target rad); with ``--per-episode``
+also ``curve_capture_s``, every episode's capture time (s; null where it failed), for paired
+comparisons of two runs on the same draw.
 """
 
 from __future__ import annotations
@@ -32,8 +34,11 @@ from agents.learned import load_learned_policy_from_files  # noqa: E402
 from agents.learned_eval import CURVE_EVAL_SEED, evaluate_policy_success  # noqa: E402
 
 
-def score_run(run_dir: Path, n_episodes: int, seed: int = CURVE_EVAL_SEED) -> dict[str, Any]:
-    """Curve-draw score of the checkpoint in ``run_dir`` (see the module docstring); ``seed``: first episode seed."""
+def score_run(run_dir: Path, n_episodes: int, seed: int = CURVE_EVAL_SEED, per_episode: bool = False) -> dict[str, Any]:
+    """Curve-draw score of the checkpoint in ``run_dir`` (see the module docstring); ``seed``: first episode seed.
+
+    ``per_episode``: also return ``curve_capture_s`` (s per episode, None where it failed).
+    """
     from lorentz_gym import SatelliteParams
 
     manifests = sorted(run_dir.glob("*.manifest.json"))
@@ -53,7 +58,7 @@ def score_run(run_dir: Path, n_episodes: int, seed: int = CURVE_EVAL_SEED) -> di
         if not ok
     ]
     final = manifest.get("final_eval") or {}
-    return {
+    row: dict[str, Any] = {
         "run": str(run_dir),
         "seed": manifest.get("seed"),
         "held_out_success": final.get("success_rate"),
@@ -66,6 +71,12 @@ def score_run(run_dir: Path, n_episodes: int, seed: int = CURVE_EVAL_SEED) -> di
         "curve_median_capture_s": None if math.isnan(ev["median_capture_time_s"]) else ev["median_capture_time_s"],
         "curve_failed": failed,
     }
+    if per_episode:
+        row["curve_capture_s"] = [
+            float(t) if ok and math.isfinite(t) else None
+            for ok, t in zip(ev["success"], ev["capture_time_s"], strict=True)
+        ]
+    return row
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -79,6 +90,9 @@ def main(argv: list[str] | None = None) -> int:
         default=CURVE_EVAL_SEED,
         help=f"first episode seed (default {CURVE_EVAL_SEED}, the curve draw; another value scores a fresh draw)",
     )
+    p.add_argument(
+        "--per-episode", action="store_true", help="also print every episode's capture time (s; null if failed)"
+    )
     args = p.parse_args(argv)
     if args.curve_episodes < 1:
         p.error(f"--curve-episodes must be an integer >= 1, got {args.curve_episodes}")
@@ -86,7 +100,7 @@ def main(argv: list[str] | None = None) -> int:
         p.error(f"--seed must be an integer >= 0, got {args.seed}")
     for run in args.runs:
         try:
-            row = score_run(run, args.curve_episodes, args.seed)
+            row = score_run(run, args.curve_episodes, args.seed, args.per_episode)
         except (OSError, ValueError) as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 2

@@ -57,6 +57,12 @@ def test_seed_scores_another_draw(tmp_path, capsys):
     ev = evaluate_policy_success(policy, {"action_type": "continuous"}, 4, 40_000_000)
     assert row["curve_seed"] == 40_000_000 and row["curve_n_episodes"] == 4
     assert row["curve_success"] == ev["success_rate"]
+    assert "curve_capture_s" not in row
+    assert script.main([str(tmp_path), "--curve-episodes", "4", "--seed", "40000000", "--per-episode"]) == 0
+    times = json.loads(capsys.readouterr().out.strip())["curve_capture_s"]
+    assert len(times) == 4
+    for ok, t, t_ev in zip(ev["success"], times, ev["capture_time_s"], strict=True):
+        assert (t is None) if not ok else t == t_ev
     with pytest.raises(SystemExit) as exc:
         script.main([str(tmp_path), "--seed", "-1"])
     assert exc.value.code == 2
