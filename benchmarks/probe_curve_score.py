@@ -15,7 +15,9 @@ trainer's held-out success (``final_eval``, 200 episodes, seed 10 000 000 + i) a
 the selected checkpoint's step, the curve-draw success and median capture (s), and the failed
 curve-draw episodes (index, start theta rad, theta_dot / omega0, target rad); with ``--per-episode``
 also ``curve_capture_s``, every episode's capture time (s; null where it failed), for paired
-comparisons of two runs on the same draw.
+comparisons of two runs on the same draw. ``--reference RUN`` scores RUN on the same draw too and adds
+``paired``: over the episodes both capture, their count, each run's median capture (s), the median
+of the per-episode ratio (run / reference) and the share of them the run captures later.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import statistics
 import sys
 from pathlib import Path
 from typing import Any
@@ -79,6 +82,25 @@ def score_run(run_dir: Path, n_episodes: int, seed: int = CURVE_EVAL_SEED, per_e
     return row
 
 
+def paired_capture(times: list[float | None], reference: list[float | None]) -> dict[str, Any]:
+    """Capture times (s) of two runs on the same episodes, over the episodes both capture."""
+    if len(times) != len(reference):
+        raise ValueError(f"times and reference must cover the same episodes, got {len(times)} and {len(reference)}")
+    both = [(t, r) for t, r in zip(times, reference, strict=True) if t is not None and r is not None]
+    if not both:
+        return {"n_both": 0}
+    run_t = [t for t, _ in both]
+    ref_t = [r for _, r in both]
+    ratios = [t / r for t, r in both if r > 0]
+    return {
+        "n_both": len(both),
+        "median_capture_s": statistics.median(run_t),
+        "reference_median_capture_s": statistics.median(ref_t),
+        "median_ratio": statistics.median(ratios) if ratios else None,
+        "share_later": sum(t > r for t, r in both) / len(both),
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
     """Command-line entry point; returns the exit status."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -93,14 +115,32 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument(
         "--per-episode", action="store_true", help="also print every episode's capture time (s; null if failed)"
     )
+    p.add_argument(
+        "--reference",
+        type=Path,
+        default=None,
+        help="a train --out folder scored on the same draw; adds paired capture-time statistics",
+    )
     args = p.parse_args(argv)
     if args.curve_episodes < 1:
         p.error(f"--curve-episodes must be an integer >= 1, got {args.curve_episodes}")
     if args.seed < 0:
         p.error(f"--seed must be an integer >= 0, got {args.seed}")
+    try:
+        ref = None if args.reference is None else score_run(args.reference, args.curve_episodes, args.seed, True)
+    except (OSError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     for run in args.runs:
         try:
-            row = score_run(run, args.curve_episodes, args.seed, args.per_episode)
+            row = score_run(run, args.curve_episodes, args.seed, args.per_episode or ref is not None)
+            if ref is not None:
+                row["paired"] = {
+                    "reference": str(args.reference),
+                    **paired_capture(row["curve_capture_s"], ref["curve_capture_s"]),
+                }
+                if not args.per_episode:
+                    del row["curve_capture_s"]
         except (OSError, ValueError) as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 2

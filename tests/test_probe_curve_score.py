@@ -78,3 +78,36 @@ def test_bad_folders_and_counts_exit_2(tmp_path, capsys):
     with pytest.raises(SystemExit) as exc:
         script.main([str(tmp_path), "--curve-episodes", "0"])
     assert exc.value.code == 2
+
+
+def test_reference_adds_paired_capture_statistics(tmp_path, capsys):
+    script = _script()
+    a, b = tmp_path / "a", tmp_path / "b"
+    a.mkdir()
+    b.mkdir()
+    _copy(a, "ppo-continuous")
+    _copy(b, "ppo-continuous")
+    assert script.main([str(a), "--curve-episodes", "4", "--reference", str(b)]) == 0
+    row = json.loads(capsys.readouterr().out.strip())
+    paired = row["paired"]
+    assert "curve_capture_s" not in row and paired["reference"] == str(b)
+    # the same agent against itself: identical captures
+    assert paired["n_both"] == round(4 * row["curve_success"]) and paired["share_later"] == 0.0
+    if paired["n_both"]:
+        assert paired["median_ratio"] == 1.0 and paired["median_capture_s"] == paired["reference_median_capture_s"]
+    assert script.main([str(a), "--reference", str(tmp_path / "missing")]) == 2
+
+
+def test_paired_capture_counts_only_episodes_both_capture():
+    script = _script()
+    out = script.paired_capture([100.0, None, 300.0, 400.0], [200.0, 50.0, None, 400.0])
+    assert out == {
+        "n_both": 2,
+        "median_capture_s": 250.0,
+        "reference_median_capture_s": 300.0,
+        "median_ratio": 0.75,
+        "share_later": 0.0,
+    }
+    assert script.paired_capture([None], [1.0]) == {"n_both": 0}
+    with pytest.raises(ValueError, match="same episodes"):
+        script.paired_capture([1.0], [1.0, 2.0])
