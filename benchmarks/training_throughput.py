@@ -13,9 +13,10 @@ Both use the 64-64 tanh networks they shipped with. *Shipped* is ``agents/hyperp
 (continuous entry) as it is now, every PPO setting of it (envs, rollout, minibatch, epochs,
 network); *shipped-discrete* its discrete entry on discrete actions (more gradient steps per
 sample); *round-3* round 3's shipped continuous recipe (minibatch 4 096, 6 epochs), for the speed
-the round-4 recipe gave up for seed robustness; *round-6-cz* round 6's best continuous probe (not
-shipped: the shipped continuous entry with 512 envs and its ``vec_env_wrapper`` training curriculum,
-applied as ``agents.train`` applies it). All: VecNormalize of observations and rewards,
+the round-4 recipe gave up for seed robustness; *round-4* round 4's shipped continuous recipe (probe
+cF: 256 envs, no curriculum), which round 6's c6bV (the shipped entry now: 512 envs and the
+``vec_env_wrapper`` training curriculum, applied as ``agents.train`` applies it) replaced.
+All: VecNormalize of observations and rewards,
 torch on one thread, no evaluations; steps/s = env steps / wall time of ``model.learn`` (rollouts
 and updates), and steps per CPU s = env steps / CPU seconds of the process over that call
 (``time.process_time``: on a shared machine the wall-time ratio swings with the other jobs' load,
@@ -73,12 +74,17 @@ BATCHED_64 = {
 }
 
 
-#: round 6's best continuous probe, cZ (not shipped): the shipped continuous entry with 512 envs and the
-#: training-start curriculum (agents/README.md, "Round 6")
-ROUND_6_CZ = {
-    "n_envs": 512,
+#: round 4's shipped continuous recipe (probe cF: 256 envs x 32 steps, minibatch 1 024 x 10 epochs, no
+#: curriculum), which round 6's c6bV replaced (agents/README.md, "Round 6b")
+ROUND_4 = {
+    "n_envs": 256,
+    "n_steps": 32,
+    "batch_size": 1024,
+    "n_epochs": 10,
     "vec_env": "native-numpy",
-    "vec_env_wrapper": [{"agents.curriculum.RestStartCurriculum": {"fraction": 0.25}}],
+    "vec_env_wrapper": None,
+    "policy_kwargs": "dict(log_std_init=-0.844, ortho_init=True, activation_fn=nn.Tanh, "
+    "net_arch=dict(pi=[64, 64], vf=[64, 64]))",
 }
 
 
@@ -94,7 +100,7 @@ def _configs() -> dict[str, dict[str, Any]]:
         "round-3": ROUND_3,
         "shipped": {**shipped, "vec_env": "native-numpy"},
         "shipped-discrete": {**discrete, "vec_env": "native-numpy", "action_type": "discrete"},
-        "round-6-cz": {**shipped, **ROUND_6_CZ},
+        "round-4": ROUND_4,
     }
 
 
@@ -180,8 +186,8 @@ def main(argv: list[str] | None = None) -> int:
         "cpu_ratio_shipped_over_previous": cpu_ratio,
         "cpu_ratio_shipped_over_batched_64": cpu_med["shipped"] / cpu_med["batched-64"],
         "cpu_ratio_shipped_discrete_over_previous": cpu_med["shipped-discrete"] / cpu_med["previous"],
-        "ratio_round_6_cz_over_previous": med["round-6-cz"] / med["previous"],
-        "cpu_ratio_round_6_cz_over_previous": cpu_med["round-6-cz"] / cpu_med["previous"],
+        "ratio_round_4_over_previous": med["round-4"] / med["previous"],
+        "cpu_ratio_round_4_over_previous": cpu_med["round-4"] / cpu_med["previous"],
         "machine": {
             "platform": platform.platform(),
             "cpu_count": os.cpu_count(),
@@ -219,8 +225,8 @@ def main(argv: list[str] | None = None) -> int:
         f"time; shipped / batched-64: {doc['ratio_shipped_over_batched_64']:.1f}x wall, "
         f"{doc['cpu_ratio_shipped_over_batched_64']:.1f}x CPU; shipped-discrete / previous: "
         f"{med['shipped-discrete'] / med['previous']:.1f}x wall, "
-        f"{doc['cpu_ratio_shipped_discrete_over_previous']:.1f}x CPU; round-6-cz (not shipped) / previous: "
-        f"{doc['ratio_round_6_cz_over_previous']:.1f}x wall, {doc['cpu_ratio_round_6_cz_over_previous']:.1f}x CPU.",
+        f"{doc['cpu_ratio_shipped_discrete_over_previous']:.1f}x CPU; round-4 (shipped before round 6) / previous: "
+        f"{doc['ratio_round_4_over_previous']:.1f}x wall, {doc['cpu_ratio_round_4_over_previous']:.1f}x CPU.",
         "",
         "Per sample the configurations differ in update compute as well as env stepping: gradient steps",
         "per 1 000 env steps = epochs / minibatch x 1 000: "

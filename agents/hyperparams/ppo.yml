@@ -34,12 +34,18 @@ LorentzPendulum-v0:
   # and round 6's probe cZ: 512 envs (16 384 samples, 160 gradient steps per update), 3M steps, and the
   # training-start curriculum agents.curriculum.RestStartCurriculum (a quarter of the training episodes
   # start near rest within 0.35 rad of theta = 0 or pi, |theta_dot| <= 0.4 omega0; training only, the
-  # env and every evaluation unchanged): the shipped agent never pumped from such starts
+  # env and every evaluation unchanged): the shipped agent never pumped from such starts; and round 6b's
+  # probe c6bV: 40 % of the training episodes also get a target within 0.1 rad of theta* = 0 or pi (near a
+  # pole the target is an unstable equilibrium held by alpha ~ -2 cos theta* with little authority; under
+  # the env's uniform target only ~6 % of episodes are there): >= 95 % on seeds 3, 102, 0 and 100 on the
+  # held-out, curve and fresh draws, where cZ had two seeds below (agents/README.md, "Round 6b")
   n_envs: 512
   n_timesteps: !!float 3e6
   vec_env_wrapper:
     - agents.curriculum.RestStartCurriculum:
         fraction: 0.25
+        target_fraction: 0.4
+        target_window: 0.1
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': True}"
   n_steps: 32
