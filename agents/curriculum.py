@@ -47,7 +47,7 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnvObs, VecEnvStepR
 
 from lorentz_gym.validate import finite_real
 
-__all__ = ["WRAPPERS", "RestStartCurriculum", "wrapper_spec"]
+__all__ = ["WRAPPERS", "RestStartCurriculum", "apply_wrapper", "wrapper_spec"]
 
 
 class RestStartCurriculum(VecEnvWrapper):
@@ -162,3 +162,14 @@ def wrapper_spec(value: Any) -> tuple[str, dict[str, Any]]:
     if unknown:
         raise ValueError(f"vec_env_wrapper {name}: unknown argument(s) {sorted(unknown)}; allowed: {sorted(allowed)}")
     return name, kwargs
+
+
+def apply_wrapper(venv: VecEnv, spec: tuple[str, dict[str, Any]] | None, seed: int | None) -> tuple[VecEnv, str]:
+    """Wrap ``venv`` as a hyperparameter file's ``vec_env_wrapper`` says (``spec`` from :func:`wrapper_spec`,
+    None: unchanged), the wrapper's generator seeded with ``seed``; returns (venv, a description for the
+    manifest: "" when unwrapped). Used by the trainer and by the throughput benchmark alike."""
+    if spec is None:
+        return venv, ""
+    name, kwargs = spec
+    described = f"{name}({', '.join(f'{k}={v}' for k, v in kwargs.items())})"
+    return WRAPPERS[name](venv, seed=seed, **kwargs), described

@@ -404,11 +404,10 @@ def train(
     venv.seed(seed)
     venv.action_space.seed(seed)
     if settings["vec_env_wrapper"] is not None:
-        from agents.curriculum import WRAPPERS
+        from agents.curriculum import apply_wrapper
 
-        wrapper_name, wrapper_kwargs = settings["vec_env_wrapper"]
-        venv = WRAPPERS[wrapper_name](venv, seed=seed, **wrapper_kwargs)
-        venv_kind += f" + {wrapper_name}({', '.join(f'{k}={v}' for k, v in wrapper_kwargs.items())})"
+        venv, described = apply_wrapper(venv, settings["vec_env_wrapper"], seed)
+        venv_kind += f" + {described}"
     vec_normalize = None
     if settings["normalize"] is not None:
         venv = vec_normalize = VecNormalize(venv, **settings["normalize"])

@@ -128,11 +128,9 @@ def measure(config: dict[str, Any], steps: int, seed: int = 0) -> tuple[float, f
     raw.update({k: v for k, v in config.items() if k not in ("n_envs", "vec_env", "action_type")})
     settings, kwargs = prepare_hyperparams(raw, "ppo")
     venv, _ = make_train_vec_env(config["n_envs"], seed, {"action_type": action_type}, config["vec_env"])
-    if settings["vec_env_wrapper"] is not None:  # the shipped recipe's training curriculum, as agents.train applies it
-        from agents.curriculum import WRAPPERS
+    from agents.curriculum import apply_wrapper
 
-        name, wrapper_kwargs = settings["vec_env_wrapper"]
-        venv = WRAPPERS[name](venv, seed=seed, **wrapper_kwargs)
+    venv, _ = apply_wrapper(venv, settings["vec_env_wrapper"], seed)  # the curriculum, as agents.train applies it
     venv = VecNormalize(venv, **settings["normalize"])
     model = PPO(settings["policy"], venv, seed=seed, device="cpu", verbose=0, **kwargs)
     t0, c0 = time.perf_counter(), time.process_time()
