@@ -4,6 +4,7 @@ Usage::
 
     python benchmarks/probe_curve_score.py runs/probe/cF_g995_b1024e10/s100 runs/probe/cM_w128/s100 ...
     python benchmarks/probe_curve_score.py RUN ... --seed 40000000 --curve-episodes 500   # a fresh draw
+    python benchmarks/probe_curve_score.py RUN ... --scenarios standard   # also the control benchmark's suite
 
 Each argument is a ``lorentz-gym train --out`` folder (its ``<algo>-<action>.zip``, ``.vecnormalize.npz``
 and ``.manifest.json``; the manifest's SHA-256s are checked on load). The selected checkpoint (the one
@@ -15,7 +16,11 @@ trainer's held-out success (``final_eval``, 200 episodes, seed 10 000 000 + i) a
 the selected checkpoint's step, the curve-draw success and median capture (s), and the failed
 curve-draw episodes (index, start theta rad, theta_dot / omega0, target rad); with ``--per-episode``
 also ``curve_capture_s``, every episode's capture time (s; null where it failed), for paired
-comparisons of two runs on the same draw. ``--reference RUN`` scores RUN on the same draw too and adds
+comparisons of two runs on the same draw. ``--scenarios SUITE`` (a shipped suite's name, e.g.
+``standard``, or a scenario file) also rolls the checkpoint out on that suite as
+``benchmarks/control.py`` does (:func:`agents.evaluate.evaluate`, no optimal times) and adds
+``suite``: its name, the success count and rate, and the names of the failed scenarios.
+``--reference RUN`` scores RUN on the same draw too and adds
 ``paired``: over the episodes both capture, their count, each run's median capture (s), the median
 of the per-episode ratio (run / reference) and the share of them the run captures later.
 """
@@ -37,13 +42,8 @@ from agents.learned import load_learned_policy_from_files  # noqa: E402
 from agents.learned_eval import CURVE_EVAL_SEED, evaluate_policy_success  # noqa: E402
 
 
-def score_run(run_dir: Path, n_episodes: int, seed: int = CURVE_EVAL_SEED, per_episode: bool = False) -> dict[str, Any]:
-    """Curve-draw score of the checkpoint in ``run_dir`` (see the module docstring); ``seed``: first episode seed.
-
-    ``per_episode``: also return ``curve_capture_s`` (s per episode, None where it failed).
-    """
-    from lorentz_gym import SatelliteParams
-
+def _load(run_dir: Path) -> tuple[Any, dict[str, Any]]:
+    """(policy, manifest) of the one ``<algo>-<action>`` checkpoint in ``run_dir`` (hashes checked)."""
     manifests = sorted(run_dir.glob("*.manifest.json"))
     if len(manifests) != 1:
         raise ValueError(f"run_dir must hold exactly one *.manifest.json, found {len(manifests)} in {run_dir}")
@@ -53,6 +53,17 @@ def score_run(run_dir: Path, n_episodes: int, seed: int = CURVE_EVAL_SEED, per_e
     policy = load_learned_policy_from_files(
         run_dir / f"{stem}.zip", run_dir / f"{stem}.vecnormalize.npz", manifest_path
     )
+    return policy, manifest
+
+
+def score_run(run_dir: Path, n_episodes: int, seed: int = CURVE_EVAL_SEED, per_episode: bool = False) -> dict[str, Any]:
+    """Curve-draw score of the checkpoint in ``run_dir`` (see the module docstring); ``seed``: first episode seed.
+
+    ``per_episode``: also return ``curve_capture_s`` (s per episode, None where it failed).
+    """
+    from lorentz_gym import SatelliteParams
+
+    policy, manifest = _load(run_dir)
     ev = evaluate_policy_success(policy, manifest.get("env_kwargs") or {}, n_episodes, seed)
     omega0 = SatelliteParams().omega0
     failed = [
@@ -80,6 +91,26 @@ def score_run(run_dir: Path, n_episodes: int, seed: int = CURVE_EVAL_SEED, per_e
             for ok, t in zip(ev["success"], ev["capture_time_s"], strict=True)
         ]
     return row
+
+
+def score_suite(run_dir: Path, suite: str) -> dict[str, Any]:
+    """The checkpoint in ``run_dir`` on a scenario suite (a shipped suite's name or a file).
+
+    Rolled out as the control benchmark rolls its policies out (:func:`agents.evaluate.evaluate`)."""
+    from agents.evaluate import evaluate
+    from agents.scenarios import load_scenarios
+
+    policy, manifest = _load(run_dir)
+    scenarios = load_scenarios(suite)
+    _, episodes = evaluate(policy, scenarios, manifest.get("env_kwargs") or {}, optimal=False)
+    n_ok = sum(bool(e.success) for e in episodes)
+    return {
+        "scenarios": suite,
+        "n": len(episodes),
+        "n_success": n_ok,
+        "success_rate": n_ok / len(episodes),
+        "failed": [e.name for e in episodes if not e.success],
+    }
 
 
 def paired_capture(times: list[float | None], reference: list[float | None]) -> dict[str, Any]:
@@ -121,6 +152,12 @@ def main(argv: list[str] | None = None) -> int:
         default=None,
         help="a train --out folder scored on the same draw; adds paired capture-time statistics",
     )
+    p.add_argument(
+        "--scenarios",
+        default=None,
+        metavar="SUITE",
+        help="also score each run on a scenario suite (a shipped suite's name, e.g. standard, or a file)",
+    )
     args = p.parse_args(argv)
     if args.curve_episodes < 1:
         p.error(f"--curve-episodes must be an integer >= 1, got {args.curve_episodes}")
@@ -141,6 +178,8 @@ def main(argv: list[str] | None = None) -> int:
                 }
                 if not args.per_episode:
                     del row["curve_capture_s"]
+            if args.scenarios is not None:
+                row["suite"] = score_suite(run, args.scenarios)
         except (OSError, ValueError) as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 2

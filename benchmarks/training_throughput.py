@@ -112,8 +112,12 @@ def _net(policy_kwargs: str) -> str:
     return "-".join(x.strip() for x in m.group(1).split(",")) if m else "?"
 
 
-def measure(config: dict[str, Any], steps: int, seed: int = 0) -> tuple[float, float]:
-    """Env steps per wall second and per CPU second of ``PPO.learn`` for ``steps`` env steps with ``config``."""
+def measure(config: dict[str, Any], steps: int, seed: int = 0) -> tuple[float, float, float, float]:
+    """``PPO.learn`` for ``steps`` env steps with ``config``: (env steps per wall s, env steps per CPU s,
+    CPU s in rollout collection, CPU s in the updates).
+
+    The split times ``collect_rollouts`` and ``train`` of the model instance (``time.process_time``);
+    what is left of the CPU time (logging, the learn loop) is small."""
     import torch
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecNormalize
@@ -133,12 +137,28 @@ def measure(config: dict[str, Any], steps: int, seed: int = 0) -> tuple[float, f
     venv, _ = apply_wrapper(venv, settings["vec_env_wrapper"], seed)  # the curriculum, as agents.train applies it
     venv = VecNormalize(venv, **settings["normalize"])
     model = PPO(settings["policy"], venv, seed=seed, device="cpu", verbose=0, **kwargs)
+    split = {"collect_rollouts": 0.0, "train": 0.0}
+
+    def timed(name: str) -> Any:
+        method = getattr(model, name)
+
+        def call(*args: Any, **kw: Any) -> Any:
+            c = time.process_time()
+            try:
+                return method(*args, **kw)
+            finally:
+                split[name] += time.process_time() - c
+
+        return call
+
+    model.collect_rollouts = timed("collect_rollouts")  # instance attributes: PPO itself is untouched
+    model.train = timed("train")
     t0, c0 = time.perf_counter(), time.process_time()
     model.learn(total_timesteps=steps)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     n = model.num_timesteps
     venv.close()
-    return n / wall, n / cpu
+    return n / wall, n / cpu, split["collect_rollouts"] / n, split["train"] / n
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -158,16 +178,22 @@ def main(argv: list[str] | None = None) -> int:
     configs = _configs()
     results: dict[str, list[float]] = {name: [] for name in configs}
     cpu_results: dict[str, list[float]] = {name: [] for name in configs}
+    rollout_us: dict[str, list[float]] = {name: [] for name in configs}
+    update_us: dict[str, list[float]] = {name: [] for name in configs}
     loads: list[float] = [os.getloadavg()[0]]
     for r in range(rounds):
         for name, cfg in configs.items():
-            sps, cps = measure(cfg, steps)
+            sps, cps, roll, upd = measure(cfg, steps)
             results[name].append(sps)
             cpu_results[name].append(cps)
+            rollout_us[name].append(1e6 * roll)
+            update_us[name].append(1e6 * upd)
             loads.append(os.getloadavg()[0])
             print(f"round {r + 1}/{rounds} {name:>8}: {sps:,.0f} steps/s, {cps:,.0f} steps/CPU s", flush=True)
     med = {name: statistics.median(v) for name, v in results.items()}
     cpu_med = {name: statistics.median(v) for name, v in cpu_results.items()}
+    roll_med = {name: statistics.median(v) for name, v in rollout_us.items()}
+    upd_med = {name: statistics.median(v) for name, v in update_us.items()}
     ratio = med["shipped"] / med["previous"]
     cpu_ratio = cpu_med["shipped"] / cpu_med["previous"]
     doc = {
@@ -179,6 +205,10 @@ def main(argv: list[str] | None = None) -> int:
         "median_steps_per_second": med,
         "steps_per_cpu_second": cpu_results,
         "median_steps_per_cpu_second": cpu_med,
+        "rollout_cpu_us_per_step": rollout_us,
+        "update_cpu_us_per_step": update_us,
+        "median_rollout_cpu_us_per_step": roll_med,
+        "median_update_cpu_us_per_step": upd_med,
         "ratio_shipped_over_previous": ratio,
         "ratio_shipped_over_batched_64": med["shipped"] / med["batched-64"],
         "cpu_ratio_shipped_over_previous": cpu_ratio,
@@ -232,6 +262,32 @@ def main(argv: list[str] | None = None) -> int:
         + ".",
         "The update's compute grows with the passes over each sample (the epochs) more than with the number",
         "of minibatches: a smaller minibatch adds per-step overhead, not arithmetic.",
+        "",
+        "## Where the CPU goes",
+        "",
+        "CPU microseconds per env step in `collect_rollouts` (env stepping, policy forward, VecNormalize,",
+        "the buffer) and in `train` (the PPO updates), medians over the rounds; *update-bound* is the",
+        "steps per CPU s the configuration would reach if collecting rollouts cost nothing, and its ratio",
+        "to previous's measured steps per CPU s.",
+        "",
+        "| configuration | rollout µs/step | update µs/step | update share | update-bound steps per CPU s | "
+        "update-bound / previous |",
+        "|---|---|---|---|---|---|",
+    ]
+    for name in configs:
+        r, u = roll_med[name], upd_med[name]
+        bound = 1e6 / u if u > 0 else float("inf")
+        lines.append(
+            f"| {name} | {r:.1f} | {u:.1f} | {u / (r + u):.0%} | {bound:,.0f} | {bound / cpu_med['previous']:.1f}x |"
+        )
+    target_us = 1e6 / (10 * cpu_med["previous"])
+    lines += [
+        "",
+        f"Ten times previous's steps per CPU s is {10 * cpu_med['previous']:,.0f}: {target_us:.1f} CPU µs per env "
+        "step for rollouts and updates together. The shipped recipe's updates alone take "
+        f"{upd_med['shipped']:.1f} µs per step ({upd_med['shipped'] * 1e-6 * 10 * cpu_med['previous']:.1f}x that "
+        "budget): a 10x recipe must do a fraction of its passes over each sample, which is what the fast "
+        "updates that lost success did (agents/README.md, probe cT).",
         "",
     ]
     (out / "training-throughput.md").write_text("\n".join(lines))

@@ -111,3 +111,22 @@ def test_paired_capture_counts_only_episodes_both_capture():
     assert script.paired_capture([None], [1.0]) == {"n_both": 0}
     with pytest.raises(ValueError, match="same episodes"):
         script.paired_capture([1.0], [1.0, 2.0])
+
+
+def test_scenarios_scores_a_suite_as_the_control_benchmark(tmp_path, capsys):
+    from agents.evaluate import evaluate
+    from agents.policies import make_policy
+    from agents.scenarios import load_scenarios
+
+    script = _script()
+    _copy(tmp_path, "ppo-discrete")
+    assert script.main([str(tmp_path), "--curve-episodes", "2", "--scenarios", "quick"]) == 0
+    suite = json.loads(capsys.readouterr().out.strip())["suite"]
+    env = gym.make("LorentzPendulum-v0", action_type="discrete")
+    policy = make_policy("ppo", env, directory=tmp_path)
+    _, episodes = evaluate(policy, load_scenarios("quick"), {"action_type": "discrete"}, optimal=False)
+    assert suite["scenarios"] == "quick" and suite["n"] == len(episodes)
+    assert suite["n_success"] == sum(e.success for e in episodes)
+    assert suite["failed"] == [e.name for e in episodes if not e.success]
+    assert script.main([str(tmp_path), "--curve-episodes", "2", "--scenarios", str(tmp_path / "missing.json")]) == 2
+    assert "error" in capsys.readouterr().err

@@ -38,7 +38,10 @@ LorentzPendulum-v0:
   # probe c6bV: 40 % of the training episodes also get a target within 0.1 rad of theta* = 0 or pi (near a
   # pole the target is an unstable equilibrium held by alpha ~ -2 cos theta* with little authority; under
   # the env's uniform target only ~6 % of episodes are there): >= 95 % on seeds 3, 102, 0 and 100 on the
-  # held-out, curve and fresh draws, where cZ had two seeds below (agents/README.md, "Round 6b")
+  # held-out, curve and fresh draws, where cZ had two seeds below (agents/README.md, "Round 6b"); and
+  # round 7's probe c7E15: 15 epochs instead of 10 (240 gradient steps per update), which lifted c6bV's
+  # slow seed 2 (fresh draw 94.0 -> 96.2 %) and keeps all 5 learning seeds >= 95 % on the curve draw and
+  # on two fresh draws of 500 (agents/README.md, "Round 7"); it costs about a third of the steps/s
   n_envs: 512
   n_timesteps: !!float 3e6
   vec_env_wrapper:
@@ -52,7 +55,7 @@ LorentzPendulum-v0:
   batch_size: 1024
   gamma: 0.995
   gae_lambda: 0.97
-  n_epochs: 10
+  n_epochs: 15
   ent_coef: 1.248e-06
   learning_rate: lin_1e-3
   clip_range: 0.2
