@@ -65,9 +65,17 @@ LorentzPendulum-v0:
 
 LorentzPendulumDiscrete-v0:
   # study ppo-discrete, trial 8 of 10 (99% on the tuner's 100 held-out episodes at 1M steps, 105 s),
-  # with gamma 0.995, gae_lambda 0.97 and 2M steps (round-4 probe dA)
+  # with gamma 0.995, gae_lambda 0.97 and 2M steps (round-4 probe dA), and round 7's probe d7C: the
+  # continuous entry's training curriculum (rest starts 0.25, pole targets 0.4 within 0.1 rad): this
+  # round's seed 3 failed a class of targets next to theta* = 0 (92.2 % on a fresh draw of 500; with
+  # the curriculum 98.6 %), at the price of slower captures (agents/README.md, "Round 7")
   n_envs: 256
   n_timesteps: !!float 2e6
+  vec_env_wrapper:
+    - agents.curriculum.RestStartCurriculum:
+        fraction: 0.25
+        target_fraction: 0.4
+        target_window: 0.1
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': True}"
   n_steps: 32
