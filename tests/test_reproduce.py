@@ -72,12 +72,22 @@ def test_reproduce_writes_report_and_figures(run: tuple[int, str, Path]) -> None
     assert f"wrote {out / 'report.md'}" in stdout
 
 
+#: absolute tolerances of the saddle-approach numbers across CPUs: 1e-7 rad, and one 30 s control period
+SADDLE_TOLERANCE = {"closest_approach": 1e-7, "closest_approach_time_s": 30.0}
+
+
 def test_committed_copy_is_current(run: tuple[int, str, Path]) -> None:
     """docs/reproduction/ is the output of ``lorentz-gym reproduce --out docs/reproduction``."""
     _, _, out = run
     fresh = json.loads((out / "report.json").read_text())
     committed = json.loads((DOCS / "report.json").read_text())
     for key in REQUIRED[:-1] + ("q_over_m_alpha3", "charge_per_end_mass_alpha1_C"):
+        if key in SADDLE_TOLERANCE:
+            # the closest approach (d_min ~ 2e-6 rad) and its time are what is left after the trajectory
+            # runs into the saddle for ~9 000 s, which amplifies last-bit differences of the CPU's libm:
+            # d_min 1.843e-6 at 8 939 s on one x86 CPU, 1.871e-6 at 8 930 s on another
+            assert committed[key] == pytest.approx(fresh[key], abs=SADDLE_TOLERANCE[key]), key
+            continue
         assert committed[key] == pytest.approx(fresh[key], rel=1e-6), key
     assert committed["stability"] == fresh["stability"]
     assert committed["table1"] == fresh["table1"]
