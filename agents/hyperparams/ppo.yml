@@ -41,7 +41,8 @@ LorentzPendulum-v0:
   # held-out, curve and fresh draws, where cZ had two seeds below (agents/README.md, "Round 6b"); and
   # round 7's probe c7E15: 15 epochs instead of 10 (240 gradient steps per update), which lifted c6bV's
   # slow seed 2 (fresh draw 94.0 -> 96.2 %) and keeps all 5 learning seeds >= 95 % on the curve draw and
-  # on two fresh draws of 500 (agents/README.md, "Round 7"); it costs about a third of the steps/s
+  # on two fresh draws of 500 (agents/README.md, "Round 7"); it costs about a quarter of the steps/s
+  # (10.4k against 13.6k for round 4's 10-epoch recipe, benchmarks/results/training-throughput.md)
   n_envs: 512
   n_timesteps: !!float 3e6
   vec_env_wrapper:
