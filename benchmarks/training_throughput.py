@@ -114,7 +114,7 @@ def _net(policy_kwargs: str) -> str:
 
 def measure(config: dict[str, Any], steps: int, seed: int = 0) -> tuple[float, float, float, float]:
     """``PPO.learn`` for ``steps`` env steps with ``config``: (env steps per wall s, env steps per CPU s,
-    CPU s in rollout collection, CPU s in the updates).
+    CPU s per env step in rollout collection, CPU s per env step in the updates).
 
     The split times ``collect_rollouts`` and ``train`` of the model instance (``time.process_time``);
     what is left of the CPU time (logging, the learn loop) is small."""
