@@ -27,6 +27,20 @@ through the env's public ``target`` reset option; its start is the rest start if
 else the env's own draw. With ``target_fraction = 0`` (the default) the wrapper draws exactly what
 it drew before (same generator calls), so cZ's runs are unchanged.
 
+Round 8 adds two classes the standard suite's hard cases hold and the training mixture held too rarely
+for the agents to learn (every PPO seed failed them, agents/README.md "Round 8"):
+
+* ``tiny_fraction`` > 0: that fraction of the rest starts is scaled down by a factor drawn log-uniformly
+  in [``tiny_min_scale``, 1] (default 0.01; angle offset and rate alike), so starts within 0.01 rad and
+  0.01 omega0 of rest, where only the destabilizing charge (alpha < -2 near 0, > 2 near pi) lets the
+  swing grow, are no longer ~1e-3 of the rest starts but about a fifth of the scaled ones.
+* ``fast_fraction`` > 0: that probability that a new episode not drawn a rest start starts spinning
+  instead: theta uniform in [0, 2pi), |theta_dot| uniform in [``fast_min_rate``, ``fast_max_rate``]
+  omega0 (default 2 to 5.5, above the env's own +-2 omega0 draw and below its tumbling limit of 6), either
+  sign. The env's own draw never starts faster than 2 omega0; the suite's fast spins start at 3.5-5.5.
+
+Both default to 0; with both at 0 the wrapper draws exactly what it drew before (same generator calls).
+
 Configured in a Zoo-format YAML entry with the Zoo's ``vec_env_wrapper`` key::
 
     vec_env_wrapper:
@@ -61,6 +75,11 @@ class RestStartCurriculum(VecEnvWrapper):
     trainer passes the training seed). ``n_rest_starts`` counts the episodes it re-reset to rest.
     ``target_fraction`` in [0, 1]: probability that a new episode gets a target within
     ``target_window`` rad (in (0, pi/2]) of 0 or pi; ``n_pole_targets`` counts them.
+    ``tiny_fraction`` in [0, 1]: probability that a rest start is scaled by a log-uniform factor in
+    [``tiny_min_scale``, 1], ``tiny_min_scale`` in (0, 1] (``n_tiny_starts`` counts them).
+    ``fast_fraction`` in [0, 1]: probability that a new episode without a rest start starts
+    spinning at |theta_dot| uniform in [``fast_min_rate``, ``fast_max_rate``] omega0 (0 < min <=
+    max < the env's ``max_rate``), theta uniform (``n_fast_starts`` counts them).
     """
 
     def __init__(
@@ -73,6 +92,11 @@ class RestStartCurriculum(VecEnvWrapper):
         seed: int | None = None,
         target_fraction: float = 0.0,
         target_window: float = 0.1,
+        tiny_fraction: float = 0.0,
+        tiny_min_scale: float = 0.01,
+        fast_fraction: float = 0.0,
+        fast_min_rate: float = 2.0,
+        fast_max_rate: float = 5.5,
     ) -> None:
         super().__init__(venv)
         self.fraction = finite_real("fraction", fraction, low=0.0, high=1.0)
@@ -85,15 +109,39 @@ class RestStartCurriculum(VecEnvWrapper):
         self.target_window = finite_real(
             "target_window", target_window, low=0.0, high=math.pi / 2, low_open=True, unit="rad"
         )
+        self.tiny_fraction = finite_real("tiny_fraction", tiny_fraction, low=0.0, high=1.0)
+        self.tiny_min_scale = finite_real("tiny_min_scale", tiny_min_scale, low=0.0, high=1.0, low_open=True)
+        self.fast_fraction = finite_real("fast_fraction", fast_fraction, low=0.0, high=1.0)
+        tumble = float(venv.get_attr("config", [0])[0].max_rate)
+        self.fast_max_rate = finite_real(
+            "fast_max_rate", fast_max_rate, low=0.0, high=tumble, low_open=True, high_open=True, unit="omega0"
+        )
+        self.fast_min_rate = finite_real(
+            "fast_min_rate", fast_min_rate, low=0.0, high=self.fast_max_rate, low_open=True, unit="omega0"
+        )
         self.rng = np.random.default_rng(seed)
         self.n_rest_starts = 0
         self.n_pole_targets = 0
+        self.n_tiny_starts = 0
+        self.n_fast_starts = 0
 
     def draw(self, n: int) -> tuple[np.ndarray, np.ndarray]:
         """``n`` near-rest starts: (theta rad, theta_dot rad/s)."""
         pole = np.where(self.rng.random(n) < 0.5, 0.0, math.pi)
-        theta = np.mod(pole + self.rng.uniform(-self.max_angle, self.max_angle, n), 2.0 * math.pi)
+        offset = self.rng.uniform(-self.max_angle, self.max_angle, n)
         rate = self.rng.uniform(-self.max_rate, self.max_rate, n) * self.omega0
+        if self.tiny_fraction > 0.0:
+            tiny = self.rng.random(n) < self.tiny_fraction
+            scale = np.where(tiny, self.tiny_min_scale ** self.rng.random(n), 1.0)
+            offset, rate = offset * scale, rate * scale
+            self.n_tiny_starts += int(tiny.sum())
+        return np.mod(pole + offset, 2.0 * math.pi), rate
+
+    def draw_fast(self, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """``n`` spinning starts: (theta rad uniform in [0, 2pi), theta_dot rad/s of either sign)."""
+        theta = self.rng.uniform(0.0, 2.0 * math.pi, n)
+        sign = np.where(self.rng.random(n) < 0.5, -1.0, 1.0)
+        rate = sign * self.rng.uniform(self.fast_min_rate, self.fast_max_rate, n) * self.omega0
         return theta, rate
 
     def draw_targets(self, n: int) -> np.ndarray:
@@ -104,7 +152,7 @@ class RestStartCurriculum(VecEnvWrapper):
     def _rerest(self, obs: np.ndarray, new_episode: np.ndarray) -> np.ndarray:
         """Re-reset the envs in ``new_episode`` that draw a rest start or a pole target; new obs into ``obs``."""
         idx = np.flatnonzero(new_episode)
-        if idx.size == 0 or (self.fraction <= 0.0 and self.target_fraction <= 0.0):
+        if idx.size == 0 or (self.fraction <= 0.0 and self.target_fraction <= 0.0 and self.fast_fraction <= 0.0):
             return obs
         rest = self.rng.random(idx.size) < self.fraction
         options: dict[int, dict[str, float]] = {}
@@ -118,6 +166,13 @@ class RestStartCurriculum(VecEnvWrapper):
                 for i, t in zip(idx[pole].tolist(), self.draw_targets(int(pole.sum())).tolist(), strict=True):
                     options.setdefault(i, {})["target"] = t
                 self.n_pole_targets += int(pole.sum())
+        if self.fast_fraction > 0.0:
+            fast = (self.rng.random(idx.size) < self.fast_fraction) & ~rest
+            if fast.any():
+                theta, rate = self.draw_fast(int(fast.sum()))
+                for i, th, w in zip(idx[fast].tolist(), theta.tolist(), rate.tolist(), strict=True):
+                    options.setdefault(i, {}).update(theta=th, theta_dot=w)
+                self.n_fast_starts += int(fast.sum())
         if not options:
             return obs
         obs = np.array(obs, copy=True)
@@ -157,7 +212,18 @@ def wrapper_spec(value: Any) -> tuple[str, dict[str, Any]]:
         raise ValueError(f"vec_env_wrapper must be a class name or {{name: kwargs}}, got {value!r}")
     if name not in WRAPPERS:
         raise ValueError(f"vec_env_wrapper must be one of {sorted(WRAPPERS)}, got {name!r}")
-    allowed = {"fraction", "max_angle", "max_rate", "target_fraction", "target_window"}
+    allowed = {
+        "fraction",
+        "max_angle",
+        "max_rate",
+        "target_fraction",
+        "target_window",
+        "tiny_fraction",
+        "tiny_min_scale",
+        "fast_fraction",
+        "fast_min_rate",
+        "fast_max_rate",
+    }
     unknown = set(kwargs) - allowed
     if unknown:
         raise ValueError(f"vec_env_wrapper {name}: unknown argument(s) {sorted(unknown)}; allowed: {sorted(allowed)}")

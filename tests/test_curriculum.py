@@ -130,6 +130,48 @@ def test_target_fraction_zero_draws_what_the_rest_curriculum_alone_drew():
     assert a.n_rest_starts == b.n_rest_starts > 0 and b.n_pole_targets == 0
 
 
+def test_tiny_starts_scale_the_rest_window_log_uniformly():
+    v = RestStartCurriculum(_venv(400), fraction=1.0, tiny_fraction=1.0, tiny_min_scale=0.01, seed=3)
+    v.reset()
+    assert v.n_rest_starts == v.n_tiny_starts == 400 and _near_rest(v).all()
+    th = np.asarray(v.get_attr("theta"))
+    off = np.abs(np.angle(np.exp(1j * th * 2.0))) / 2.0  # distance to the nearer of 0 and pi, rad
+    w = np.abs(np.asarray(v.get_attr("theta_dot")) / v.omega0)
+    # offset = s u max_angle, s log-uniform in [0.01, 1], u uniform in [-1, 1]:
+    # P(|offset| <= 0.1 max_angle) = 1/2 + (1/2) 0.1 (10 - 1) / ln 10 = 0.695 (uniform draw: 0.1)
+    assert 0.6 <= np.mean(off <= 0.1 * v.max_angle) <= 0.79
+    assert off.min() < 0.01 * v.max_angle and w.min() < 0.01 * v.max_rate
+    assert np.mean((off <= 0.01) & (w <= 0.01)) > 0.02  # the standard suite's near-rest class
+    half = RestStartCurriculum(_venv(400), fraction=1.0, tiny_fraction=0.5, seed=3)
+    half.reset()
+    assert 140 <= half.n_tiny_starts <= 260
+
+
+def test_fast_starts_spin_within_their_window_and_never_replace_a_rest_start():
+    v = RestStartCurriculum(_venv(300), fraction=0.0, fast_fraction=1.0, fast_min_rate=3.0, fast_max_rate=5.0, seed=8)
+    obs = v.reset()
+    w = np.asarray(v.get_attr("theta_dot")) / v.omega0
+    assert v.n_fast_starts == 300 and ((np.abs(w) >= 3.0) & (np.abs(w) <= 5.0)).all()
+    assert (w > 0).any() and (w < 0).any()
+    np.testing.assert_allclose(obs[:, 2], w, rtol=1e-5)  # the observed rate is the state's
+    mixed = RestStartCurriculum(_venv(400), fraction=0.5, fast_fraction=1.0, seed=8)
+    mixed.reset()
+    w = np.abs(np.asarray(mixed.get_attr("theta_dot")) / mixed.omega0)
+    assert mixed.n_rest_starts + mixed.n_fast_starts == 400
+    assert np.sum(w >= 2.0) == mixed.n_fast_starts and np.sum(_near_rest(mixed)) == mixed.n_rest_starts
+
+
+def test_tiny_and_fast_at_zero_draw_what_round_7_drew():
+    kw = {"fraction": 0.3, "target_fraction": 0.4, "seed": 9}
+    a = RestStartCurriculum(_venv(64, seed=2, max_episode_steps=2), **kw)
+    b = RestStartCurriculum(_venv(64, seed=2, max_episode_steps=2), tiny_fraction=0.0, fast_fraction=0.0, **kw)
+    np.testing.assert_array_equal(a.reset(), b.reset())
+    act = np.full((64, 1), -0.5, dtype=np.float32)
+    for _ in range(4):
+        np.testing.assert_array_equal(a.step(act)[0], b.step(act)[0])
+    assert b.n_tiny_starts == b.n_fast_starts == 0
+
+
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
@@ -143,6 +185,12 @@ def test_target_fraction_zero_draws_what_the_rest_curriculum_alone_drew():
         ({"target_fraction": float("inf")}, "target_fraction"),
         ({"target_window": 0.0}, "target_window"),
         ({"target_window": 1.6}, "target_window"),
+        ({"tiny_fraction": 1.5}, "tiny_fraction"),
+        ({"tiny_min_scale": 0.0}, "tiny_min_scale"),
+        ({"fast_fraction": -0.2}, "fast_fraction"),
+        ({"fast_max_rate": 6.0}, "fast_max_rate"),  # the env's tumbling limit: every such start would end at once
+        ({"fast_min_rate": 5.8}, "fast_min_rate"),  # above fast_max_rate
+        ({"fast_min_rate": 0.0}, "fast_min_rate"),
     ],
 )
 def test_bad_arguments_name_the_parameter(kwargs, message):
@@ -154,7 +202,7 @@ def test_yaml_key_is_the_zoo_vec_env_wrapper_and_only_the_curriculum_is_allowed(
     raw = {"n_timesteps": 10, "n_envs": 4, "vec_env_wrapper": [{SPEC: {"fraction": 0.3}}]}
     settings, kwargs = prepare_hyperparams(raw)
     assert settings["vec_env_wrapper"] == (SPEC, {"fraction": 0.3}) and "vec_env_wrapper" not in kwargs
-    pole = {"fraction": 0.25, "target_fraction": 0.2, "target_window": 0.1}
+    pole = {"fraction": 0.25, "target_fraction": 0.2, "target_window": 0.1, "fast_fraction": 0.15, "tiny_fraction": 0.3}
     assert prepare_hyperparams({"n_timesteps": 10, "vec_env_wrapper": [{SPEC: pole}]})[0]["vec_env_wrapper"] == (
         SPEC,
         pole,
