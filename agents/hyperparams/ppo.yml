@@ -42,12 +42,11 @@ LorentzPendulum-v0:
   # round 7's probe c7E15: 15 epochs instead of 10 (240 gradient steps per update), which lifted c6bV's
   # slow seed 2 (fresh draw 94.0 -> 96.2 %) and keeps all 5 learning seeds >= 95 % on the curve draw and
   # on two fresh draws of 500 (agents/README.md, "Round 7"); it costs about a quarter of the steps/s
-  # (10.4k against 13.6k for round 4's 10-epoch recipe, benchmarks/results/training-throughput.md);
-  # and round 8's probe c8F: fast starts (fast_fraction 0.15: of the episodes without a rest start, 15 %
-  # start spinning at 2-5.5 omega0, above the env's own +-2 omega0 draw): the standard suite's four fast
-  # spins (3.5-5.5 omega0) failed for every seed; with them one seed in five learned slowly (seed 1: 90 %
-  # on the curve draw), and a learning rate of 1.5e-3 instead of 1e-3 (probe c8L) lifted it to 98 %
-  # (agents/README.md, "Round 8")
+  # (10.4k against 13.6k for round 4's 10-epoch recipe, benchmarks/results/training-throughput.md).
+  # Round 8's fast starts (the discrete entry's fast_fraction 0.15) were probed here too and not taken:
+  # over 5 seeds they fixed the standard suite's fast spins but left one slow seed in every variant
+  # (c8F: seed 1 at 90 % on the curve draw; with lr 1.5e-3, c8L: seed 2 at 81 %; with 20 epochs, c8F20:
+  # seed 2 at 72 % after 1.9M steps), where c7E15's 5 seeds are all >= 95 % (agents/README.md, "Round 8")
   n_envs: 512
   n_timesteps: !!float 3e6
   vec_env_wrapper:
@@ -55,7 +54,6 @@ LorentzPendulum-v0:
         fraction: 0.25
         target_fraction: 0.4
         target_window: 0.1
-        fast_fraction: 0.15
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': True}"
   n_steps: 32
@@ -64,7 +62,7 @@ LorentzPendulum-v0:
   gae_lambda: 0.97
   n_epochs: 15
   ent_coef: 1.248e-06
-  learning_rate: lin_1.5e-3
+  learning_rate: lin_1e-3
   clip_range: 0.2
   max_grad_norm: 0.5
   vf_coef: 0.5
@@ -76,8 +74,10 @@ LorentzPendulumDiscrete-v0:
   # continuous entry's training curriculum (rest starts 0.25, pole targets 0.4 within 0.1 rad): this
   # round's seed 3 failed a class of targets next to theta* = 0 (92.2 % on a fresh draw of 500; with
   # the curriculum 98.6 %), at the price of slower captures (agents/README.md, "Round 7"); and round 8's
-  # probe d8F: the continuous entry's fast starts (fast_fraction 0.15, 2-5.5 omega0), for the standard
-  # suite's fast spins (agents/README.md, "Round 8")
+  # probe d8F: fast starts (fast_fraction 0.15: of the episodes without a rest start, 15 % start spinning
+  # at 2-5.5 omega0, above the env's own +-2 omega0 draw; the standard suite's fast spins start at
+  # 3.5-5.5): 5 seeds at 110-115 of 119 on the standard suite (d7C 108-113) and 98.2-99.2 % on a fresh
+  # draw of 500 (d7C 97.8-99.2), with faster captures (agents/README.md, "Round 8")
   n_envs: 256
   n_timesteps: !!float 2e6
   vec_env_wrapper:
