@@ -27,14 +27,16 @@ through the env's public ``target`` reset option; its start is the rest start if
 else the env's own draw. With ``target_fraction = 0`` (the default) the wrapper draws exactly what
 it drew before (same generator calls), so cZ's runs are unchanged.
 
-Round 8 adds two classes the standard suite's hard cases hold and the training mixture held too rarely
-for the agents to learn (every PPO seed failed them, agents/README.md "Round 8"):
+Round 8 adds two start classes that the standard suite's hard cases hold and the training mixture held
+too rarely (agents/README.md, "Round 8": the fast starts are in the discrete PPO recipe; the tiny starts
+did not teach the near-rest class and are in no recipe):
 
 * ``tiny_fraction`` > 0: that fraction of the rest starts is scaled down by a factor drawn log-uniformly
   in [``tiny_min_scale``, 1] (default 0.01; angle offset and rate alike), so starts within 0.01 rad and
   0.01 omega0 of rest, where only the destabilizing charge (alpha < -2 near 0, > 2 near pi) lets the
-  swing grow, are no longer ~1e-3 of the rest starts but about a fifth of the scaled ones.
-* ``fast_fraction`` > 0: that probability that a new episode not drawn a rest start starts spinning
+  swing grow, are no longer 0.07 % of the rest starts (default window) but about a third of the scaled
+  ones.
+* ``fast_fraction`` > 0: the probability that a new episode without a rest start starts spinning
   instead: theta uniform in [0, 2pi), |theta_dot| uniform in [``fast_min_rate``, ``fast_max_rate``]
   omega0 (default 2 to 5.5, above the env's own +-2 omega0 draw and below its tumbling limit of 6), either
   sign. The env's own draw never starts faster than 2 omega0; the suite's fast spins start at 3.5-5.5.
@@ -48,6 +50,7 @@ Configured in a Zoo-format YAML entry with the Zoo's ``vec_env_wrapper`` key::
           fraction: 0.25
           target_fraction: 0.2   # optional, default 0
           target_window: 0.1     # rad, optional
+          fast_fraction: 0.15    # optional, default 0 (fast_min_rate, fast_max_rate: omega0, optional)
 """
 
 from __future__ import annotations
