@@ -64,7 +64,7 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnvObs, VecEnvStepR
 
 from lorentz_gym.validate import finite_real
 
-__all__ = ["WRAPPERS", "RestStartCurriculum", "apply_wrapper", "wrapper_spec"]
+__all__ = ["WRAPPERS", "WRAPPER_ARGUMENTS", "RestStartCurriculum", "apply_wrapper", "wrapper_spec", "wrapper_specs"]
 
 
 class RestStartCurriculum(VecEnvWrapper):
@@ -196,15 +196,41 @@ class RestStartCurriculum(VecEnvWrapper):
         return self._rerest(np.asarray(obs), np.asarray(dones, dtype=bool)), rewards, dones, infos
 
 
-#: the ``vec_env_wrapper`` classes a hyperparameter file may name (nothing else is imported)
-WRAPPERS: dict[str, type[VecEnvWrapper]] = {"agents.curriculum.RestStartCurriculum": RestStartCurriculum}
+def _wrapper_classes() -> dict[str, type[VecEnvWrapper]]:
+    from agents.shaping import EscapeShaping
+
+    return {"agents.curriculum.RestStartCurriculum": RestStartCurriculum, "agents.shaping.EscapeShaping": EscapeShaping}
 
 
-def wrapper_spec(value: Any) -> tuple[str, dict[str, Any]]:
-    """(class path, kwargs) from a Zoo ``vec_env_wrapper`` value: a name, or a one-item list/dict of name -> kwargs."""
+#: the ``vec_env_wrapper`` classes a hyperparameter file may name (nothing else is imported), and the
+#: arguments each takes from the file (``seed`` comes from the trainer, ``gamma`` from the algorithm)
+WRAPPERS: dict[str, type[VecEnvWrapper]] = _wrapper_classes()
+WRAPPER_ARGUMENTS: dict[str, frozenset[str]] = {
+    "agents.curriculum.RestStartCurriculum": frozenset(
+        {
+            "fraction",
+            "max_angle",
+            "max_rate",
+            "target_fraction",
+            "target_window",
+            "tiny_fraction",
+            "tiny_min_scale",
+            "fast_fraction",
+            "fast_min_rate",
+            "fast_max_rate",
+        }
+    ),
+    "agents.shaping.EscapeShaping": frozenset({"weight", "cap", "floor", "near", "far"}),
+}
+
+WrapperSpec = tuple[str, dict[str, Any]]
+
+
+def wrapper_spec(value: Any) -> WrapperSpec:
+    """(class path, kwargs) from one Zoo ``vec_env_wrapper`` entry: a name, or a one-item list/dict name -> kwargs."""
     if isinstance(value, list):
         if len(value) != 1:
-            raise ValueError(f"vec_env_wrapper: one wrapper is supported, got {len(value)}")
+            raise ValueError(f"vec_env_wrapper: one wrapper per entry, got {len(value)}")
         value = value[0]
     if isinstance(value, str):
         name, kwargs = value, {}
@@ -215,30 +241,53 @@ def wrapper_spec(value: Any) -> tuple[str, dict[str, Any]]:
         raise ValueError(f"vec_env_wrapper must be a class name or {{name: kwargs}}, got {value!r}")
     if name not in WRAPPERS:
         raise ValueError(f"vec_env_wrapper must be one of {sorted(WRAPPERS)}, got {name!r}")
-    allowed = {
-        "fraction",
-        "max_angle",
-        "max_rate",
-        "target_fraction",
-        "target_window",
-        "tiny_fraction",
-        "tiny_min_scale",
-        "fast_fraction",
-        "fast_min_rate",
-        "fast_max_rate",
-    }
+    allowed = WRAPPER_ARGUMENTS[name]
     unknown = set(kwargs) - allowed
     if unknown:
         raise ValueError(f"vec_env_wrapper {name}: unknown argument(s) {sorted(unknown)}; allowed: {sorted(allowed)}")
     return name, kwargs
 
 
-def apply_wrapper(venv: VecEnv, spec: tuple[str, dict[str, Any]] | None, seed: int | None) -> tuple[VecEnv, str]:
-    """Wrap ``venv`` as a hyperparameter file's ``vec_env_wrapper`` says (``spec`` from :func:`wrapper_spec`,
-    None: unchanged), the wrapper's generator seeded with ``seed``; returns (venv, a description for the
-    manifest: "" when unwrapped). Used by the trainer and by the throughput benchmark alike."""
+def wrapper_specs(value: Any) -> tuple[WrapperSpec, ...]:
+    """The Zoo ``vec_env_wrapper`` value as a tuple of (class path, kwargs), innermost first.
+
+    A name, a ``{name: kwargs}`` or a list of them; each class at most once, and
+    ``agents.shaping.EscapeShaping`` last (it must see the observations a start curriculum re-reset).
+    """
+    items = value if isinstance(value, list) else [value]
+    if not items:
+        raise ValueError("vec_env_wrapper: an empty list; leave the key out for no wrapper")
+    specs = tuple(wrapper_spec(item) for item in items)
+    names = [name for name, _ in specs]
+    if len(set(names)) != len(names):
+        raise ValueError(f"vec_env_wrapper: each wrapper at most once, got {names}")
+    if "agents.shaping.EscapeShaping" in names[:-1]:
+        raise ValueError("vec_env_wrapper: agents.shaping.EscapeShaping must be the last wrapper")
+    return specs
+
+
+def apply_wrapper(
+    venv: VecEnv,
+    spec: WrapperSpec | tuple[WrapperSpec, ...] | None,
+    seed: int | None,
+    gamma: float | None = None,
+) -> tuple[VecEnv, str]:
+    """Wrap ``venv`` as a hyperparameter file's ``vec_env_wrapper`` says (``spec``: one spec from
+    :func:`wrapper_spec` or a tuple of them from :func:`wrapper_specs`, innermost first; None:
+    unchanged), each wrapper's generator seeded with ``seed``, ``gamma`` (the algorithm's discount)
+    passed to the wrappers that need it; returns (venv, a description for the manifest: "" when
+    unwrapped). Used by the trainer and by the throughput benchmark alike."""
     if spec is None:
         return venv, ""
-    name, kwargs = spec
-    described = f"{name}({', '.join(f'{k}={v}' for k, v in kwargs.items())})"
-    return WRAPPERS[name](venv, seed=seed, **kwargs), described
+    specs = (spec,) if isinstance(spec[0], str) else spec
+    described = []
+    for name, kwargs in specs:
+        cls = WRAPPERS[name]
+        extra: dict[str, Any] = {}
+        if getattr(cls, "needs_gamma", False):
+            if gamma is None:
+                raise ValueError(f"vec_env_wrapper {name} needs the algorithm's gamma")
+            extra["gamma"] = float(gamma)
+        venv = cls(venv, seed=seed, **kwargs, **extra)
+        described.append(f"{name}({', '.join(f'{k}={v}' for k, v in kwargs.items())})")
+    return venv, " + ".join(described)

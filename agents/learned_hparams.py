@@ -104,7 +104,7 @@ def prepare_hyperparams(
     """Split a Zoo entry into (run settings, algorithm keyword arguments) like the Zoo does.
 
     Run settings: ``n_envs``, ``n_timesteps``, ``normalize`` (None or VecNormalize kwargs),
-    ``policy``, ``vec_env_wrapper`` (None or (class path, kwargs): the Zoo's key, limited to
+    ``policy``, ``vec_env_wrapper`` (None or a tuple of (class path, kwargs), innermost first: the Zoo's key, limited to
     :data:`agents.curriculum.WRAPPERS`). ``n_actions`` sizes the action noise of TD3/SAC.
     """
     import numpy as np
@@ -134,9 +134,9 @@ def prepare_hyperparams(
     settings["normalize"] = normalize
     wrapper = hp.pop("vec_env_wrapper", None)
     if wrapper is not None:
-        from agents.curriculum import wrapper_spec
+        from agents.curriculum import wrapper_specs
 
-        wrapper = wrapper_spec(wrapper)
+        wrapper = wrapper_specs(wrapper)
     settings["vec_env_wrapper"] = wrapper
     for key in ("learning_rate", "clip_range"):
         if key in hp:

@@ -406,7 +406,7 @@ def train(
     if settings["vec_env_wrapper"] is not None:
         from agents.curriculum import apply_wrapper
 
-        venv, described = apply_wrapper(venv, settings["vec_env_wrapper"], seed)
+        venv, described = apply_wrapper(venv, settings["vec_env_wrapper"], seed, gamma=_gamma(algo, algo_kwargs))
         venv_kind += f" + {described}"
     vec_normalize = None
     if settings["normalize"] is not None:
@@ -530,6 +530,15 @@ def _check_algo_kwargs(algo: str, kwargs: dict[str, Any], source: Path) -> None:
             f"valid: {sorted(params)} plus n_envs, n_timesteps, policy, normalize, noise_type, noise_std, "
             "vec_env_wrapper"
         )
+
+
+def _gamma(algo: str, kwargs: dict[str, Any]) -> float:
+    """The discount the algorithm will use: ``gamma`` from the hyperparameters, else SB3's default."""
+    import inspect
+
+    if "gamma" in kwargs:
+        return float(kwargs["gamma"])
+    return float(inspect.signature(_algo_class(algo).__init__).parameters["gamma"].default)
 
 
 def hyperparams_path_default(algo: str) -> Path:

@@ -134,7 +134,8 @@ def measure(config: dict[str, Any], steps: int, seed: int = 0) -> tuple[float, f
     venv, _ = make_train_vec_env(config["n_envs"], seed, {"action_type": action_type}, config["vec_env"])
     from agents.curriculum import apply_wrapper
 
-    venv, _ = apply_wrapper(venv, settings["vec_env_wrapper"], seed)  # the curriculum, as agents.train applies it
+    gamma = float(kwargs.get("gamma", 0.99))  # SB3 PPO's default
+    venv, _ = apply_wrapper(venv, settings["vec_env_wrapper"], seed, gamma=gamma)  # as agents.train applies it
     venv = VecNormalize(venv, **settings["normalize"])
     model = PPO(settings["policy"], venv, seed=seed, device="cpu", verbose=0, **kwargs)
     split = {"collect_rollouts": 0.0, "train": 0.0}

@@ -12,7 +12,7 @@ pytest.importorskip("stable_baselines3")
 
 from stable_baselines3.common.vec_env import VecMonitor  # noqa: E402
 
-from agents.curriculum import RestStartCurriculum, wrapper_spec  # noqa: E402
+from agents.curriculum import RestStartCurriculum, wrapper_spec, wrapper_specs  # noqa: E402
 from agents.learned_hparams import prepare_hyperparams  # noqa: E402
 from lorentz_gym import make_sb3_vec_env  # noqa: E402
 
@@ -201,11 +201,10 @@ def test_bad_arguments_name_the_parameter(kwargs, message):
 def test_yaml_key_is_the_zoo_vec_env_wrapper_and_only_the_curriculum_is_allowed():
     raw = {"n_timesteps": 10, "n_envs": 4, "vec_env_wrapper": [{SPEC: {"fraction": 0.3}}]}
     settings, kwargs = prepare_hyperparams(raw)
-    assert settings["vec_env_wrapper"] == (SPEC, {"fraction": 0.3}) and "vec_env_wrapper" not in kwargs
+    assert settings["vec_env_wrapper"] == ((SPEC, {"fraction": 0.3}),) and "vec_env_wrapper" not in kwargs
     pole = {"fraction": 0.25, "target_fraction": 0.2, "target_window": 0.1, "fast_fraction": 0.15, "tiny_fraction": 0.3}
     assert prepare_hyperparams({"n_timesteps": 10, "vec_env_wrapper": [{SPEC: pole}]})[0]["vec_env_wrapper"] == (
-        SPEC,
-        pole,
+        (SPEC, pole),
     )
     assert prepare_hyperparams({"n_timesteps": 10})[0]["vec_env_wrapper"] is None
     assert wrapper_spec(SPEC) == (SPEC, {})
@@ -213,8 +212,18 @@ def test_yaml_key_is_the_zoo_vec_env_wrapper_and_only_the_curriculum_is_allowed(
         wrapper_spec("os.system")
     with pytest.raises(ValueError, match="unknown argument"):
         wrapper_spec({SPEC: {"seed": 3}})
-    with pytest.raises(ValueError, match="one wrapper"):
+    with pytest.raises(ValueError, match="one wrapper per entry"):
         wrapper_spec([SPEC, SPEC])
+    shaping = "agents.shaping.EscapeShaping"
+    assert wrapper_specs([SPEC, {shaping: {"weight": 0.5}}]) == ((SPEC, {}), (shaping, {"weight": 0.5}))
+    with pytest.raises(ValueError, match="at most once"):
+        wrapper_specs([SPEC, SPEC])
+    with pytest.raises(ValueError, match="must be the last"):
+        wrapper_specs([shaping, SPEC])
+    with pytest.raises(ValueError, match="unknown argument"):
+        wrapper_specs([{shaping: {"gamma": 0.9}}])  # the algorithm's gamma, not the file's
+    with pytest.raises(ValueError, match="empty"):
+        wrapper_specs([])
 
 
 def test_training_with_the_curriculum_through_the_cli(tmp_path):

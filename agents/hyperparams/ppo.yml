@@ -46,7 +46,10 @@ LorentzPendulum-v0:
   # Round 8's fast starts (the discrete entry's fast_fraction 0.15) were probed here too and not taken:
   # over 5 seeds they fixed the standard suite's fast spins but left one slow seed in every variant
   # (c8F: seed 1 at 90 % on the curve draw; with lr 1.5e-3, c8L: seed 2 at 81 %; with 20 epochs, c8F20:
-  # seed 2 at 72 % after 1.9M steps), where c7E15's 5 seeds are all >= 95 % (agents/README.md, "Round 8")
+  # seed 2 at 72 % after 1.9M steps), where c7E15's 5 seeds are all >= 95 % (agents/README.md, "Round 8").
+  # Round 9's escape shaping (c9S: c8F + agents.shaping.EscapeShaping) and gSDE exploration (c9G) were not
+  # taken either: neither taught the near-rest starts, and c9S's seeds 3 and 4 fell to 90 and 89 % on the
+  # curve draw (agents/README.md, "Round 9")
   n_envs: 512
   n_timesteps: !!float 3e6
   vec_env_wrapper:
