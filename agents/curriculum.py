@@ -55,6 +55,7 @@ Configured in a Zoo-format YAML entry with the Zoo's ``vec_env_wrapper`` key::
 
 from __future__ import annotations
 
+import inspect
 import math
 from typing import Any
 
@@ -62,6 +63,7 @@ import numpy as np
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvObs, VecEnvStepReturn
 
+from agents.shaping import EscapeShaping
 from lorentz_gym.validate import finite_real
 
 __all__ = ["WRAPPERS", "WRAPPER_ARGUMENTS", "RestStartCurriculum", "apply_wrapper", "wrapper_spec", "wrapper_specs"]
@@ -196,31 +198,17 @@ class RestStartCurriculum(VecEnvWrapper):
         return self._rerest(np.asarray(obs), np.asarray(dones, dtype=bool)), rewards, dones, infos
 
 
-def _wrapper_classes() -> dict[str, type[VecEnvWrapper]]:
-    from agents.shaping import EscapeShaping
-
-    return {"agents.curriculum.RestStartCurriculum": RestStartCurriculum, "agents.shaping.EscapeShaping": EscapeShaping}
-
-
-#: the ``vec_env_wrapper`` classes a hyperparameter file may name (nothing else is imported), and the
-#: arguments each takes from the file (``seed`` comes from the trainer, ``gamma`` from the algorithm)
-WRAPPERS: dict[str, type[VecEnvWrapper]] = _wrapper_classes()
+#: the ``vec_env_wrapper`` classes a hyperparameter file may name (nothing else is imported)
+WRAPPERS: dict[str, type[VecEnvWrapper]] = {
+    "agents.curriculum.RestStartCurriculum": RestStartCurriculum,
+    "agents.shaping.EscapeShaping": EscapeShaping,
+}
+#: constructor arguments a file may not give: the VecEnv, ``seed`` (the trainer's), ``gamma`` (the
+#: algorithm's) and ``omega0`` (the env's own)
+_NOT_FROM_FILE = frozenset({"self", "venv", "seed", "gamma", "omega0"})
+#: the arguments each wrapper takes from the file: its constructor's, less :data:`_NOT_FROM_FILE`
 WRAPPER_ARGUMENTS: dict[str, frozenset[str]] = {
-    "agents.curriculum.RestStartCurriculum": frozenset(
-        {
-            "fraction",
-            "max_angle",
-            "max_rate",
-            "target_fraction",
-            "target_window",
-            "tiny_fraction",
-            "tiny_min_scale",
-            "fast_fraction",
-            "fast_min_rate",
-            "fast_max_rate",
-        }
-    ),
-    "agents.shaping.EscapeShaping": frozenset({"weight", "cap", "floor", "near", "far"}),
+    name: frozenset(inspect.signature(cls.__init__).parameters) - _NOT_FROM_FILE for name, cls in WRAPPERS.items()
 }
 
 WrapperSpec = tuple[str, dict[str, Any]]
@@ -284,7 +272,7 @@ def apply_wrapper(
     for name, kwargs in specs:
         cls = WRAPPERS[name]
         extra: dict[str, Any] = {}
-        if getattr(cls, "needs_gamma", False):
+        if "gamma" in inspect.signature(cls.__init__).parameters:
             if gamma is None:
                 raise ValueError(f"vec_env_wrapper {name} needs the algorithm's gamma")
             extra["gamma"] = float(gamma)

@@ -85,9 +85,6 @@ class EscapeShaping(VecEnvWrapper):
     ``shaping_sum`` accumulates the added reward (diagnostics).
     """
 
-    #: the trainer passes the algorithm's ``gamma`` to wrappers that set this
-    needs_gamma = True
-
     def __init__(
         self,
         venv: VecEnv,

@@ -406,7 +406,7 @@ def train(
     if settings["vec_env_wrapper"] is not None:
         from agents.curriculum import apply_wrapper
 
-        venv, described = apply_wrapper(venv, settings["vec_env_wrapper"], seed, gamma=_gamma(algo, algo_kwargs))
+        venv, described = apply_wrapper(venv, settings["vec_env_wrapper"], seed, gamma=algo_gamma(algo, algo_kwargs))
         venv_kind += f" + {described}"
     vec_normalize = None
     if settings["normalize"] is not None:
@@ -532,7 +532,7 @@ def _check_algo_kwargs(algo: str, kwargs: dict[str, Any], source: Path) -> None:
         )
 
 
-def _gamma(algo: str, kwargs: dict[str, Any]) -> float:
+def algo_gamma(algo: str, kwargs: dict[str, Any]) -> float:
     """The discount the algorithm will use: ``gamma`` from the hyperparameters, else SB3's default."""
     import inspect
 

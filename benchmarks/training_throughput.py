@@ -123,7 +123,7 @@ def measure(config: dict[str, Any], steps: int, seed: int = 0) -> tuple[float, f
     from stable_baselines3.common.vec_env import VecNormalize
 
     from agents.learned_hparams import load_hyperparams, prepare_hyperparams
-    from agents.train import make_train_vec_env
+    from agents.train import algo_gamma, make_train_vec_env
 
     torch.set_num_threads(1)
     action_type = config.get("action_type", "continuous")
@@ -134,7 +134,7 @@ def measure(config: dict[str, Any], steps: int, seed: int = 0) -> tuple[float, f
     venv, _ = make_train_vec_env(config["n_envs"], seed, {"action_type": action_type}, config["vec_env"])
     from agents.curriculum import apply_wrapper
 
-    gamma = float(kwargs.get("gamma", 0.99))  # SB3 PPO's default
+    gamma = algo_gamma("ppo", kwargs)
     venv, _ = apply_wrapper(venv, settings["vec_env_wrapper"], seed, gamma=gamma)  # as agents.train applies it
     venv = VecNormalize(venv, **settings["normalize"])
     model = PPO(settings["policy"], venv, seed=seed, device="cpu", verbose=0, **kwargs)
