@@ -63,10 +63,19 @@ import numpy as np
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvObs, VecEnvStepReturn
 
+from agents.features import PolePhaseFeatures
 from agents.shaping import EscapeShaping
 from lorentz_gym.validate import finite_real
 
-__all__ = ["WRAPPERS", "WRAPPER_ARGUMENTS", "RestStartCurriculum", "apply_wrapper", "wrapper_spec", "wrapper_specs"]
+__all__ = [
+    "WRAPPERS",
+    "WRAPPER_ARGUMENTS",
+    "RestStartCurriculum",
+    "apply_wrapper",
+    "observation_features",
+    "wrapper_spec",
+    "wrapper_specs",
+]
 
 
 class RestStartCurriculum(VecEnvWrapper):
@@ -202,6 +211,7 @@ class RestStartCurriculum(VecEnvWrapper):
 WRAPPERS: dict[str, type[VecEnvWrapper]] = {
     "agents.curriculum.RestStartCurriculum": RestStartCurriculum,
     "agents.shaping.EscapeShaping": EscapeShaping,
+    "agents.features.PolePhaseFeatures": PolePhaseFeatures,
 }
 #: constructor arguments a file may not give: the VecEnv, ``seed`` (the trainer's), ``gamma`` (the
 #: algorithm's) and ``omega0`` (the env's own)
@@ -240,7 +250,9 @@ def wrapper_specs(value: Any) -> tuple[WrapperSpec, ...]:
     """The Zoo ``vec_env_wrapper`` value as a tuple of (class path, kwargs), innermost first.
 
     A name, a ``{name: kwargs}`` or a list of them; each class at most once, and
-    ``agents.shaping.EscapeShaping`` last (it must see the observations a start curriculum re-reset).
+    ``agents.shaping.EscapeShaping`` last (it must see the observations a start curriculum re-reset),
+    ``agents.features.PolePhaseFeatures`` after ``agents.curriculum.RestStartCurriculum`` (whose
+    re-reset observations it must extend).
     """
     items = value if isinstance(value, list) else [value]
     if not items:
@@ -251,7 +263,21 @@ def wrapper_specs(value: Any) -> tuple[WrapperSpec, ...]:
         raise ValueError(f"vec_env_wrapper: each wrapper at most once, got {names}")
     if "agents.shaping.EscapeShaping" in names[:-1]:
         raise ValueError("vec_env_wrapper: agents.shaping.EscapeShaping must be the last wrapper")
+    curriculum, features = "agents.curriculum.RestStartCurriculum", "agents.features.PolePhaseFeatures"
+    if curriculum in names and features in names and names.index(features) < names.index(curriculum):
+        raise ValueError(f"vec_env_wrapper: {features} must come after {curriculum}")
     return specs
+
+
+def observation_features(spec: WrapperSpec | tuple[WrapperSpec, ...] | None) -> str | None:
+    """The policy input feature set (:data:`agents.features.FEATURE_SETS`) that the wrappers of ``spec``
+    append to the env's observation, or None: what every evaluation and the shipped policy must apply too."""
+    if spec is None:
+        return None
+    specs = (spec,) if isinstance(spec[0], str) else spec
+    found = [getattr(WRAPPERS[name], "feature_set", None) for name, _ in specs]
+    found = [f for f in found if f is not None]
+    return found[0] if found else None
 
 
 def apply_wrapper(

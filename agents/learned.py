@@ -262,8 +262,11 @@ class LearnedPolicy:
         epsilon: float = 1e-8,
         manifest: dict[str, Any] | None = None,
         log_std: np.ndarray | None = None,
+        observation_features: str | None = None,
     ) -> None:
         from gymnasium import spaces
+
+        from agents.features import feature_dim
 
         self.algo = algo
         self._layers = layers
@@ -277,12 +280,15 @@ class LearnedPolicy:
         self.manifest = dict(manifest or {})
         self._log_std = None if log_std is None else np.asarray(log_std, dtype=np.float64)
         self._rng = np.random.default_rng()
+        self.observation_features = observation_features
+        n_extra = feature_dim(observation_features)
         n_in = layers[0][1].shape[1]
         n_out = next(w for kind, w, _ in reversed(layers) if kind == "linear").shape[0]
         want_out = int(action_space.n) if self.action_type == "discrete" else int(np.prod(action_space.shape))
-        if n_in != observation_space.shape[0]:
+        if n_in != observation_space.shape[0] + n_extra:
+            extra = f" plus {n_extra} {observation_features!r} features" if n_extra else ""
             raise ValueError(
-                f"the network takes {n_in} inputs, the env's observation has shape {observation_space.shape}"
+                f"the network takes {n_in} inputs, the env's observation has shape {observation_space.shape}{extra}"
             )
         if n_out != want_out:
             raise ValueError(
@@ -294,8 +300,18 @@ class LearnedPolicy:
         """Seed the sampler of ``deterministic=False`` predictions."""
         self._rng = np.random.default_rng(seed)
 
+    def inputs(self, observation: Any) -> np.ndarray:
+        """The network's inputs for env observation(s): the policy input features appended
+        (:func:`agents.features.with_features`, when the agent was trained with them), then :meth:`normalize`."""
+        from agents.features import with_features
+
+        if self.observation_features is None:
+            return self.normalize(observation)
+        return self.normalize(with_features(observation, self.observation_features))
+
     def normalize(self, observation: Any) -> np.ndarray:
-        """Apply the training-time VecNormalize observation transform (float32, as SB3 feeds it)."""
+        """Apply the training-time VecNormalize observation transform (float32, as SB3 feeds it) to network
+        inputs (the observation with its features, if any)."""
         obs = np.asarray(observation, dtype=np.float64)
         if self.obs_mean is not None:
             obs = np.clip((obs - self.obs_mean) / np.sqrt(self.obs_var + self.epsilon), -self.clip_obs, self.clip_obs)
@@ -332,7 +348,8 @@ class LearnedPolicy:
         shape = self.observation_space.shape
         if obs.shape[-1:] != shape or obs.ndim not in (1, 2):
             raise ValueError(f"observation must have shape {shape} or (N, {shape[0]}), got {obs.shape}")
-        x = self.normalize(obs).astype(np.float64).reshape(-1, shape[0])
+        x = self.inputs(obs).astype(np.float64)
+        x = x.reshape(-1, x.shape[-1])
         out = self._forward(x)
         if not deterministic and self.algo not in ("ppo", "a2c"):
             raise ValueError(f"{self.algo} policies predict deterministically only (deterministic=True)")
@@ -410,6 +427,7 @@ def load_learned_policy_from_files(
     n_levels: int = 7,
     activation: str | None = None,
     obs_dim: int = 8,
+    observation_features: str | None = None,
 ) -> LearnedPolicy:
     """Load an SB3 model zip (weights only) and, if given, its statistics and manifest.
 
@@ -417,7 +435,8 @@ def load_learned_policy_from_files(
     ``action_type`` / ``activation`` come from it (given ones must agree); without one they must
     be given (``activation`` defaults to SB3's for the algorithm). ``vecnormalize_path`` is an
     ``.npz`` written by :func:`write_obs_stats`; when the manifest records normalization it is
-    required.
+    required. ``observation_features``: the policy input feature set (:mod:`agents.features`) the
+    agent was trained on; a manifest's ``observation_features`` entry decides it (absent: none).
     """
     model_path = Path(model_path)
     if not model_path.is_file():
@@ -437,6 +456,12 @@ def load_learned_policy_from_files(
                 raise ValueError(f"manifest {manifest_path}: {key} is {manifest.get(key)!r}, expected {given!r}")
         algo, action_type = manifest.get("algo"), manifest.get("action_type")
         obs_dim = int((manifest.get("observation_shape") or [obs_dim])[0])
+        recorded = manifest.get("observation_features")
+        if observation_features is not None and recorded != observation_features:
+            raise ValueError(
+                f"manifest {manifest_path}: observation_features is {recorded!r}, expected {observation_features!r}"
+            )
+        observation_features = recorded
         n_levels = int(manifest.get("n_actions", n_levels)) if action_type == "discrete" else n_levels
         if manifest.get("normalize") is not None and vecnormalize_path is None:
             raise ValueError(
@@ -465,9 +490,13 @@ def load_learned_policy_from_files(
     mean = var = None
     clip_obs, eps = 10.0, 1e-8
     if vecnormalize_path is not None:
-        mean, var, clip_obs, eps = read_obs_stats(vecnormalize_path, (obs_dim,))
+        from agents.features import feature_dim
+
+        mean, var, clip_obs, eps = read_obs_stats(vecnormalize_path, (obs_dim + feature_dim(observation_features),))
     log_std = state.get("log_std") if algo in ("ppo", "a2c") else None
-    return LearnedPolicy(str(algo), layers, obs_space, act_space, mean, var, clip_obs, eps, manifest, log_std)
+    return LearnedPolicy(
+        str(algo), layers, obs_space, act_space, mean, var, clip_obs, eps, manifest, log_std, observation_features
+    )
 
 
 def env_config(env: Any) -> Any:

@@ -49,6 +49,7 @@ import numpy as np
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvObs, VecEnvStepReturn
 
+from agents.features import swing_size_squared
 from lorentz_gym.task import OBS_NAMES
 from lorentz_gym.validate import finite_real
 
@@ -68,7 +69,7 @@ def escape_potential(
     """
     o = np.asarray(obs, dtype=np.float64)
     c, s, rate = o[:, _COS], o[:, _SIN], o[:, _RATE]
-    a = 0.5 * rate * rate + s * s
+    a = swing_size_squared(s, rate)
     # distance from the target to the pole nearest theta: cos(target - pole) = sign(cos theta) cos(target)
     d = np.arccos(np.clip(np.where(c >= 0.0, o[:, _COS_T], -o[:, _COS_T]), -1.0, 1.0))
     x = np.clip((d - near) / (far - near), 0.0, 1.0)

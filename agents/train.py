@@ -115,9 +115,17 @@ def make_train_vec_env(n_envs: int, seed: int, env_kwargs: dict[str, Any], kind:
 
 
 # -- evaluation during training ------------------------------------------------------------------
-def _model_predictor(model: Any, vec_normalize: Any) -> Callable[[np.ndarray], np.ndarray]:
+def model_predictor(
+    model: Any, vec_normalize: Any, observation_features: str | None = None
+) -> Callable[[np.ndarray], np.ndarray]:
+    """Deterministic actions of an SB3 ``model`` for a batch of the env's raw observations, as in training:
+    the policy input features appended (:func:`agents.features.with_features`), then ``vec_normalize``'s
+    observation transform (None: none)."""
+    from agents.features import with_features
+
     def predict(obs: np.ndarray) -> np.ndarray:
-        o = vec_normalize.normalize_obs(obs) if vec_normalize is not None else obs
+        o = with_features(obs, observation_features) if observation_features is not None else obs
+        o = vec_normalize.normalize_obs(o) if vec_normalize is not None else o
         action, _ = model.predict(o, deterministic=True)
         return action
 
@@ -140,20 +148,23 @@ def _make_eval_callback(
     env_kwargs: dict[str, Any],
     best_dir: Path,
     verbose: bool,
-    on_eval: Callable[[dict[str, Any], Any, Any], None] | None = None,
+    on_eval: Callable[[dict[str, Any], Callable[[np.ndarray], np.ndarray]], None] | None = None,
     env_id: str = "LorentzPendulum-v0",
+    observation_features: str | None = None,
 ) -> Any:
     """The periodic evaluation callback of every trainer (``lorentz-gym train`` and the eccentric one):
     ``n_eval_episodes`` episodes of ``env_id`` with ``env_kwargs`` every ``eval_freq`` env steps, the best
-    checkpoint (zip and observation statistics) in ``best_dir``."""
+    checkpoint (zip and observation statistics) in ``best_dir``; ``observation_features``: the policy
+    input features the model was trained on (:mod:`agents.features`)."""
     from stable_baselines3.common.callbacks import BaseCallback
 
     class SuccessEvalCallback(BaseCallback):
         """Every ``eval_freq`` env steps: deterministic evaluation, logging, best-model checkpoint.
 
-        ``on_eval(row, model, vec_normalize)`` is called after each evaluation (the learning curves
-        and the tuner use it; its time counts as evaluation, not training; an exception it raises,
-        e.g. ``optuna.TrialPruned``, ends the training run).
+        ``on_eval(row, predict)`` is called after each evaluation with the evaluated model's
+        deterministic predictor of raw observations (:func:`model_predictor`; the learning curves and
+        the tuner use it; its time counts as evaluation, not training; an exception it raises, e.g.
+        ``optuna.TrialPruned``, ends the training run).
         """
 
         def __init__(self) -> None:
@@ -178,9 +189,8 @@ def _make_eval_callback(
         def run_eval(self) -> None:
             t_eval = time.perf_counter()
             vn = self.model.get_vec_normalize_env()
-            ev = evaluate_policy_success(
-                _model_predictor(self.model, vn), env_kwargs, n_eval_episodes, PERIODIC_EVAL_SEED, env_id=env_id
-            )
+            predict = model_predictor(self.model, vn, observation_features)
+            ev = evaluate_policy_success(predict, env_kwargs, n_eval_episodes, PERIODIC_EVAL_SEED, env_id=env_id)
             self.eval_wall_s += time.perf_counter() - t_eval
             row = {
                 "timesteps": int(self.num_timesteps),
@@ -199,7 +209,7 @@ def _make_eval_callback(
                 _save_checkpoint(self.model, vn, best_dir)
             if on_eval is not None:
                 t_hook = time.perf_counter()
-                on_eval(row, self.model, vn)
+                on_eval(row, predict)
                 self.eval_wall_s += time.perf_counter() - t_hook  # not training time either
             if verbose:
                 print(
@@ -312,17 +322,25 @@ def _zero(_: float) -> float:
     return 0.0
 
 
-def _self_check(model: Any, vec_normalize: Any, policy: Any, action_type: str, n: int = 256) -> float:
-    """SB3's deterministic actions vs the numpy policy's on random observations.
+def _self_check(
+    model: Any,
+    vec_normalize: Any,
+    policy: Any,
+    action_type: str,
+    obs_space: Any,
+    observation_features: str | None = None,
+    n: int = 256,
+) -> float:
+    """SB3's deterministic actions vs the numpy policy's on random observations of the env's ``obs_space``.
 
     Continuous: the largest absolute difference; discrete: the fraction of different levels
     (float32 torch vs float64 numpy may split near-ties).
     """
     rng = np.random.default_rng(0)
-    space = model.observation_space
-    obs = rng.uniform(np.maximum(space.low, -3), np.minimum(space.high, 3), size=(n, *space.shape)).astype(np.float32)
+    low, high = np.maximum(obs_space.low, -3), np.minimum(obs_space.high, 3)
+    obs = rng.uniform(low, high, size=(n, *obs_space.shape)).astype(np.float32)
     ours = np.asarray(policy.predict(obs)[0], dtype=np.float64)
-    theirs = np.asarray(_model_predictor(model, vec_normalize)(obs), dtype=np.float64)
+    theirs = np.asarray(model_predictor(model, vec_normalize, observation_features)(obs), dtype=np.float64)
     if action_type == "discrete":
         return float(np.mean(ours != theirs))
     return float(np.max(np.abs(ours - theirs)))
@@ -347,14 +365,14 @@ def train(
     verbose: bool = True,
     vec_env: str = "auto",
     algo: str = "ppo",
-    on_eval: Callable[[dict[str, Any], Any, Any], None] | None = None,
+    on_eval: Callable[[dict[str, Any], Callable[[np.ndarray], np.ndarray]], None] | None = None,
 ) -> dict[str, Any]:
     """Train ``algo`` for ``action_type`` and write the model, statistics and manifest; returns the manifest.
 
     ``timesteps`` / ``n_envs`` default to the YAML's ``n_timesteps`` / ``n_envs``; ``overrides``
     are ``KEY=VALUE`` strings (YAML values) applied to the YAML entry; ``env_kwargs`` go to the
     env on top of ``action_type`` (e.g. ``reward_weights``); ``vec_env`` picks the training VecEnv
-    (:func:`make_train_vec_env`); ``on_eval(row, model, vec_normalize)`` runs after every periodic
+    (:func:`make_train_vec_env`); ``on_eval(row, predict)`` runs after every periodic
     evaluation. Bad arguments raise ``ValueError`` before any work.
     """
     check_algo_action_type(algo, action_type)
@@ -408,6 +426,9 @@ def train(
 
         venv, described = apply_wrapper(venv, settings["vec_env_wrapper"], seed, gamma=algo_gamma(algo, algo_kwargs))
         venv_kind += f" + {described}"
+    from agents.curriculum import observation_features
+
+    features = observation_features(settings["vec_env_wrapper"])
     vec_normalize = None
     if settings["normalize"] is not None:
         venv = vec_normalize = VecNormalize(venv, **settings["normalize"])
@@ -420,7 +441,9 @@ def train(
     model = _algo_class(algo)(
         settings["policy"], venv, seed=seed, device="cpu", verbose=0, tensorboard_log=tb_log, **algo_kwargs
     )
-    callback = _make_eval_callback(eval_freq, n_eval_episodes, kwargs, logs / "best", verbose, on_eval)
+    callback = _make_eval_callback(
+        eval_freq, n_eval_episodes, kwargs, logs / "best", verbose, on_eval, observation_features=features
+    )
     if verbose:
         print(
             f"training {algo.upper()} ({action_type}) for {total} steps, {n_envs} envs via {venv_kind}, seed {seed}",
@@ -447,6 +470,7 @@ def train(
         "hyperparams_file": str(hp_path),
         "action_type": action_type,
         "observation_shape": list(cfg.observation_space().shape),
+        "observation_features": features,
         "n_actions": n_actions,
         "activation": activation,
         "env_kwargs": kwargs,
@@ -479,7 +503,8 @@ def train(
     )
     custom = {"learning_rate": 0.0, "lr_schedule": _zero, "clip_range": _zero, "exploration_schedule": _zero}
     best = _algo_class(algo).load(logs / "best" / "best_model.zip", device="cpu", custom_objects=custom)
-    gap = _self_check(best, _StatsOnly(shipped) if vec_normalize is not None else None, shipped, action_type)
+    stats = _StatsOnly(shipped) if vec_normalize is not None else None
+    gap = _self_check(best, stats, shipped, action_type, cfg.observation_space(), features)
     if gap > (1e-4 if action_type == "continuous" else 0.02):
         raise RuntimeError(f"the numpy policy differs from SB3's on random observations ({gap})")
     t1 = time.time()

@@ -40,7 +40,7 @@ import os
 import socket
 import sys
 import zlib
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -170,11 +170,7 @@ def _objective(
 
         points: list[dict[str, Any]] = []
 
-        def on_eval(row: dict[str, Any], model: Any, vec_normalize: Any) -> None:
-            def predict(obs: np.ndarray) -> np.ndarray:
-                o = vec_normalize.normalize_obs(obs) if vec_normalize is not None else obs
-                return model.predict(o, deterministic=True)[0]
-
+        def on_eval(row: dict[str, Any], predict: Callable[[np.ndarray], np.ndarray]) -> None:
             ev = evaluate_policy_success(predict, {"action_type": action_type}, eval_episodes, eval_seed)
             cap = ev["median_capture_time_s"]
             value = ev["success_rate"] - (0.0 if math.isnan(cap) else cap / 1e7)

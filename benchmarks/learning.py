@@ -34,6 +34,7 @@ import platform
 import shlex
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -143,11 +144,7 @@ def run_one(
     points: list[dict[str, Any]] = []
     kw = {"action_type": action_type}
 
-    def on_eval(row: dict[str, Any], model: Any, vec_normalize: Any) -> None:
-        def predict(obs: np.ndarray) -> np.ndarray:
-            o = vec_normalize.normalize_obs(obs) if vec_normalize is not None else obs
-            return model.predict(o, deterministic=True)[0]
-
+    def on_eval(row: dict[str, Any], predict: Callable[[np.ndarray], np.ndarray]) -> None:
         ev = evaluate_policy_success(predict, kw, n_curve, CURVE_EVAL_SEED)
         points.append(
             {
