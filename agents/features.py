@@ -8,7 +8,8 @@ the swing as ``sin(theta)`` and ``theta_dot / omega0`` of a few 1e-3: a tanh net
 over that patch, so it cannot switch with the phase there, nor tell a swing of 0.01 rad from one of
 0.1. Rolled out, the agents held a charge inside the stable band -2 < alpha < 2, where the swing never
 grows. Curricula (round 8's tiny starts) and reward shaping (round 9's :mod:`agents.shaping`) did not
-change that; these inputs do (round 10).
+change that. Round 10 gave the network these inputs instead (agents/README.md, "Round 10": what they
+changed, over 5 seeds each, and what they did not).
 
 The features are the action-angle coordinates of the linearized swing at alpha = 0 (frequency
 sqrt(2) omega0 about either pole), computed from the observation alone::

@@ -10,6 +10,7 @@ import pytest
 
 pytest.importorskip("torch")
 
+from agents.features import feature_dim  # noqa: E402
 from agents.learned import LearnedPolicy  # noqa: E402
 from agents.learned_hparams import load_hyperparams  # noqa: E402
 from agents.ppo import PPOPolicy, load_ppo_policy, load_ppo_policy_from_files, trained_paths  # noqa: E402
@@ -29,13 +30,18 @@ def test_compat_loaders(action_type):
     bare = load_ppo_policy_from_files(paths["model"], paths["vecnormalize"])
     assert bare.action_type == action_type
     np.testing.assert_array_equal(bare.predict(obs)[0], policy.predict(obs)[0])
-    assert policy.obs_mean is not None and policy.obs_mean.shape == (8,)
+    # the statistics cover the network's inputs: the env's 8 entries and the policy's input features
+    assert policy.obs_mean is not None and policy.obs_mean.shape == (8 + feature_dim(policy.observation_features),)
     # deterministic=False samples (PPO), reproducibly for a seed, within the action space
     policy.seed(1)
     a1 = policy.predict(obs, deterministic=False)[0]
     policy.seed(1)
     np.testing.assert_array_equal(a1, policy.predict(obs, deterministic=False)[0])
     assert all(env.action_space.contains(np.asarray(a, dtype=env.action_space.dtype)) for a in a1)
+
+
+#: the policy input features of each shipped PPO agent (round 10: continuous only; agents/README.md)
+PPO_FEATURES = {"continuous": "pole-phase", "discrete": None}
 
 
 @pytest.mark.parametrize("action_type", ["continuous", "discrete"])
@@ -48,6 +54,9 @@ def test_shipped_ppo_records(action_type):
     # selected on the trainer's default 300 model-selection episodes, with the committed recipe's budget
     assert manifest["best_checkpoint"]["periodic_eval_episodes"] == 300
     assert manifest["timesteps_requested"] == load_hyperparams("ppo", action_type)["n_timesteps"]
+    # the shipped agent is the committed recipe, its policy input features included
+    assert manifest["hyperparams"] == load_hyperparams("ppo", action_type)
+    assert manifest.get("observation_features") == PPO_FEATURES[action_type]
 
 
 def test_rejects_other_envs_and_level_counts():

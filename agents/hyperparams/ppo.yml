@@ -57,6 +57,7 @@ LorentzPendulum-v0:
         fraction: 0.25
         target_fraction: 0.4
         target_window: 0.1
+        fast_fraction: 0.15
     - agents.features.PolePhaseFeatures
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': True}"
@@ -90,7 +91,6 @@ LorentzPendulumDiscrete-v0:
         target_fraction: 0.4
         target_window: 0.1
         fast_fraction: 0.15
-    - agents.features.PolePhaseFeatures
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': True}"
   n_steps: 32
