@@ -486,13 +486,21 @@ def load_learned_policy_from_files(
         action_type = "continuous" if algo in ("sac", "td3") or (algo in ("ppo", "a2c") and n_out == 1) else "discrete"
         n_levels = n_out if action_type == "discrete" else n_levels
     check_algo_action_type(str(algo), str(action_type))
+    from agents.features import FEATURE_SETS, feature_dim
+
+    n_in, n_features = layers[0][1].shape[1], feature_dim(observation_features)
+    if n_in != obs_dim + n_features:
+        named = f" plus {n_features} {observation_features!r} features" if n_features else ""
+        raise ValueError(
+            f"the network takes {n_in} inputs, the observation has {obs_dim}{named}: an agent trained with "
+            f"other policy input features? pass observation_features= one of {sorted(FEATURE_SETS)} or None "
+            "(its manifest's 'observation_features' entry)"
+        )
     obs_space, act_space = _spaces_for(str(action_type), n_levels, obs_dim)
     mean = var = None
     clip_obs, eps = 10.0, 1e-8
     if vecnormalize_path is not None:
-        from agents.features import feature_dim
-
-        mean, var, clip_obs, eps = read_obs_stats(vecnormalize_path, (obs_dim + feature_dim(observation_features),))
+        mean, var, clip_obs, eps = read_obs_stats(vecnormalize_path, (obs_dim + n_features,))
     log_std = state.get("log_std") if algo in ("ppo", "a2c") else None
     return LearnedPolicy(
         str(algo), layers, obs_space, act_space, mean, var, clip_obs, eps, manifest, log_std, observation_features

@@ -35,8 +35,15 @@ def load_ppo_policy_from_files(
     vecnormalize_path: str | Path | None = None,
     manifest_path: str | Path | None = None,
     action_type: str | None = None,
+    observation_features: str | None = None,
 ) -> LearnedPolicy:
-    """Load a PPO zip (weights only) with its ``.npz`` statistics and manifest (see :mod:`agents.learned`)."""
+    """Load a PPO zip (weights only) with its ``.npz`` statistics and manifest (see :mod:`agents.learned`;
+    ``observation_features``: the policy input features, needed without a manifest for an agent trained on them)."""
     return load_learned_policy_from_files(
-        model_path, vecnormalize_path, manifest_path, algo="ppo", action_type=action_type
+        model_path,
+        vecnormalize_path,
+        manifest_path,
+        algo="ppo",
+        action_type=action_type,
+        observation_features=observation_features,
     )

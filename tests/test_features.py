@@ -153,7 +153,7 @@ def test_an_agent_trained_with_the_features_loads_and_acts_on_raw_observations(t
             out / "ppo-discrete.zip", out / "ppo-discrete.vecnormalize.npz", manifest_path, observation_features="x"
         )
     # without the manifest the features must be named: the network takes 11 inputs, not 8
-    with pytest.raises(ValueError, match="11 inputs"):
+    with pytest.raises(ValueError, match="takes 11 inputs.*observation_features"):
         load_learned_policy_from_files(out / "ppo-discrete.zip", algo="ppo", action_type="discrete")
     bare = load_learned_policy_from_files(
         out / "ppo-discrete.zip",

@@ -136,9 +136,10 @@ def test_swapped_zip_is_rejected(tmp_path):
     env = gym.make("LorentzPendulum-v0")
     with pytest.raises(ValueError, match=r"ppo-continuous\.zip does not match its manifest"):
         load_learned_policy("ppo", env, tmp_path)
-    # even with the manifest's hashes rewritten to match, the network does not fit the env
+    # even with the manifest's hashes rewritten to match, the network does not fit the env (the discrete
+    # network takes the 8 raw entries, the continuous agent's manifest names 3 input features, and it has 7 outputs)
     _rewrite_sha(paths)
-    with pytest.raises(ValueError, match="7 outputs"):
+    with pytest.raises(ValueError, match="network (takes 8 inputs|has 7 outputs)"):
         load_learned_policy("ppo", env, tmp_path)
 
 

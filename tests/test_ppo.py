@@ -26,8 +26,12 @@ def test_compat_loaders(action_type):
     same = load_ppo_policy_from_files(paths["model"], paths["vecnormalize"], paths["manifest"])
     obs = np.stack([env.reset(seed=s)[0] for s in range(8)])
     np.testing.assert_array_equal(policy.predict(obs)[0], same.predict(obs)[0])
-    # without a manifest the action type is read off the network
-    bare = load_ppo_policy_from_files(paths["model"], paths["vecnormalize"])
+    # without a manifest the action type is read off the network; its input features must be named
+    features = PPO_FEATURES[action_type]
+    if features is not None:
+        with pytest.raises(ValueError, match="observation_features"):
+            load_ppo_policy_from_files(paths["model"], paths["vecnormalize"])
+    bare = load_ppo_policy_from_files(paths["model"], paths["vecnormalize"], observation_features=features)
     assert bare.action_type == action_type
     np.testing.assert_array_equal(bare.predict(obs)[0], policy.predict(obs)[0])
     # the statistics cover the network's inputs: the env's 8 entries and the policy's input features

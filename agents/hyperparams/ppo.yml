@@ -49,7 +49,13 @@ LorentzPendulum-v0:
   # seed 2 at 72 % after 1.9M steps), where c7E15's 5 seeds are all >= 95 % (agents/README.md, "Round 8").
   # Round 9's escape shaping (c9S: c8F + agents.shaping.EscapeShaping) and gSDE exploration (c9G) were not
   # taken either: neither taught the near-rest starts, and c9S's seeds 3 and 4 fell to 90 and 89 % on the
-  # curve draw (agents/README.md, "Round 9")
+  # curve draw (agents/README.md, "Round 9").
+  # Round 10's probe c10FF (shipped): c8F (round 8's fast starts, fast_fraction 0.15) plus the policy input
+  # features agents.features.PolePhaseFeatures (the log swing size and phase about the nearest pole, which a
+  # tanh network cannot resolve from sin(theta) and the rate when the swing is 0.01 rad): 5 seeds at
+  # 100, 100, 100, 100, 99 % on the curve draw (c7E15: 96-99 %), 99.6-99.8 % on a fresh draw of 500, and
+  # 112-115 of the standard suite's 119 (c7E15: 107-111), capture 1.77-2.01x the DP time (c7E15
+  # 1.81-2.24x); c7E15 with the features alone (c10F) scored 111-113 (agents/README.md, "Round 10")
   n_envs: 512
   n_timesteps: !!float 3e6
   vec_env_wrapper:
@@ -82,7 +88,10 @@ LorentzPendulumDiscrete-v0:
   # probe d8F: fast starts (fast_fraction 0.15: of the episodes without a rest start, 15 % start spinning
   # at 2-5.5 omega0, above the env's own +-2 omega0 draw; the standard suite's fast spins start at
   # 3.5-5.5): 5 seeds at 110-115 of 119 on the standard suite (d7C 108-113) and 98.2-99.2 % on a fresh
-  # draw of 500 (d7C 97.8-99.2), with faster captures (agents/README.md, "Round 8")
+  # draw of 500 (d7C 97.8-99.2), with faster captures (agents/README.md, "Round 8"). Round 10's input
+  # features (the continuous entry's agents.features.PolePhaseFeatures) were probed here too and not taken
+  # (d10: standard suite 112-115, but 96.0-99.0 % on the fresh draw where d8F has 98.2-99.2 %, and slower
+  # captures, 2.06-2.90x the DP time; agents/README.md, "Round 10")
   n_envs: 256
   n_timesteps: !!float 2e6
   vec_env_wrapper:
