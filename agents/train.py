@@ -327,16 +327,18 @@ def _self_check(
     vec_normalize: Any,
     policy: Any,
     action_type: str,
-    obs_space: Any,
+    obs_space: Any = None,
     observation_features: str | None = None,
     n: int = 256,
 ) -> float:
-    """SB3's deterministic actions vs the numpy policy's on random observations of the env's ``obs_space``.
+    """SB3's deterministic actions vs the numpy policy's on random observations of the env's ``obs_space``
+    (default: the model's, which is the env's unless the policy has input features).
 
     Continuous: the largest absolute difference; discrete: the fraction of different levels
     (float32 torch vs float64 numpy may split near-ties).
     """
     rng = np.random.default_rng(0)
+    obs_space = model.observation_space if obs_space is None else obs_space
     low, high = np.maximum(obs_space.low, -3), np.minimum(obs_space.high, 3)
     obs = rng.uniform(low, high, size=(n, *obs_space.shape)).astype(np.float32)
     ours = np.asarray(policy.predict(obs)[0], dtype=np.float64)
