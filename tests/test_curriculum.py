@@ -10,6 +10,7 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
+from _cli_smoke import tiny_train_argv  # noqa: E402
 from stable_baselines3.common.vec_env import VecMonitor  # noqa: E402
 
 from agents.curriculum import RestStartCurriculum, wrapper_spec, wrapper_specs  # noqa: E402
@@ -230,12 +231,7 @@ def test_training_with_the_curriculum_through_the_cli(tmp_path):
     from agents.cli import main
 
     out = tmp_path / "out"
-    argv = ["train", "--algo", "ppo", "--action-type", "continuous", "--seed", "1", "--out", str(out)]
-    argv += ["--log-dir", str(out / "logs"), "--timesteps", "1024", "--n-envs", "4", "--eval-freq", "1024"]
-    argv += ["--eval-episodes", "2", "--final-episodes", "2", "--no-progress-bar"]
-    for hp in ("n_steps=128", "batch_size=256", "n_epochs=1", "policy_kwargs=dict(net_arch=[16])"):
-        argv += ["--hp", hp]
-    argv += ["--hp", f"vec_env_wrapper=[{{{SPEC}: {{fraction: 0.5}}}}]"]
+    argv = tiny_train_argv(out, "continuous", f"[{{{SPEC}: {{fraction: 0.5}}}}]")
     assert main(argv) == 0
     manifest = json.loads((out / "ppo-continuous.manifest.json").read_text())
     assert f"{SPEC}(fraction=0.5)" in manifest["vec_env"]

@@ -10,6 +10,7 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
+from _cli_smoke import tiny_train_argv  # noqa: E402
 from stable_baselines3.common.vec_env import VecMonitor  # noqa: E402
 
 from agents.curriculum import RestStartCurriculum, apply_wrapper, observation_features, wrapper_specs  # noqa: E402
@@ -122,12 +123,7 @@ def test_an_agent_trained_with_the_features_loads_and_acts_on_raw_observations(t
     from agents.learned import load_learned_policy_from_files
 
     out = tmp_path / "out"
-    argv = ["train", "--algo", "ppo", "--action-type", "discrete", "--seed", "1", "--out", str(out)]
-    argv += ["--log-dir", str(out / "logs"), "--timesteps", "1024", "--n-envs", "4", "--eval-freq", "1024"]
-    argv += ["--eval-episodes", "2", "--final-episodes", "2", "--no-progress-bar"]
-    for hp in ("n_steps=128", "batch_size=256", "n_epochs=1", "policy_kwargs=dict(net_arch=[16])"):
-        argv += ["--hp", hp]
-    argv += ["--hp", f"vec_env_wrapper=[{{{CURRICULUM}: {{fraction: 0.5}}}}, {FEATURES}]"]
+    argv = tiny_train_argv(out, "discrete", f"[{{{CURRICULUM}: {{fraction: 0.5}}}}, {FEATURES}]")
     assert main(argv) == 0
     manifest_path = out / "ppo-discrete.manifest.json"
     manifest = json.loads(manifest_path.read_text())
