@@ -238,6 +238,22 @@ def actor_layers(algo: str, state: Mapping[str, np.ndarray], activation: str) ->
     return layers
 
 
+def check_network_inputs(layers: list[tuple], obs_dim: int, observation_features: str | None) -> int:
+    """``ValueError`` unless the network's first layer takes the ``obs_dim`` observation entries plus the
+    input features ``observation_features`` (:mod:`agents.features`); returns the feature count."""
+    from agents.features import FEATURE_SETS, feature_dim
+
+    n_in, n_features = layers[0][1].shape[1], feature_dim(observation_features)
+    if n_in != obs_dim + n_features:
+        named = f" plus {n_features} {observation_features!r} features" if n_features else ""
+        raise ValueError(
+            f"the network takes {n_in} inputs, the observation has {obs_dim}{named}: an agent trained with "
+            f"other policy input features? pass observation_features= one of {sorted(FEATURE_SETS)} or None "
+            "(its manifest's 'observation_features' entry)"
+        )
+    return n_features
+
+
 class LearnedPolicy:
     """A trained SB3 agent's actor in numpy, with the observation normalization it was trained with.
 
@@ -266,8 +282,6 @@ class LearnedPolicy:
     ) -> None:
         from gymnasium import spaces
 
-        from agents.features import feature_dim
-
         self.algo = algo
         self._layers = layers
         self.observation_space = observation_space
@@ -281,15 +295,9 @@ class LearnedPolicy:
         self._log_std = None if log_std is None else np.asarray(log_std, dtype=np.float64)
         self._rng = np.random.default_rng()
         self.observation_features = observation_features
-        n_extra = feature_dim(observation_features)
-        n_in = layers[0][1].shape[1]
+        check_network_inputs(layers, observation_space.shape[0], observation_features)
         n_out = next(w for kind, w, _ in reversed(layers) if kind == "linear").shape[0]
         want_out = int(action_space.n) if self.action_type == "discrete" else int(np.prod(action_space.shape))
-        if n_in != observation_space.shape[0] + n_extra:
-            extra = f" plus {n_extra} {observation_features!r} features" if n_extra else ""
-            raise ValueError(
-                f"the network takes {n_in} inputs, the env's observation has shape {observation_space.shape}{extra}"
-            )
         if n_out != want_out:
             raise ValueError(
                 f"the network has {n_out} outputs, the env's {self.action_type} action space needs {want_out} "
@@ -486,16 +494,7 @@ def load_learned_policy_from_files(
         action_type = "continuous" if algo in ("sac", "td3") or (algo in ("ppo", "a2c") and n_out == 1) else "discrete"
         n_levels = n_out if action_type == "discrete" else n_levels
     check_algo_action_type(str(algo), str(action_type))
-    from agents.features import FEATURE_SETS, feature_dim
-
-    n_in, n_features = layers[0][1].shape[1], feature_dim(observation_features)
-    if n_in != obs_dim + n_features:
-        named = f" plus {n_features} {observation_features!r} features" if n_features else ""
-        raise ValueError(
-            f"the network takes {n_in} inputs, the observation has {obs_dim}{named}: an agent trained with "
-            f"other policy input features? pass observation_features= one of {sorted(FEATURE_SETS)} or None "
-            "(its manifest's 'observation_features' entry)"
-        )
+    n_features = check_network_inputs(layers, obs_dim, observation_features)  # before the statistics' shape
     obs_space, act_space = _spaces_for(str(action_type), n_levels, obs_dim)
     mean = var = None
     clip_obs, eps = 10.0, 1e-8
