@@ -4,6 +4,14 @@ Usage::
 
     python benchmarks/training_throughput.py              # 3 rounds x 65 536 steps each, writes the results
     python benchmarks/training_throughput.py --quick      # 1 round x 16 384 steps (a smoke run)
+    python benchmarks/training_throughput.py --variant 'w32e4b2048={"n_epochs": 4, "batch_size": 2048}'
+
+``--variant NAME=JSON`` (repeatable) measures one more configuration in the same alternating rounds:
+the shipped continuous entry with the JSON object's keys replaced (any of ``n_envs``, ``n_steps``,
+``batch_size``, ``n_epochs``, ``learning_rate``, ``policy_kwargs``, ``vec_env_wrapper``; the learning
+rate does not change the cost, but a probe's row then names its whole recipe) and a ``width`` shortcut
+for the 64-64 network's hidden width (``"width": 32`` is a 32-32 network, everything else of the
+shipped ``policy_kwargs`` kept).
 
 *Previous* is how the PPO agents were trained before issue 12: SB3's ``DummyVecEnv`` of 16
 ``gym.make`` envs (``stable_baselines3.make_vec_env``), ``n_steps`` 512, minibatch 512, 10 epochs
@@ -17,7 +25,7 @@ the round-4 recipe gave up for seed robustness; *round-4* round 4's shipped cont
 cF: 256 envs, no curriculum), which round 6's c6bV (the shipped entry now: 512 envs and the
 ``vec_env_wrapper`` training curriculum, applied as ``agents.train`` applies it) replaced.
 All: VecNormalize of observations and rewards,
-torch on one thread, no evaluations; steps/s = env steps / wall time of ``model.learn`` (rollouts
+torch on one thread (``--torch-threads``), no evaluations; steps/s = env steps / wall time of ``model.learn`` (rollouts
 and updates), and steps per CPU s = env steps / CPU seconds of the process over that call
 (``time.process_time``: on a shared machine the wall-time ratio swings with the other jobs' load,
 the CPU-time ratio much less). The rounds alternate (previous, batched-64, round-3, shipped, ...)
@@ -104,6 +112,45 @@ def _configs() -> dict[str, dict[str, Any]]:
     }
 
 
+#: keys a ``--variant`` may replace (see the module docstring)
+VARIANT_KEYS = (
+    "n_envs",
+    "n_steps",
+    "batch_size",
+    "n_epochs",
+    "learning_rate",
+    "policy_kwargs",
+    "vec_env_wrapper",
+    "width",
+)
+
+
+def parse_variant(text: str, shipped: dict[str, Any]) -> tuple[str, dict[str, Any]]:
+    """``NAME=JSON`` of ``--variant`` as (name, configuration): the shipped continuous entry with the JSON
+    object's keys replaced. Raises ``ValueError`` naming the problem (no ``=``, bad JSON, unknown key)."""
+    import re
+
+    name, sep, body = text.partition("=")
+    if not sep or not name.strip():
+        raise ValueError(f"--variant must be NAME=JSON, got {text!r}")
+    try:
+        over = json.loads(body)
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"--variant {name}: not a JSON object ({exc.msg})") from None
+    if not isinstance(over, dict):
+        raise ValueError(f"--variant {name}: not a JSON object")
+    unknown = sorted(set(over) - set(VARIANT_KEYS))
+    if unknown:
+        raise ValueError(f"--variant {name}: unknown key(s) {unknown}; allowed: {', '.join(VARIANT_KEYS)}")
+    cfg = {**shipped, **{k: v for k, v in over.items() if k != "width"}}
+    if "width" in over:
+        width = over["width"]
+        if not isinstance(width, int) or not 1 <= width <= 1024:
+            raise ValueError(f"--variant {name}: width must be an integer in [1, 1024], got {width!r}")
+        cfg["policy_kwargs"] = re.sub(r"\[\s*64\s*,\s*64\s*\]", f"[{width}, {width}]", cfg["policy_kwargs"])
+    return name.strip(), cfg
+
+
 def _net(policy_kwargs: str) -> str:
     """``pi=[64, 64]`` of a policy_kwargs string, as ``64-64``."""
     import re
@@ -112,9 +159,10 @@ def _net(policy_kwargs: str) -> str:
     return "-".join(x.strip() for x in m.group(1).split(",")) if m else "?"
 
 
-def measure(config: dict[str, Any], steps: int, seed: int = 0) -> tuple[float, float, float, float]:
-    """``PPO.learn`` for ``steps`` env steps with ``config``: (env steps per wall s, env steps per CPU s,
-    CPU s per env step in rollout collection, CPU s per env step in the updates).
+def measure(config: dict[str, Any], steps: int, seed: int = 0, threads: int = 1) -> tuple[float, float, float, float]:
+    """``PPO.learn`` for ``steps`` env steps with ``config`` and torch on ``threads`` threads: (env steps
+    per wall s, env steps per CPU s, CPU s per env step in rollout collection, CPU s per env step in the
+    updates).
 
     The split times ``collect_rollouts`` and ``train`` of the model instance (``time.process_time``);
     what is left of the CPU time (logging, the learn loop) is small."""
@@ -125,7 +173,7 @@ def measure(config: dict[str, Any], steps: int, seed: int = 0) -> tuple[float, f
     from agents.learned_hparams import load_hyperparams, prepare_hyperparams
     from agents.train import algo_gamma, make_train_vec_env
 
-    torch.set_num_threads(1)
+    torch.set_num_threads(threads)
     action_type = config.get("action_type", "continuous")
     raw = load_hyperparams("ppo", action_type)
     raw.pop("vec_env_wrapper", None)
@@ -169,14 +217,42 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--steps", type=int, default=65_536, help="env steps per measurement (default 65536)")
     p.add_argument("--quick", action="store_true", help="1 round x 16384 steps")
     p.add_argument("--out", default=str(RESULTS), help="results folder (default benchmarks/results)")
+    p.add_argument(
+        "--variant",
+        action="append",
+        default=[],
+        metavar="NAME=JSON",
+        help="also measure the shipped continuous entry with these keys replaced (repeatable)",
+    )
+    p.add_argument(
+        "--torch-threads",
+        type=int,
+        default=1,
+        help="torch threads of every configuration (default 1, as lorentz-gym train)",
+    )
     args = p.parse_args(argv)
     rounds, steps = (1, 16_384) if args.quick else (args.rounds, args.steps)
     if rounds < 1 or steps < 16_384:
         print("training_throughput.py: error: --rounds must be >= 1 and --steps >= 16384", file=sys.stderr)
         return 2
+    if not 1 <= args.torch_threads <= 256:
+        print(
+            f"training_throughput.py: error: --torch-threads must be in [1, 256], got {args.torch_threads}",
+            file=sys.stderr,
+        )
+        return 2
+    configs = _configs()
+    try:
+        for text in args.variant:
+            name, cfg = parse_variant(text, configs["shipped"])
+            if name in configs:
+                raise ValueError(f"--variant {name}: the name is taken (taken: {', '.join(configs)})")
+            configs[name] = cfg
+    except ValueError as exc:
+        print(f"training_throughput.py: error: {exc}", file=sys.stderr)
+        return 2
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    configs = _configs()
     results: dict[str, list[float]] = {name: [] for name in configs}
     cpu_results: dict[str, list[float]] = {name: [] for name in configs}
     rollout_us: dict[str, list[float]] = {name: [] for name in configs}
@@ -184,7 +260,7 @@ def main(argv: list[str] | None = None) -> int:
     loads: list[float] = [os.getloadavg()[0]]
     for r in range(rounds):
         for name, cfg in configs.items():
-            sps, cps, roll, upd = measure(cfg, steps)
+            sps, cps, roll, upd = measure(cfg, steps, threads=args.torch_threads)
             results[name].append(sps)
             cpu_results[name].append(cps)
             rollout_us[name].append(1e6 * roll)
@@ -201,6 +277,7 @@ def main(argv: list[str] | None = None) -> int:
         "command": " ".join(["python benchmarks/training_throughput.py", *(sys.argv[1:] if argv is None else argv)]),
         "steps_per_measurement": steps,
         "rounds": rounds,
+        "torch_threads": args.torch_threads,
         "configs": configs,
         "steps_per_second": results,
         "median_steps_per_second": med,
@@ -229,7 +306,8 @@ def main(argv: list[str] | None = None) -> int:
         "# PPO training throughput: earlier PPO configurations vs the shipped one",
         "",
         f"Written by `{doc['command']}`; {rounds} alternating rounds of {steps:,} env steps of `PPO.learn` each",
-        f"(rollouts + updates, no evaluations), continuous actions unless named, torch on 1 thread; "
+        f"(rollouts + updates, no evaluations), continuous actions unless named, torch on "
+        f"{args.torch_threads} thread{'s' if args.torch_threads > 1 else ''}; "
         f"{os.cpu_count()} CPU cores",
         f"shared with other jobs (1-minute load average {min(loads):.1f}-{max(loads):.1f} during the run, "
         f"{doc['machine']['load_average_1m_at_end']:.1f} at the end).",

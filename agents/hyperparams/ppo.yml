@@ -91,9 +91,13 @@ LorentzPendulumDiscrete-v0:
   # draw of 500 (d7C 97.8-99.2), with faster captures (agents/README.md, "Round 8"). Round 10's input
   # features (the continuous entry's agents.features.PolePhaseFeatures) were probed here too and not taken
   # (d10: standard suite 112-115, but 96.0-99.0 % on the fresh draw where d8F has 98.2-99.2 %, and slower
-  # captures, 2.06-2.90x the DP time; agents/README.md, "Round 10")
+  # captures, 2.06-2.90x the DP time; agents/README.md, "Round 10"); and round 11's probe d11 (shipped):
+  # d8F trained for 3M steps instead of 2M (the linear learning-rate decay stretched with it): 5 seeds at
+  # 112-114 of the standard suite's 119 (d8F 110-115; every seed >= 95 % of the 117 feasible starts),
+  # 98.8-99.8 % on the fresh 50M draw (d8F 98.2-99.2) and faster captures, 1.61-1.87x the DP time on the
+  # curve draw (d8F 1.85-1.95x; agents/README.md, "Round 11")
   n_envs: 256
-  n_timesteps: !!float 2e6
+  n_timesteps: !!float 3e6
   vec_env_wrapper:
     - agents.curriculum.RestStartCurriculum:
         fraction: 0.25

@@ -1,0 +1,67 @@
+"""benchmarks/training_throughput.py: the --variant configurations and the CLI's argument errors."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _script():
+    spec = importlib.util.spec_from_file_location("training_throughput", ROOT / "benchmarks" / "training_throughput.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_variant_replaces_keys_of_the_shipped_entry():
+    script = _script()
+    shipped = script._configs()["shipped"]
+    name, cfg = script.parse_variant('fast={"n_epochs": 4, "batch_size": 2048, "width": 32}', shipped)
+    assert name == "fast"
+    assert cfg["n_epochs"] == 4 and cfg["batch_size"] == 2048
+    assert "width" not in cfg
+    assert script._net(cfg["policy_kwargs"]) == "32-32"
+    assert script._net(shipped["policy_kwargs"]) == "64-64"
+    # everything not named is the shipped entry's
+    for key in ("n_envs", "n_steps", "vec_env", "vec_env_wrapper"):
+        assert cfg[key] == shipped[key]
+    assert cfg["policy_kwargs"].replace("32, 32", "64, 64") == shipped["policy_kwargs"]
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("fast", "NAME=JSON"),
+        ("fast={n_epochs: 4}", "not a JSON object"),
+        ("fast=[4]", "not a JSON object"),
+        ('fast={"gamma": 0.9}', "unknown key(s) ['gamma']"),
+        ('fast={"width": 0}', "width must be an integer in [1, 1024]"),
+    ],
+)
+def test_bad_variant_is_a_value_error(text, message):
+    script = _script()
+    with pytest.raises(ValueError) as err:
+        script.parse_variant(text, script._configs()["shipped"])
+    assert message in str(err.value)
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--variant", "shipped={}"], "the name is taken"),
+        (["--variant", "x={"], "not a JSON object"),
+        (["--torch-threads", "0"], "--torch-threads must be in [1, 256]"),
+        (["--steps", "100"], "--steps >= 16384"),
+    ],
+)
+def test_cli_errors_are_one_line_and_exit_2(tmp_path, capsys, argv, message):
+    assert _script().main([*argv, "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and message in err
+    assert not (tmp_path / "out").exists()  # nothing written before the arguments are checked
