@@ -130,15 +130,12 @@ def parse_variant(text: str, shipped: dict[str, Any]) -> tuple[str, dict[str, An
     object's keys replaced. Raises ``ValueError`` naming the problem (no ``=``, bad JSON, unknown key)."""
     import re
 
+    from agents.commands._common import json_object
+
     name, sep, body = text.partition("=")
     if not sep or not name.strip():
         raise ValueError(f"--variant must be NAME=JSON, got {text!r}")
-    try:
-        over = json.loads(body)
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"--variant {name}: not a JSON object ({exc.msg})") from None
-    if not isinstance(over, dict):
-        raise ValueError(f"--variant {name}: not a JSON object")
+    over = json_object(body, f"--variant {name}: the part after '='")
     unknown = sorted(set(over) - set(VARIANT_KEYS))
     if unknown:
         raise ValueError(f"--variant {name}: unknown key(s) {unknown}; allowed: {', '.join(VARIANT_KEYS)}")

@@ -38,8 +38,8 @@ def test_variant_replaces_keys_of_the_shipped_entry():
     ("text", "message"),
     [
         ("fast", "NAME=JSON"),
-        ("fast={n_epochs: 4}", "not a JSON object"),
-        ("fast=[4]", "not a JSON object"),
+        ("fast={n_epochs: 4}", "must be a JSON object"),
+        ("fast=[4]", "must be a JSON object"),
         ('fast={"gamma": 0.9}', "unknown key(s) ['gamma']"),
         ('fast={"width": 0}', "width must be an integer in [1, 1024]"),
     ],
@@ -55,7 +55,7 @@ def test_bad_variant_is_a_value_error(text, message):
     ("argv", "message"),
     [
         (["--variant", "shipped={}"], "the name is taken"),
-        (["--variant", "x={"], "not a JSON object"),
+        (["--variant", "x={"], "must be a JSON object"),
         (["--torch-threads", "0"], "--torch-threads must be in [1, 256]"),
         (["--steps", "100"], "--steps >= 16384"),
     ],

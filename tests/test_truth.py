@@ -193,4 +193,9 @@ def test_cli_truth(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "eccentricity" in err and err.count("\n") == 1
     assert main(["truth", "spatial", "--params", '{"r0": -1}', "--out", str(out)]) == 2
+    capsys.readouterr()
+    for bad in ("{r0: 1}", "[1]"):
+        assert main(["truth", "spatial", "--params", bad, "--out", str(out)]) == 2
+        err = capsys.readouterr().err
+        assert "--params must be 'paper', 'physical' or a JSON object" in err and err.count("\n") == 1
     assert main(["truth", "charges", "--radius", "-1"]) == 2

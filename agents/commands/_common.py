@@ -28,18 +28,24 @@ def valid_env_kwargs() -> tuple[str, ...]:
     return (*(f.name for f in dataclasses.fields(EnvConfig)), "backend", "render_mode")
 
 
+def json_object(text: str, flag: str, expected: str = "a JSON object") -> dict[str, Any]:
+    """``text`` parsed as a JSON object; ``ValueError`` "``flag`` must be ``expected``, got ..." otherwise."""
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{flag} must be {expected}, got {text!r}: {exc}") from exc
+    if not isinstance(value, dict):
+        raise ValueError(f"{flag} must be {expected}, got {text!r}")
+    return value
+
+
 def parse_env_kwargs(text: str, flag: str = "--env-kwargs", extra: Sequence[str] = ()) -> dict[str, Any]:
     """A JSON object of env kwargs from the command line; ``ValueError`` naming ``flag`` otherwise.
 
     Unknown keys are rejected with the list of valid ones (before any work is done); ``extra``
     names keys valid beyond v0's (another env's, e.g. ``LorentzDumbbell3D-v0``'s ``dipole_tilt``).
     """
-    try:
-        value = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"{flag} must be a JSON object, got {text!r}: {exc}") from exc
-    if not isinstance(value, dict):
-        raise ValueError(f"{flag} must be a JSON object, got {text!r}")
+    value = json_object(text, flag)
     valid = (*valid_env_kwargs(), *extra)
     unknown = sorted(k for k in value if k not in valid)
     if unknown:

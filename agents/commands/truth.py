@@ -16,6 +16,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from agents.commands._common import json_object
+
 HELP = "truth models (planar / 3-D rigid dumbbell, DOP853): trajectories as JSON, the model-error report, charge table"
 
 
@@ -64,12 +66,7 @@ def _params(text: str) -> Any:
         return SatelliteParams()
     if text == "physical":
         return SatelliteParams.physical()
-    try:
-        fields = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"--params must be 'paper', 'physical' or a JSON object, got {text!r}") from exc
-    if not isinstance(fields, dict):
-        raise ValueError(f"--params must be 'paper', 'physical' or a JSON object, got {text!r}")
+    fields = json_object(text, "--params", "'paper', 'physical' or a JSON object")
     try:
         return SatelliteParams(**fields)
     except TypeError as exc:
