@@ -292,6 +292,8 @@ def report(runs_dir: Path, out_dir: Path) -> dict[str, Any]:
                 "failures": failures(runs, starts, optimal),
                 "overrides": runs[0]["overrides"],
                 "command": runs[0]["command"],
+                # every distinct command of the group's runs, in seed order (seeds trained one command each)
+                "commands": list(dict.fromkeys(r["command"] for r in runs)),
             }
         )
     doc = {
@@ -409,7 +411,8 @@ def _markdown(rows: list[dict[str, Any]], groups: dict[tuple[str, str], list[dic
         lines += [f"**{row['algo']} {row['action_type']}**: " + "; ".join(_failure(f) for f in row["failures"]), ""]
     lines += ["## Commands", ""]
     for row in rows:
-        lines.append(f"* {row['algo']} {row['action_type']}: `{row['command']}`")
+        commands = row.get("commands", [row["command"]])
+        lines.append(f"* {row['algo']} {row['action_type']}: " + "; then ".join(f"`{c}`" for c in commands))
     lines.append("")
     return "\n".join(lines)
 
