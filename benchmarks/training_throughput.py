@@ -9,7 +9,7 @@ Usage::
 ``--variant NAME=JSON`` (repeatable) measures one more configuration in the same alternating rounds:
 the shipped continuous entry with the JSON object's keys replaced (any of ``n_envs``, ``n_steps``,
 ``batch_size``, ``n_epochs``, ``learning_rate``, ``policy_kwargs``, ``vec_env_wrapper``; the learning
-rate does not change the cost, but a probe's row then names its whole recipe) and a ``width`` shortcut
+rate does not change the cost, but the JSON then records a probe's whole recipe) and a ``width`` shortcut
 for the 64-64 network's hidden width (``"width": 32`` is a 32-32 network, everything else of the
 shipped ``policy_kwargs`` kept).
 
@@ -40,6 +40,7 @@ import argparse
 import json
 import os
 import platform
+import shlex
 import statistics
 import sys
 import time
@@ -144,7 +145,13 @@ def parse_variant(text: str, shipped: dict[str, Any]) -> tuple[str, dict[str, An
         width = over["width"]
         if not isinstance(width, int) or not 1 <= width <= 1024:
             raise ValueError(f"--variant {name}: width must be an integer in [1, 1024], got {width!r}")
-        cfg["policy_kwargs"] = re.sub(r"\[\s*64\s*,\s*64\s*\]", f"[{width}, {width}]", cfg["policy_kwargs"])
+        kwargs, n = re.subn(r"\[\s*64\s*,\s*64\s*\]", f"[{width}, {width}]", cfg["policy_kwargs"])
+        if n != 2:  # pi and vf: anything else is not the 64-64 network the shortcut is for
+            raise ValueError(
+                f"--variant {name}: width needs a policy_kwargs with pi=[64, 64] and vf=[64, 64], "
+                f"got {cfg['policy_kwargs']!r}; give policy_kwargs instead"
+            )
+        cfg["policy_kwargs"] = kwargs
     return name.strip(), cfg
 
 
@@ -271,7 +278,9 @@ def main(argv: list[str] | None = None) -> int:
     ratio = med["shipped"] / med["previous"]
     cpu_ratio = cpu_med["shipped"] / cpu_med["previous"]
     doc = {
-        "command": " ".join(["python benchmarks/training_throughput.py", *(sys.argv[1:] if argv is None else argv)]),
+        "command": shlex.join(
+            ["python", "benchmarks/training_throughput.py", *(sys.argv[1:] if argv is None else argv)]
+        ),
         "steps_per_measurement": steps,
         "rounds": rounds,
         "torch_threads": args.torch_threads,
@@ -363,7 +372,7 @@ def main(argv: list[str] | None = None) -> int:
         "step for rollouts and updates together. The shipped recipe's updates alone take "
         f"{upd_med['shipped']:.1f} µs per step ({upd_med['shipped'] * 1e-6 * 10 * cpu_med['previous']:.1f}x that "
         "budget): a 10x recipe must do a fraction of its passes over each sample, which is what the fast "
-        "updates that lost success did (agents/README.md, probe cT).",
+        "updates that lost success did (agents/README.md, probe cT and round 11's probes).",
         "",
     ]
     (out / "training-throughput.md").write_text("\n".join(lines))

@@ -42,6 +42,7 @@ def test_variant_replaces_keys_of_the_shipped_entry():
         ("fast=[4]", "must be a JSON object"),
         ('fast={"gamma": 0.9}', "unknown key(s) ['gamma']"),
         ('fast={"width": 0}', "width must be an integer in [1, 1024]"),
+        ('fast={"width": 32, "policy_kwargs": "dict(net_arch=[128, 128])"}', "width needs a policy_kwargs"),
     ],
 )
 def test_bad_variant_is_a_value_error(text, message):
