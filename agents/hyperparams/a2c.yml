@@ -2,17 +2,31 @@
 #
 #   lorentz-gym train --algo a2c --action-type continuous|discrete
 #
-# 64 envs on the batched adapter x 16 steps = 1024 samples per update (one gradient step each:
-# A2C has no epochs or minibatches), RMSprop, linear learning-rate decay.
+# Round 12 (recipe a4 of round 11's hand-tuning pass, agents/README.md "Round 11"): the PPO recipes'
+# training curriculum (agents.curriculum.RestStartCurriculum: rest starts, pole targets, fast starts)
+# and input features (agents.features.PolePhaseFeatures), gamma 0.995 with GAE lambda 0.97 (the
+# 200-step horizon the PPO recipes use), 32 envs on the batched adapter x 8 steps = 256 samples per
+# update (one gradient step each: A2C has no epochs or minibatches; 64 x 16 = 1024 learned less),
+# RMSprop, linear learning-rate decay, 3M steps. 5 seeds on the curve draw: continuous 49.6 %
+# [35.6, 61.2], discrete 56.0 % [46.6, 67.8] (the recipe before, 64 x 16 steps, gamma 0.99, no
+# wrappers, 1M steps: 17.4 % and 12.8 %). Its curves swing by tens of points between checkpoints
+# (one unclipped gradient step per small batch); the trainer ships the best periodic checkpoint.
 
 LorentzPendulum-v0:
-  n_envs: 64
-  n_timesteps: !!float 1e6
+  n_envs: 32
+  n_timesteps: !!float 3e6
+  vec_env_wrapper:
+    - agents.curriculum.RestStartCurriculum:
+        fraction: 0.25
+        target_fraction: 0.4
+        target_window: 0.1
+        fast_fraction: 0.15
+    - agents.features.PolePhaseFeatures
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': True}"
-  n_steps: 16
-  gamma: 0.99
-  gae_lambda: 0.95
+  n_steps: 8
+  gamma: 0.995
+  gae_lambda: 0.97
   ent_coef: 0.0
   vf_coef: 0.5
   max_grad_norm: 0.5
@@ -22,13 +36,20 @@ LorentzPendulum-v0:
   policy_kwargs: "dict(log_std_init=-1.0, ortho_init=True, activation_fn=nn.Tanh, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
 
 LorentzPendulumDiscrete-v0:
-  n_envs: 64
-  n_timesteps: !!float 1e6
+  n_envs: 32
+  n_timesteps: !!float 3e6
+  vec_env_wrapper:
+    - agents.curriculum.RestStartCurriculum:
+        fraction: 0.25
+        target_fraction: 0.4
+        target_window: 0.1
+        fast_fraction: 0.15
+    - agents.features.PolePhaseFeatures
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': True}"
-  n_steps: 16
-  gamma: 0.99
-  gae_lambda: 0.95
+  n_steps: 8
+  gamma: 0.995
+  gae_lambda: 0.97
   ent_coef: 0.0
   vf_coef: 0.5
   max_grad_norm: 0.5
