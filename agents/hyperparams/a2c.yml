@@ -11,6 +11,10 @@
 # [35.6, 61.2], discrete 56.0 % [46.6, 67.8] (the recipe before, 64 x 16 steps, gamma 0.99, no
 # wrappers, 1M steps: 17.4 % and 12.8 %). Its curves swing by tens of points between checkpoints
 # (one unclipped gradient step per small batch); the trainer ships the best periodic checkpoint.
+# Round 13, continuous entry only: normalize_advantage false (SB3's A2C default; round 12's probe a8):
+# 5 seeds 99, 79, 85, 50, 38 % on the curve draw, 70.2 % [49.8, 89.4] against a4's 49.6 % [35.6, 61.2]
+# (a wider interval, a higher mean). On the discrete env a8 was worse (50, 56, 46, 23, 52 %), and on
+# the continuous one 6M steps instead of 3M (round 13's probe a9) collapsed every seed (final 0-24 %).
 
 LorentzPendulum-v0:
   n_envs: 32
@@ -32,7 +36,7 @@ LorentzPendulum-v0:
   max_grad_norm: 0.5
   learning_rate: lin_1e-3
   use_rms_prop: true
-  normalize_advantage: true
+  normalize_advantage: false
   policy_kwargs: "dict(log_std_init=-1.0, ortho_init=True, activation_fn=nn.Tanh, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
 
 LorentzPendulumDiscrete-v0:
