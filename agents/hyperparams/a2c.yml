@@ -15,6 +15,9 @@
 # 5 seeds 99, 79, 85, 50, 38 % on the curve draw, 70.2 % [49.8, 89.4] against a4's 49.6 % [35.6, 61.2]
 # (a wider interval, a higher mean). On the discrete env a8 was worse (50, 56, 46, 23, 52 %), and on
 # the continuous one 6M steps instead of 3M (round 13's probe a9) collapsed every seed (final 0-24 %).
+# Round 13, discrete entry only: 6M steps instead of 3M (probe a10; the linear learning-rate decay
+# stretched with it): 5 seeds 53, 77, 62, 73, 59 % on the curve draw, 64.8 % [57.2, 72.6] against a4's
+# 56.0 % [46.6, 67.8] at 3M.
 
 LorentzPendulum-v0:
   n_envs: 32
@@ -41,7 +44,7 @@ LorentzPendulum-v0:
 
 LorentzPendulumDiscrete-v0:
   n_envs: 32
-  n_timesteps: !!float 3e6
+  n_timesteps: !!float 6e6
   vec_env_wrapper:
     - agents.curriculum.RestStartCurriculum:
         fraction: 0.25
