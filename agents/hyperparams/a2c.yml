@@ -12,7 +12,7 @@
 # wrappers, 1M steps: 17.4 % and 12.8 %). Its curves swing by tens of points between checkpoints
 # (one unclipped gradient step per small batch); the trainer ships the best periodic checkpoint.
 # Round 13, continuous entry only: normalize_advantage false (SB3's A2C default; round 12's probe a8):
-# 5 seeds 99, 79, 85, 50, 38 % on the curve draw, 70.2 % [49.8, 89.4] against a4's 49.6 % [35.6, 61.2]
+# 5 seeds 99, 79, 85, 50, 38 % on the curve draw, 70.2 % [50.2, 89.4] against a4's 49.6 % [35.6, 61.2]
 # (a wider interval, a higher mean). On the discrete env a8 was worse (50, 56, 46, 23, 52 %), and on
 # the continuous one 6M steps instead of 3M (round 13's probe a9) collapsed every seed (final 0-24 %).
 # Round 13, discrete entry only: 6M steps instead of 3M (probe a10; the linear learning-rate decay
