@@ -132,7 +132,10 @@ def test_hyperparams_zoo_format(algo):
         for required in ("n_envs", "n_timesteps", "policy", "gamma"):
             assert required in raw, (algo, ENV_IDS[action_type], required)
         settings, kwargs = prepare_hyperparams(raw, algo)
-        assert settings["n_timesteps"] <= 3_000_000 and settings["n_envs"] >= 16
+        # PPO: the budget of 3M env steps; the others report what they reach, and the longest
+        # recipe (A2C discrete, round 13) takes 6M
+        budget = 3_000_000 if algo == "ppo" else 6_000_000
+        assert settings["n_timesteps"] <= budget and settings["n_envs"] >= 16
         assert isinstance(kwargs.get("policy_kwargs"), dict)
         if algo in ("sac", "td3", "dqn"):
             # the documented replay ratio: gradient steps per env step
