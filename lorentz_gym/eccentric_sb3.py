@@ -14,7 +14,7 @@ import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvIndices
 
-from lorentz_gym.eccentric_vector import _EXTRA_INFO_KEYS, LorentzPendulumEccentricVectorEnv
+from lorentz_gym.eccentric_vector import ECC_INFO_KEYS, LorentzPendulumEccentricVectorEnv
 from lorentz_gym.sb3 import LorentzSB3VecEnv
 
 __all__ = ["LorentzEccentricSB3VecEnv", "make_sb3_eccentric_vec_env"]
@@ -26,21 +26,13 @@ class LorentzEccentricSB3VecEnv(LorentzSB3VecEnv):
     ``get_attr("true_anomaly")`` / ``set_attr("true_anomaly", ...)`` index the per-env orbit phase.
     """
 
+    #: v0's per-env info keys plus ``true_anomaly`` (rad) and ``radius`` (m).
+    info_keys = ECC_INFO_KEYS
+
     def __init__(self, venv: LorentzPendulumEccentricVectorEnv) -> None:
         if not isinstance(venv.unwrapped, LorentzPendulumEccentricVectorEnv):
             raise ValueError(f"venv must be a LorentzPendulumEccentricVectorEnv, got {type(venv).__name__}")
         super().__init__(venv)
-
-    @staticmethod
-    def _info_list(info: dict[str, Any]) -> list[dict[str, Any]]:
-        """v0's per-env info dicts plus ``true_anomaly`` and ``radius`` (only the envs the masks mark)."""
-        rows = LorentzSB3VecEnv._info_list(info)
-        mask = info["_theta"].tolist()
-        for key in _EXTRA_INFO_KEYS:
-            for row, value, m in zip(rows, info[key].tolist(), mask, strict=True):
-                if m:
-                    row[key] = value
-        return rows
 
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
         """As the v0 adapter, with ``true_anomaly`` per env."""

@@ -14,7 +14,7 @@ observation is already the first one of its next episode, and
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -33,6 +33,21 @@ PER_ENV_ATTRS = ("theta", "theta_dot", "target", "alpha", "time", "elapsed_steps
 _SINGLE_VIEW = {"observation_space": "single_observation_space", "action_space": "single_action_space"}
 
 
+def _row_maker(keys: tuple[str, ...]) -> Callable[..., dict[str, Any]]:
+    """A function of ``len(keys)`` positional values that returns ``{keys[0]: value0, ...}``.
+
+    It is a dict display compiled once for the keys (as ``collections.namedtuple`` compiles its
+    ``__new__``): it builds a row without the per-row ``zip`` and keyword handling of
+    ``dict(zip(keys, values))``, and the per-env rows are a large part of the adapter's step at
+    hundreds of envs. The keys are the adapter's own constants, never user input.
+    """
+    if not all(isinstance(k, str) for k in keys):
+        raise ValueError(f"info keys must be strings, got {keys!r}")
+    params = ", ".join(f"v{i}" for i in range(len(keys)))
+    display = ", ".join(f"{k!r}: v{i}" for i, k in enumerate(keys))
+    return eval(f"lambda {params}: {{{display}}}")  # noqa: S307
+
+
 class LorentzSB3VecEnv(VecEnv):
     """An SB3 ``VecEnv`` over a :class:`~lorentz_gym.vector.LorentzPendulumVectorEnv` (see the module docstring).
 
@@ -44,6 +59,9 @@ class LorentzSB3VecEnv(VecEnv):
     returns their observations); ``env_is_wrapped`` is False (no gym wrappers inside).
     """
 
+    #: The per-env info keys of the vector env, in its order (a subclass over another vector env sets its own).
+    info_keys: tuple[str, ...] = INFO_KEYS
+
     def __init__(self, venv: LorentzPendulumVectorEnv) -> None:
         if not isinstance(venv.unwrapped, LorentzPendulumVectorEnv):
             raise ValueError(f"venv must be a LorentzPendulumVectorEnv, got {type(venv).__name__}")
@@ -52,6 +70,8 @@ class LorentzSB3VecEnv(VecEnv):
         self.metadata = {**self.venv.metadata, **self.metadata}
         self._actions: np.ndarray | None = None
         self._needs_reset = True
+        self._reset_row = _row_maker(self.info_keys)
+        self._step_row = _row_maker((*self.info_keys, "TimeLimit.truncated"))
 
     # -- core API ------------------------------------------------------------------------
     def reset(self) -> VecEnvObs:
@@ -75,9 +95,7 @@ class LorentzSB3VecEnv(VecEnv):
             raise RuntimeError("call reset() before step() on LorentzSB3VecEnv")
         obs, rewards, terminated, truncated, info = self.venv.step(self._actions)
         dones = terminated | truncated
-        infos = self._info_list(info)
-        for i, (te, tr) in enumerate(zip(terminated.tolist(), truncated.tolist(), strict=True)):
-            infos[i]["TimeLimit.truncated"] = tr and not te
+        infos = self._info_list(info, time_limit=truncated & ~terminated)
         if dones.any():
             done_idx = np.flatnonzero(dones)
             for i in done_idx.tolist():
@@ -93,12 +111,17 @@ class LorentzSB3VecEnv(VecEnv):
         """Close the vector env."""
         self.venv.close()
 
-    @staticmethod
-    def _info_list(info: dict[str, Any]) -> list[dict[str, Any]]:
-        """The vector info dict as one dict of Python scalars per env (only the envs its masks mark)."""
-        cols = [info[k].tolist() for k in INFO_KEYS]
-        rows = [dict(zip(INFO_KEYS, vals, strict=True)) for vals in zip(*cols, strict=True)]
-        mask = info["_" + INFO_KEYS[0]]
+    def _info_list(self, info: dict[str, Any], time_limit: np.ndarray | None = None) -> list[dict[str, Any]]:
+        """The vector info dict as one dict of Python scalars per env (only the envs its masks mark).
+
+        ``time_limit`` (bool per env), when given, becomes each row's ``"TimeLimit.truncated"``.
+        """
+        cols = [info[k].tolist() for k in self.info_keys]
+        if time_limit is None:
+            rows = list(map(self._reset_row, *cols))
+        else:
+            rows = list(map(self._step_row, *cols, time_limit.tolist()))
+        mask = info["_" + self.info_keys[0]]
         if not mask.all():
             rows = [row if m else {} for row, m in zip(rows, mask.tolist(), strict=True)]
         return rows
