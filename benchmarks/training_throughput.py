@@ -7,9 +7,10 @@ Usage::
     python benchmarks/training_throughput.py --variant 'w32e4b2048={"n_epochs": 4, "batch_size": 2048}'
 
 ``--variant NAME=JSON`` (repeatable) measures one more configuration in the same alternating rounds:
-the shipped continuous entry with the JSON object's keys replaced (any of ``n_envs``, ``n_steps``,
-``batch_size``, ``n_epochs``, ``learning_rate``, ``policy_kwargs``, ``vec_env_wrapper``; the learning
-rate does not change the cost, but the JSON then records a probe's whole recipe) and a ``width`` shortcut
+the shipped continuous entry (with ``"action_type": "discrete"`` the shipped discrete one) with the JSON
+object's keys replaced (any of ``n_envs``, ``n_steps``, ``batch_size``, ``n_epochs``, ``learning_rate``,
+``policy_kwargs``, ``vec_env_wrapper``; the learning rate does not change the cost, but the JSON then
+records a probe's whole recipe) and a ``width`` shortcut
 for the 64-64 network's hidden width (``"width": 32`` is a 32-32 network, everything else of the
 shipped ``policy_kwargs`` kept).
 
@@ -123,12 +124,17 @@ VARIANT_KEYS = (
     "policy_kwargs",
     "vec_env_wrapper",
     "width",
+    "action_type",
 )
 
 
-def parse_variant(text: str, shipped: dict[str, Any]) -> tuple[str, dict[str, Any]]:
+def parse_variant(
+    text: str, shipped: dict[str, Any], shipped_discrete: dict[str, Any] | None = None
+) -> tuple[str, dict[str, Any]]:
     """``NAME=JSON`` of ``--variant`` as (name, configuration): the shipped continuous entry with the JSON
-    object's keys replaced. Raises ``ValueError`` naming the problem (no ``=``, bad JSON, unknown key)."""
+    object's keys replaced, or with ``"action_type": "discrete"`` the shipped discrete entry
+    (``shipped_discrete``). Raises ``ValueError`` naming the problem (no ``=``, bad JSON, unknown key,
+    an action type other than continuous or discrete)."""
     import re
 
     from agents.commands._common import json_object
@@ -140,7 +146,13 @@ def parse_variant(text: str, shipped: dict[str, Any]) -> tuple[str, dict[str, An
     unknown = sorted(set(over) - set(VARIANT_KEYS))
     if unknown:
         raise ValueError(f"--variant {name}: unknown key(s) {unknown}; allowed: {', '.join(VARIANT_KEYS)}")
-    cfg = {**shipped, **{k: v for k, v in over.items() if k != "width"}}
+    action_type = over.get("action_type", "continuous")
+    if action_type not in ("continuous", "discrete"):
+        raise ValueError(f"--variant {name}: action_type must be 'continuous' or 'discrete', got {action_type!r}")
+    if action_type == "discrete" and shipped_discrete is None:
+        raise ValueError(f"--variant {name}: a discrete variant needs the shipped discrete entry")
+    base = shipped_discrete if action_type == "discrete" else shipped
+    cfg = {**base, **{k: v for k, v in over.items() if k != "width"}}
     if "width" in over:
         width = over["width"]
         if not isinstance(width, int) or not 1 <= width <= 1024:
@@ -226,7 +238,8 @@ def main(argv: list[str] | None = None) -> int:
         action="append",
         default=[],
         metavar="NAME=JSON",
-        help="also measure the shipped continuous entry with these keys replaced (repeatable)",
+        help='also measure the shipped continuous entry (or with "action_type": "discrete" the discrete one) '
+        "with these keys replaced (repeatable)",
     )
     p.add_argument(
         "--torch-threads",
@@ -248,7 +261,7 @@ def main(argv: list[str] | None = None) -> int:
     configs = _configs()
     try:
         for text in args.variant:
-            name, cfg = parse_variant(text, configs["shipped"])
+            name, cfg = parse_variant(text, configs["shipped"], configs["shipped-discrete"])
             if name in configs:
                 raise ValueError(f"--variant {name}: the name is taken (taken: {', '.join(configs)})")
             configs[name] = cfg

@@ -34,6 +34,18 @@ def test_variant_replaces_keys_of_the_shipped_entry():
     assert cfg["policy_kwargs"].replace("32, 32", "64, 64") == shipped["policy_kwargs"]
 
 
+def test_discrete_variant_starts_from_the_shipped_discrete_entry():
+    script = _script()
+    configs = script._configs()
+    text = 'dfast={"action_type": "discrete", "n_envs": 512, "n_epochs": 4, "width": 32}'
+    name, cfg = script.parse_variant(text, configs["shipped"], configs["shipped-discrete"])
+    assert name == "dfast" and cfg["action_type"] == "discrete"
+    assert cfg["n_envs"] == 512 and cfg["n_epochs"] == 4 and script._net(cfg["policy_kwargs"]) == "32-32"
+    for key in ("batch_size", "n_steps", "vec_env_wrapper"):
+        assert cfg[key] == configs["shipped-discrete"][key]
+    assert cfg["batch_size"] != configs["shipped"]["batch_size"]  # not the continuous entry's
+
+
 @pytest.mark.parametrize(
     ("text", "message"),
     [
@@ -43,12 +55,14 @@ def test_variant_replaces_keys_of_the_shipped_entry():
         ('fast={"gamma": 0.9}', "unknown key(s) ['gamma']"),
         ('fast={"width": 0}', "width must be an integer in [1, 1024]"),
         ('fast={"width": 32, "policy_kwargs": "dict(net_arch=[128, 128])"}', "width needs a policy_kwargs"),
+        ('fast={"action_type": "multi"}', "action_type must be 'continuous' or 'discrete'"),
     ],
 )
 def test_bad_variant_is_a_value_error(text, message):
     script = _script()
+    configs = script._configs()
     with pytest.raises(ValueError) as err:
-        script.parse_variant(text, script._configs()["shipped"])
+        script.parse_variant(text, configs["shipped"], configs["shipped-discrete"])
     assert message in str(err.value)
 
 
