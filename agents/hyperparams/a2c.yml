@@ -18,6 +18,10 @@
 # Round 13, discrete entry only: 6M steps instead of 3M (probe a10; the linear learning-rate decay
 # stretched with it): 5 seeds 53, 77, 62, 73, 59 % on the curve draw, 64.8 % [57.2, 72.6] against a4's
 # 56.0 % [46.6, 67.8] at 3M.
+# Round 14, discrete entry only: an entropy bonus, ent_coef 0.01 (probe a16, the classic A2C value): 5 seeds
+# 67, 86, 68, 61, 82 % on the curve draw, 72.8 % [64.8, 81.4] against a10's 64.8 % [57.2, 72.6]. On the
+# continuous env ent_coef 0.002 (probe a15: 61.6 % [46.6, 79.4]) and gSDE (a13, a14: 64.8 % and 59.8 %) were
+# below a8 (agents/README.md, "Round 14").
 
 LorentzPendulum-v0:
   n_envs: 32
@@ -57,7 +61,7 @@ LorentzPendulumDiscrete-v0:
   n_steps: 8
   gamma: 0.995
   gae_lambda: 0.97
-  ent_coef: 0.0
+  ent_coef: 0.01
   vf_coef: 0.5
   max_grad_norm: 0.5
   learning_rate: lin_1e-3
