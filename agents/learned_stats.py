@@ -40,11 +40,19 @@ def aggregate_over_seeds(
 
     import warnings
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", FutureWarning)  # arch's RandomState deprecation, inside rliable
-        points, intervals = rly.get_interval_estimates(
-            arrays, both, reps=int(reps), random_state=np.random.RandomState(seed)
-        )
+    # rliable's StratifiedBootstrap draws its resamples from the global NumPy RNG (np.random.choice in
+    # update_indices), not from the random_state it is given: seed the global state for the call and
+    # restore it afterwards, so an interval depends only on the scores, reps and seed.
+    saved = np.random.get_state()
+    np.random.seed(seed)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", FutureWarning)  # arch's RandomState deprecation, inside rliable
+            points, intervals = rly.get_interval_estimates(
+                arrays, both, reps=int(reps), random_state=np.random.RandomState(seed)
+            )
+    finally:
+        np.random.set_state(saved)
     out: dict[str, dict[str, Any]] = {}
     for name, a in arrays.items():
         p, ci = points[name], intervals[name]

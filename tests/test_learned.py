@@ -250,6 +250,27 @@ def test_aggregation_known_iqm_and_interval():
         aggregate_over_seeds({"bad": [0.1, float("nan")]})
 
 
+def test_aggregation_interval_depends_only_on_scores_and_seed():
+    """rliable resamples from the global NumPy RNG; the interval must not depend on its state."""
+    pytest.importorskip("rliable")
+    from agents.learned_stats import aggregate_over_seeds
+
+    scores = {"x": [0.99, 0.79, 0.85, 0.5, 0.38]}
+    np.random.seed(123)
+    first = aggregate_over_seeds(scores, reps=2000)["x"]
+    np.random.seed(456)
+    np.random.random(17)
+    after = np.random.get_state()
+    second = aggregate_over_seeds(scores, reps=2000)["x"]
+    assert first["mean_ci"] == second["mean_ci"] and first["iqm_ci"] == second["iqm_ci"]
+    # the caller's global state is left as it was
+    restored = np.random.get_state()
+    assert after[0] == restored[0] and np.array_equal(after[1], restored[1]) and after[2:] == restored[2:]
+    # another seed draws other resamples
+    other = aggregate_over_seeds(scores, reps=2000, seed=1)["x"]
+    assert other["mean_ci"] != first["mean_ci"] or other["iqm_ci"] != first["iqm_ci"]
+
+
 def test_training_evaluation_and_lorentz_gym_evaluate_agree_on_every_episode():
     """The trainer's evaluation and the evaluator score the same episodes with the one rule (issue 10)."""
     from agents.policies import make_policy
