@@ -42,7 +42,8 @@ def aggregate_over_seeds(
 
     # rliable's StratifiedBootstrap draws its resamples from the global NumPy RNG (np.random.choice in
     # update_indices), not from the random_state it is given: seed the global state for the call and
-    # restore it afterwards, so an interval depends only on the scores, reps and seed.
+    # restore it afterwards, so an interval depends only on the scores, reps and seed (and, with several
+    # names in one call, on the names before it: benchmarks/learning.py calls once per name).
     saved = np.random.get_state()
     np.random.seed(seed)
     try:
