@@ -4,7 +4,8 @@ One YAML per algorithm, ``agents/hyperparams/<algo>.yml``, keyed by env id as th
 ``LorentzPendulum-v0`` (continuous actions) and ``LorentzPendulumDiscrete-v0`` (the same env with
 ``action_type="discrete"``; ``import lorentz_gym`` registers both). The Zoo's conventions are
 kept: ``n_envs``, ``n_timesteps``, ``policy``, ``normalize`` (bool or a VecNormalize kwargs dict
-string), ``policy_kwargs`` (a ``dict(...)`` string with ``nn`` in scope), ``lin_X`` linear
+string), ``policy_kwargs`` (a ``dict(...)`` string with ``nn`` and SB3's ``RMSpropTFLike`` in scope, as
+in the Zoo: ``optimizer_class=RMSpropTFLike`` is SB3's advice for a stabler A2C), ``lin_X`` linear
 schedules, ``noise_type``/``noise_std`` (action noise of the off-policy algorithms), ``train_freq``
 as an int or ``[n, "step"|"episode"]``; every other key goes to the algorithm's constructor.
 """
@@ -73,11 +74,17 @@ def _schedule(value: Any, key: str) -> Any:
 
 
 def eval_kwargs(text: str, key: str) -> dict[str, Any]:
-    """Evaluate a Zoo ``policy_kwargs`` / ``normalize`` string (only ``dict``, ``nn`` and literals in scope)."""
+    """Evaluate a Zoo ``policy_kwargs`` / ``normalize`` string (only ``dict``, ``nn``, ``RMSpropTFLike``
+    and literals in scope)."""
     from torch import nn
 
+    scope: dict[str, Any] = {"dict": dict, "nn": nn, "True": True, "False": False}
+    if "RMSpropTFLike" in text:  # SB3 only where it is asked for
+        from stable_baselines3.common.sb2_compat.rmsprop_tf_like import RMSpropTFLike
+
+        scope["RMSpropTFLike"] = RMSpropTFLike
     try:
-        value = eval(text, {"__builtins__": {}}, {"dict": dict, "nn": nn, "True": True, "False": False})  # noqa: S307
+        value = eval(text, {"__builtins__": {}}, scope)  # noqa: S307
     except Exception as exc:  # noqa: BLE001 - any error in the user's expression
         raise ValueError(f"hyperparameter {key}: cannot evaluate {text!r} ({exc})") from exc
     if not isinstance(value, dict):

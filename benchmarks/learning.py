@@ -341,8 +341,12 @@ def _figure(groups: dict[tuple[str, str], list[dict[str, Any]]], path: Path) -> 
         ax.axhline(1.5, color="k", ls=":", lw=0.8)
         ax.set_ylabel("median capture time / DP minimum time")
         ax.set_ylim(0.8, 5)
+    all_steps = [p["timesteps"] for runs in groups.values() for r in runs for p in r["points"] if p["timesteps"] > 0]
     for ax in axes[:, 0]:
         ax.set_xscale("log")
+        if all_steps:  # the limits from the steps, not from the drawn lines: an all-NaN ratio panel has none
+            lo, hi = min(all_steps), max(all_steps)
+            ax.set_xlim(lo / 1.2, hi * 1.2)
         ax.set_xlabel("env steps (log scale)")
     for ax in axes[:, 1]:
         ax.set_xlabel("training wall time (s; see learning.md on evaluations)")

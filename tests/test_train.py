@@ -145,3 +145,22 @@ def test_hyperparams_zoo_format(algo):
         with pytest.raises(ValueError, match="supported pairs"):
             load_hyperparams(algo, action_type)
     assert gym.spec("LorentzPendulumDiscrete-v0").kwargs["action_type"] == "discrete"
+
+
+def test_policy_kwargs_scope_has_the_zoo_optimizer_and_nothing_else():
+    """``RMSpropTFLike`` is in a ``policy_kwargs`` string's scope (the Zoo's A2C entries use it); builtins
+    are not."""
+    from stable_baselines3 import A2C
+    from stable_baselines3.common.sb2_compat.rmsprop_tf_like import RMSpropTFLike
+
+    raw = {
+        "n_timesteps": 10,
+        "policy": "MlpPolicy",
+        "policy_kwargs": "dict(net_arch=[8], optimizer_class=RMSpropTFLike, optimizer_kwargs=dict(eps=1e-5))",
+    }
+    _, kwargs = prepare_hyperparams(raw, "a2c")
+    assert kwargs["policy_kwargs"]["optimizer_class"] is RMSpropTFLike
+    model = A2C("MlpPolicy", "CartPole-v1", device="cpu", **kwargs)
+    assert isinstance(model.policy.optimizer, RMSpropTFLike)
+    with pytest.raises(ValueError, match="policy_kwargs: cannot evaluate"):
+        prepare_hyperparams({**raw, "policy_kwargs": "dict(x=open('f'))"}, "a2c")

@@ -287,3 +287,20 @@ def test_learning_report_lists_the_failed_episodes_most_failed_first():
     assert [f["episode"] for f in out] == [2, 0]  # episode 2 fails on both seeds, 0 on one, 1 on none
     assert out[0]["failed_seeds"] == [0, 1] and out[0]["optimal_time_s"] is None
     assert math.isclose(out[0]["rate_over_omega0"], -2.0) and math.isclose(out[1]["angle_to_go"], 2.9)
+
+
+def test_learning_figure_draws_runs_that_never_succeed(tmp_path):
+    """A group whose every checkpoint fails has no capture ratio to draw; the log-step axes still get
+    limits from the steps (the figure failed with "Data cannot be log-scaled" before)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("learning", ROOT / "benchmarks" / "learning.py")
+    learning = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(learning)
+    points = [
+        {"timesteps": n, "train_wall_time_s": n / 1e3, "success_rate": 0.0, "median_capture_over_optimal": None}
+        for n in (10_000, 20_000)
+    ]
+    path = tmp_path / "curves.png"
+    learning._figure({("a2c", "continuous"): [{"points": points}]}, path)
+    assert path.stat().st_size > 1000
