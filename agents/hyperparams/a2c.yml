@@ -22,6 +22,10 @@
 # 67, 86, 68, 61, 82 % on the curve draw, 72.8 % [64.8, 81.4] against a10's 64.8 % [57.2, 72.6]. On the
 # continuous env ent_coef 0.002 (probe a15: 61.6 % [46.6, 79.4]) and gSDE (a13, a14: 64.8 % and 59.8 %) were
 # below a8 (agents/README.md, "Round 14").
+# Round 15, both entries unchanged: SB3's RMSpropTFLike optimizer (epsilon inside the square root, the squared
+# gradient average started at one; SB3's advice for a stabler A2C) was below both shipped recipes: continuous
+# a8 with it 29.2 % [16.6, 42.2] (a17), with learning rate 3e-3 33.4 % [22.8, 42.8] (a19); discrete a16 with it
+# 57.2 % [47.4, 70.2] (a18) (agents/README.md, "Round 15").
 
 LorentzPendulum-v0:
   n_envs: 32
