@@ -39,6 +39,7 @@ import multiprocessing
 import os
 import socket
 import sys
+import warnings
 import zlib
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -81,22 +82,26 @@ def _storage(url: str, heartbeat: int | None) -> Any:
         host, _, port = url[len("grpc://") :].partition(":")
         return GrpcStorageProxy(host=host, port=int(port or 13000))
     kwargs: dict[str, Any] = {}
-    if heartbeat:
-        retry_cls = getattr(optuna.storages, "RetryHeartbeatStaleTrialCallback", None)
-        if retry_cls is not None:
-            kwargs = {"heartbeat_interval": heartbeat, "heartbeat_stale_trial_callback": retry_cls(max_retry=1)}
-        else:  # optuna < 5
-            kwargs = {
-                "heartbeat_interval": heartbeat,
-                "failed_trial_callback": optuna.storages.RetryFailedTrialCallback(1),
-            }
-        kwargs["grace_period"] = 2 * heartbeat
-    try:
-        return optuna.storages.RDBStorage(
-            url, engine_kwargs={"connect_args": {"timeout": 60}} if url.startswith("sqlite") else None, **kwargs
-        )
-    except Exception as exc:  # noqa: BLE001 - SQLAlchemy's many errors for a bad URL
-        raise ValueError(f"--storage {url!r}: cannot open it ({type(exc).__name__}: {exc})") from exc
+    # the heartbeat and its retry callback are Optuna features marked experimental, chosen on purpose
+    # (agents/README.md, "Tuning and seed sweeps"): their ExperimentalWarning is silenced here only
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+        if heartbeat:
+            retry_cls = getattr(optuna.storages, "RetryHeartbeatStaleTrialCallback", None)
+            if retry_cls is not None:
+                kwargs = {"heartbeat_interval": heartbeat, "heartbeat_stale_trial_callback": retry_cls(max_retry=1)}
+            else:  # optuna < 5
+                kwargs = {
+                    "heartbeat_interval": heartbeat,
+                    "failed_trial_callback": optuna.storages.RetryFailedTrialCallback(1),
+                }
+            kwargs["grace_period"] = 2 * heartbeat
+        try:
+            return optuna.storages.RDBStorage(
+                url, engine_kwargs={"connect_args": {"timeout": 60}} if url.startswith("sqlite") else None, **kwargs
+            )
+        except Exception as exc:  # noqa: BLE001 - SQLAlchemy's many errors for a bad URL
+            raise ValueError(f"--storage {url!r}: cannot open it ({type(exc).__name__}: {exc})") from exc
 
 
 def open_study(study: str, storage: str | None, seed: int, heartbeat: int | None = 10) -> Any:
