@@ -12,6 +12,9 @@
 # a late collapse (the learning rate is constant). Round 6's recipe (gamma 0.99, no curriculum, 500k)
 # scored 81-90 % on the curve draw over 5 seeds (85.2 % mean). The trainer's periodic evaluation for
 # the shipped agent and the learning runs: every 50k steps (--eval-freq 50000).
+# Round 15 (not taken): a learning rate decaying linearly to 0 (lin_5e-4) at 650k steps scored 89.8 %
+# mean over 5 seeds on the curve draw and at 1M steps 93.4 % (this recipe: 93.0 %), with lower success at
+# the end of training in both (86.6 and 84.2 %, this recipe 90.4 %): agents/README.md, "Round 15".
 
 LorentzPendulumDiscrete-v0:
   n_envs: 32
