@@ -76,6 +76,8 @@ QUICK_VARIANTS = ("nominal", "R_1.1")
 #: the shipped suites, by name (package data, see :mod:`agents.scenarios`)
 DEFAULT_SCENARIOS = "standard"
 QUICK_SCENARIOS = "quick"
+#: the most processes ``--jobs`` may start for the DP solves (as benchmarks/robustness.py's ``--jobs``)
+MAX_JOBS = 16
 
 
 def _log(msg: str) -> None:
@@ -899,7 +901,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--jobs",
         type=int,
         default=None,
-        help="processes for the optimal policy's DP solves (default: the number of CPUs)",
+        help=f"processes for the DP solves, 1..{MAX_JOBS} (default: the number of CPUs, at most {MAX_JOBS})",
     )
     p.add_argument(
         "--learning-results",
@@ -929,6 +931,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 def run(args: argparse.Namespace, argv: Sequence[str]) -> int:
     """Run the benchmark described by ``args`` and write its outputs; prints the tables."""
     t0 = time.perf_counter()
+    if args.jobs is not None and not 1 <= args.jobs <= MAX_JOBS:
+        raise ValueError(f"--jobs must be between 1 and {MAX_JOBS} (left out: the number of CPUs), got {args.jobs}")
     scenario_file = args.scenarios or (QUICK_SCENARIOS if args.quick else DEFAULT_SCENARIOS)
     if args.backend is not None:
         _log("lorentz-gym benchmark: warning: --backend is deprecated; use --rollout")
@@ -969,7 +973,7 @@ def run(args: argparse.Namespace, argv: Sequence[str]) -> int:
     if ("optimal" in policies or args.precompute_only) and not args.no_optimal:
         import os
 
-        jobs = args.jobs or os.cpu_count() or 1
+        jobs = args.jobs or min(os.cpu_count() or 1, MAX_JOBS)
         dp = precompute_solutions(scenarios, args.action_types, dts, jobs, progress=not args.no_progress)
         _log(
             f"DP: {dp['solves']} solutions ({dp['distinct_targets']} targets x {len(args.action_types)} action types "

@@ -463,6 +463,11 @@ def main(argv: list[str] | None = None) -> int:
             algos = [a.strip() for a in args.algos.split(",") if a.strip()]
             types = [t.strip() for t in args.action_types.split(",") if t.strip()]
             seeds = parse_seeds(args.seeds)
+            for flag, value in (("--curve-episodes", args.curve_episodes), ("--eval-freq", args.eval_freq)):
+                if value < 1:  # checked before any training: the first checkpoint would fail otherwise
+                    raise ValueError(f"{flag} must be an integer >= 1, got {value}")
+            if args.timesteps is not None and args.timesteps < 1:
+                raise ValueError(f"--timesteps must be an integer >= 1, got {args.timesteps}")
             pairs = []
             for algo in algos:
                 for t in types:

@@ -149,6 +149,17 @@ def test_benchmark_and_reproduce_outputs_are_checked_first(tmp_path, capsys, mon
     assert _err(capsys).startswith("lorentz-gym scenarios: error: --out")
 
 
+@pytest.mark.parametrize("jobs", ["0", "-3", "17"])
+def test_benchmark_jobs_out_of_range_is_one_line_exit_2(tmp_path, capsys, monkeypatch, jobs):
+    import agents.benchmark
+
+    monkeypatch.setattr(agents.benchmark, "load_scenarios", lambda *a, **k: pytest.fail("work started"))
+    assert console(["benchmark", "--quick", "--jobs", jobs, "--out-dir", str(tmp_path / "out")]) == 2
+    err = _err(capsys)
+    assert err.startswith("lorentz-gym benchmark: error: --jobs must be between 1 and 16") and jobs in err
+    assert "\n" not in err.strip() and not (tmp_path / "out").exists()
+
+
 def test_huge_n_is_bounded(tmp_path, capsys, no_work):
     assert console([*EVAL, "--n", str(10**7), "--out", str(tmp_path / "r.json")]) == 2
     line = _err(capsys)

@@ -304,3 +304,27 @@ def test_learning_figure_draws_runs_that_never_succeed(tmp_path):
     path = tmp_path / "curves.png"
     learning._figure({("a2c", "continuous"): [{"points": points}]}, path)
     assert path.stat().st_size > 1000
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--curve-episodes", "0"], "--curve-episodes must be an integer >= 1, got 0"),
+        (["--eval-freq", "-5"], "--eval-freq must be an integer >= 1, got -5"),
+        (["--timesteps", "0"], "--timesteps must be an integer >= 1, got 0"),
+    ],
+)
+def test_learning_bad_numbers_fail_before_any_training(tmp_path, monkeypatch, capsys, argv, message):
+    import importlib.util
+
+    import agents.train
+
+    spec = importlib.util.spec_from_file_location("learning", ROOT / "benchmarks" / "learning.py")
+    learning = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(learning)
+    monkeypatch.setattr(agents.train, "train", lambda *a, **k: pytest.fail("training started"))
+    runs = tmp_path / "runs"
+    assert learning.main(["--seeds", "0", "--runs-dir", str(runs), "--out", str(tmp_path / "out"), *argv]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"benchmarks/learning.py: error: {message}"]
+    assert not (runs / "ppo-continuous").exists()
