@@ -357,6 +357,13 @@ def run_sweep(
     import optuna
 
     check_algo_action_type(algo, action_type)
+    checked = [("timesteps", timesteps)] if timesteps is not None else []
+    checked += [("jobs", jobs), ("eval-freq", eval_freq), ("eval-episodes", eval_episodes)]
+    for name, value in checked:  # before the study is opened: 0 would otherwise mean the YAML's budget
+        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            raise ValueError(f"--{name} must be an integer >= 1, got {value!r}")
+    if not seeds:
+        raise ValueError("--seeds must name at least one seed")
     raw = load_hyperparams(algo, action_type, hyperparams)
     total = int(timesteps or float(raw["n_timesteps"]))
     extra = dict(parse_override(o) for o in overrides)

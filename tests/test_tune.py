@@ -147,6 +147,24 @@ def test_bad_input_one_line_exit_2(tmp_path, monkeypatch, capsys, argv, message)
     assert message in err and len(err.splitlines()) == 1
 
 
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--timesteps", "0"], "--timesteps must be an integer >= 1, got 0"),
+        (["--jobs", "0"], "--jobs must be an integer >= 1, got 0"),
+        (["--eval-freq", "-1"], "--eval-freq must be an integer >= 1, got -1"),
+        (["--eval-episodes", "0"], "--eval-episodes must be an integer >= 1, got 0"),
+    ],
+)
+def test_sweep_bad_numbers_fail_before_the_study_opens(tmp_path, monkeypatch, capsys, argv, message):
+    from agents.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    assert main(["sweep", "--algo", "ppo", "--action-type", "discrete", "--seeds", "0", *argv]) == 2
+    assert capsys.readouterr().err.strip().splitlines() == [f"lorentz-gym sweep: error: {message}"]
+    assert not (tmp_path / "runs").exists()  # no storage, no trial directory
+
+
 def test_unknown_algorithm_and_pair(tmp_path, monkeypatch, capsys):
     from agents.cli import main
 
