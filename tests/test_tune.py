@@ -29,6 +29,16 @@ def _trials(url: str, name: str) -> list:
     return optuna.load_study(study_name=name, storage=url).get_trials(deepcopy=False)
 
 
+def _learning():
+    """benchmarks/learning.py as a module (benchmarks/ is not a package)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("learning", ROOT / "benchmarks" / "learning.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 def test_tiny_study_embedded_storage_and_export_round_trip(tmp_path, monkeypatch):
     from agents.cli import main
     from agents.learned import trained_paths
@@ -208,7 +218,6 @@ def test_sweep_one_trial_per_seed(tmp_path, monkeypatch):
 
 def test_sweep_points_feed_the_learning_curve_report(tmp_path, monkeypatch):
     """A sweep's trials carry learning-curve points on the curve draw, and benchmarks/learning.py imports them."""
-    import importlib.util
 
     from agents.cli import main
     from agents.learned_eval import CURVE_EVAL_SEED
@@ -219,9 +228,7 @@ def test_sweep_points_feed_the_learning_curve_report(tmp_path, monkeypatch):
     argv += ["--eval-freq", "256", "--eval-episodes", "3", "--storage", url, "--study", "sw"]
     argv += ["--hp", "n_envs=4", "--hp", "n_steps=64"]
     assert main(argv) == 0
-    spec = importlib.util.spec_from_file_location("learning", ROOT / "benchmarks" / "learning.py")
-    learning = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(learning)
+    learning = _learning()
     runs = learning.import_sweep("sw", url, tmp_path / "runs")
     assert [r["seed"] for r in runs] == [3, 5]
     for r in runs:
@@ -263,12 +270,9 @@ def test_override_text_reads_back_as_the_value():
 
 
 def test_keep_previous_carries_only_the_groups_not_rerun(tmp_path):
-    import importlib.util
     import json
 
-    spec = importlib.util.spec_from_file_location("learning", ROOT / "benchmarks" / "learning.py")
-    learning = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(learning)
+    learning = _learning()
 
     def run(algo, action_type, seed, success):
         point = {"timesteps": 10, "train_wall_time_s": 1.0, "success_rate": success, "capture_time_s": [None]}
@@ -287,12 +291,9 @@ def test_keep_previous_carries_only_the_groups_not_rerun(tmp_path):
 
 
 def test_learning_report_lists_the_failed_episodes_most_failed_first():
-    import importlib.util
     import math
 
-    spec = importlib.util.spec_from_file_location("learning", ROOT / "benchmarks" / "learning.py")
-    learning = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(learning)
+    learning = _learning()
     from lorentz_gym import SatelliteParams
 
     w0 = SatelliteParams().omega0
@@ -310,11 +311,8 @@ def test_learning_report_lists_the_failed_episodes_most_failed_first():
 def test_learning_figure_draws_runs_that_never_succeed(tmp_path):
     """A group whose every checkpoint fails has no capture ratio to draw; the log-step axes still get
     limits from the steps (the figure failed with "Data cannot be log-scaled" before)."""
-    import importlib.util
 
-    spec = importlib.util.spec_from_file_location("learning", ROOT / "benchmarks" / "learning.py")
-    learning = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(learning)
+    learning = _learning()
     points = [
         {"timesteps": n, "train_wall_time_s": n / 1e3, "success_rate": 0.0, "median_capture_over_optimal": None}
         for n in (10_000, 20_000)
@@ -333,13 +331,10 @@ def test_learning_figure_draws_runs_that_never_succeed(tmp_path):
     ],
 )
 def test_learning_bad_numbers_fail_before_any_training(tmp_path, monkeypatch, capsys, argv, message):
-    import importlib.util
 
     import agents.train
 
-    spec = importlib.util.spec_from_file_location("learning", ROOT / "benchmarks" / "learning.py")
-    learning = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(learning)
+    learning = _learning()
     monkeypatch.setattr(agents.train, "train", lambda *a, **k: pytest.fail("training started"))
     runs = tmp_path / "runs"
     assert learning.main(["--seeds", "0", "--runs-dir", str(runs), "--out", str(tmp_path / "out"), *argv]) == 2
