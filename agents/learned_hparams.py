@@ -12,6 +12,7 @@ as an int or ``[n, "step"|"episode"]``; every other key goes to the algorithm's 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -59,18 +60,70 @@ def load_hyperparams(algo: str, action_type: str, path: str | Path | None = None
     return dict(data[key])
 
 
+#: allowed values of the numeric SB3 hyperparameters agents.train checks before any work (key: kind, low,
+#: high, low included, high included); a value outside fails with the key and the range instead of
+#: training on nonsense (gamma 1.5) or failing inside SB3 (batch_size 0)
+RANGES: dict[str, tuple[type, float, float, bool, bool]] = {
+    "gamma": (float, 0.0, 1.0, False, True),
+    "gae_lambda": (float, 0.0, 1.0, True, True),
+    "ent_coef": (float, 0.0, math.inf, True, False),
+    "vf_coef": (float, 0.0, math.inf, True, False),
+    "max_grad_norm": (float, 0.0, math.inf, False, False),
+    "tau": (float, 0.0, 1.0, False, True),
+    "exploration_fraction": (float, 0.0, 1.0, True, True),
+    "exploration_initial_eps": (float, 0.0, 1.0, True, True),
+    "exploration_final_eps": (float, 0.0, 1.0, True, True),
+    "target_policy_noise": (float, 0.0, math.inf, True, False),
+    "target_noise_clip": (float, 0.0, math.inf, True, False),
+    "n_steps": (int, 1, math.inf, True, False),
+    "batch_size": (int, 2, math.inf, True, False),
+    "n_epochs": (int, 1, math.inf, True, False),
+    "buffer_size": (int, 1, math.inf, True, False),
+    "learning_starts": (int, 0, math.inf, True, False),
+    "target_update_interval": (int, 1, math.inf, True, False),
+    "policy_delay": (int, 1, math.inf, True, False),
+}
+
+
+def check_ranges(hp: dict[str, Any]) -> None:
+    """``ValueError`` naming the hyperparameter and its allowed range for a value of :data:`RANGES` outside
+    it (strings such as SAC's ``ent_coef: auto`` are SB3's to read); ``gradient_steps`` is >= 1 or -1."""
+    for key, (kind, low, high, low_in, high_in) in RANGES.items():
+        value = hp.get(key)
+        if value is None or isinstance(value, str):
+            continue
+        ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+        if ok and kind is int:
+            ok = float(value).is_integer()
+        if ok:
+            v = float(value)
+            ok = (v > low or (low_in and v == low)) and (v < high or (high_in and v == high))
+        if not ok:
+            lo, hi = ("[" if low_in else "(") + f"{low:g}", f"{high:g}" + ("]" if high_in else ")")
+            what = "an integer" if kind is int else "a number"
+            raise ValueError(f"hyperparameter {key} must be {what} in {lo}, {hi}, got {value!r}")
+    steps = hp.get("gradient_steps")
+    if steps is not None and (isinstance(steps, bool) or not isinstance(steps, int) or not (steps >= 1 or steps == -1)):
+        raise ValueError(f"hyperparameter gradient_steps must be an integer >= 1 or -1, got {steps!r}")
+
+
 def _schedule(value: Any, key: str) -> Any:
     """Zoo convention: ``lin_X`` is a linear schedule from X to 0; numbers stay constant."""
     if isinstance(value, str):
         if not value.startswith("lin_"):
             raise ValueError(f"hyperparameter {key} must be a number or 'lin_<float>', got {value!r}")
         initial = float(value[4:])
+        if not initial > 0 or not math.isfinite(initial):
+            raise ValueError(f"hyperparameter {key} must be positive, got {value!r}")
 
         def linear(progress_remaining: float) -> float:
             return progress_remaining * initial
 
         return linear
-    return float(value)
+    value = float(value)
+    if not value > 0 or not math.isfinite(value):
+        raise ValueError(f"hyperparameter {key} must be positive, got {value!r}")
+    return value
 
 
 def eval_kwargs(text: str, key: str) -> dict[str, Any]:
@@ -145,6 +198,7 @@ def prepare_hyperparams(
 
         wrapper = wrapper_specs(wrapper)
     settings["vec_env_wrapper"] = wrapper
+    check_ranges(hp)
     for key in ("learning_rate", "clip_range"):
         if key in hp:
             hp[key] = _schedule(hp[key], key)

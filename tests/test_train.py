@@ -103,6 +103,8 @@ def test_module_entry_point_and_dummy_vec_env(tmp_path):
         (["--algo", "ppo", "--action-type", "continuous", "--hp", "learning_starts=5"], "not PPO arguments"),
         (["--algo", "ppo", "--action-type", "continuous", "--timesteps", "0"], "timesteps"),
         (["--algo", "ppo", "--action-type", "continuous", "--env-kwargs", "[1]"], "--env-kwargs"),
+        (["--algo", "ppo", "--action-type", "discrete", "--hp", "gamma=1.5"], "gamma must be a number in (0, 1]"),
+        (["--algo", "ppo", "--action-type", "discrete", "--hp", "batch_size=0"], "batch_size must be an integer"),
     ],
 )
 def test_bad_input_one_line_exit_2(tmp_path, capsys, argv, message):
@@ -164,3 +166,39 @@ def test_policy_kwargs_scope_has_the_zoo_optimizer_and_nothing_else():
     assert isinstance(model.policy.optimizer, RMSpropTFLike)
     with pytest.raises(ValueError, match="policy_kwargs: cannot evaluate"):
         prepare_hyperparams({**raw, "policy_kwargs": "dict(x=open('f'))"}, "a2c")
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "message"),
+    [
+        ("gamma", 0.0, "gamma must be a number in (0, 1], got 0.0"),
+        ("gamma", 1.5, "gamma must be a number in (0, 1], got 1.5"),
+        ("gae_lambda", -0.1, "gae_lambda must be a number in [0, 1]"),
+        ("batch_size", 1, "batch_size must be an integer in [2, inf), got 1"),
+        ("n_epochs", 2.5, "n_epochs must be an integer in [1, inf)"),
+        ("n_steps", 0, "n_steps must be an integer"),
+        ("ent_coef", float("nan"), "ent_coef must be a number in [0, inf)"),
+        ("max_grad_norm", 0, "max_grad_norm must be a number in (0, inf)"),
+        ("tau", 1.01, "tau must be a number in (0, 1]"),
+        ("exploration_final_eps", 2, "exploration_final_eps must be a number in [0, 1]"),
+        ("learning_starts", -1, "learning_starts must be an integer in [0, inf)"),
+        ("gradient_steps", 0, "gradient_steps must be an integer >= 1 or -1"),
+        ("batch_size", True, "batch_size must be an integer"),
+        ("learning_rate", -1e-3, "learning_rate must be positive"),
+        ("learning_rate", "lin_0", "learning_rate must be positive"),
+        ("clip_range", 0, "clip_range must be positive"),
+    ],
+)
+def test_hyperparameter_ranges_are_checked(key, value, message):
+    raw = {"n_timesteps": 10, "policy": "MlpPolicy", key: value}
+    with pytest.raises(ValueError) as err:
+        prepare_hyperparams(raw, "ppo")
+    assert f"hyperparameter {message}" in str(err.value)
+
+
+def test_hyperparameter_range_edges_are_accepted():
+    raw = {"n_timesteps": 10, "gamma": 1.0, "gae_lambda": 0.0, "ent_coef": 0.0, "tau": 1.0, "batch_size": 2}
+    raw.update(gradient_steps=-1, learning_starts=0, exploration_final_eps=0.0)
+    _, kwargs = prepare_hyperparams({**raw, "learning_rate": "lin_3e-4"}, "sac")
+    assert kwargs["gamma"] == 1.0 and kwargs["gradient_steps"] == -1
+    assert prepare_hyperparams({"n_timesteps": 10, "ent_coef": "auto_0.1"}, "sac")[1]["ent_coef"] == "auto_0.1"
