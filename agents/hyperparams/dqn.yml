@@ -14,7 +14,8 @@
 # the shipped agent and the learning runs: every 50k steps (--eval-freq 50000).
 # Round 15 (not taken): a learning rate decaying linearly to 0 (lin_5e-4) at 650k steps scored 89.8 %
 # mean over 5 seeds on the curve draw and at 1M steps 93.4 % (this recipe: 93.0 %), with lower success at
-# the end of training in both (86.6 and 84.2 %, this recipe 90.4 %): agents/README.md, "Round 15".
+# the end of training in both (86.6 and 84.2 %, this recipe 90.4 %); a soft target update (tau 0.005 after
+# every batched step) 92.6 %, at the end 85.0 %: agents/README.md, "Round 15".
 
 LorentzPendulumDiscrete-v0:
   n_envs: 32
