@@ -44,6 +44,7 @@ from typing import Any
 import numpy as np
 
 import lorentz_gym
+from agents.checks import require_integers
 from agents.learned import ALGOS, check_algo_action_type, sha256_of, trained_paths, write_obs_stats
 from agents.learned_eval import FINAL_EVAL_SEED, PERIODIC_EVAL_SEED, evaluate_policy_success, summary
 from agents.learned_hparams import (
@@ -378,15 +379,8 @@ def train(
     evaluation. Bad arguments raise ``ValueError`` before any work.
     """
     check_algo_action_type(algo, action_type)
-    for name, value, low in (
-        ("timesteps", timesteps, 1),
-        ("n_envs", n_envs, 1),
-        ("eval_freq", eval_freq, 1),
-        ("n_eval_episodes", n_eval_episodes, 1),
-        ("n_final_episodes", n_final_episodes, 1),
-    ):
-        if value is not None and (isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low):
-            raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+    counts = [("timesteps", timesteps), ("n_envs", n_envs), ("eval_freq", eval_freq)]
+    require_integers([*counts, ("n_eval_episodes", n_eval_episodes), ("n_final_episodes", n_final_episodes)])
     if vec_env not in VEC_ENV_KINDS:
         raise ValueError(f"vec_env must be one of {VEC_ENV_KINDS}, got {vec_env!r}")
     hp_path = Path(hyperparams_path) if hyperparams_path is not None else hyperparams_path_default(algo)

@@ -47,6 +47,7 @@ from typing import Any
 
 import numpy as np
 
+from agents.checks import require_integers
 from agents.learned import check_algo_action_type
 from agents.learned_hparams import ENV_IDS, load_hyperparams, parse_override
 
@@ -301,14 +302,8 @@ def run_tune(
     mean of their last evaluations (a one-seed objective picks lucky configurations).
     """
     check_algo_action_type(algo, action_type)
-    for name, value in (
-        ("trials", n_trials),
-        ("timesteps", timesteps),
-        ("jobs", jobs),
-        ("seeds-per-trial", seeds_per_trial),
-    ):
-        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-            raise ValueError(f"--{name} must be an integer >= 1, got {value!r}")
+    counts = [("--trials", n_trials), ("--timesteps", timesteps), ("--jobs", jobs)]
+    require_integers([*counts, ("--seeds-per-trial", seeds_per_trial)], none_ok=False)
     study = study or f"{algo}-{action_type}"
     eval_freq = eval_freq or max(timesteps // 4, 1)
     extra = dict(parse_override(o) for o in overrides)
@@ -357,11 +352,9 @@ def run_sweep(
     import optuna
 
     check_algo_action_type(algo, action_type)
-    checked = [("timesteps", timesteps)] if timesteps is not None else []
-    checked += [("jobs", jobs), ("eval-freq", eval_freq), ("eval-episodes", eval_episodes)]
-    for name, value in checked:  # before the study is opened: 0 would otherwise mean the YAML's budget
-        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-            raise ValueError(f"--{name} must be an integer >= 1, got {value!r}")
+    # before the study is opened (timesteps None: the YAML's budget; 0 was taken for that before)
+    counts = [("--timesteps", timesteps), ("--jobs", jobs), ("--eval-freq", eval_freq)]
+    require_integers([*counts, ("--eval-episodes", eval_episodes)])
     if not seeds:
         raise ValueError("--seeds must name at least one seed")
     raw = load_hyperparams(algo, action_type, hyperparams)

@@ -43,6 +43,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
+from agents.checks import require_integers  # noqa: E402
 from agents.learned import ALGOS, check_algo_action_type  # noqa: E402
 from agents.learned_eval import CURVE_EVAL_SEED, evaluate_policy_success  # noqa: E402
 
@@ -463,11 +464,9 @@ def main(argv: list[str] | None = None) -> int:
             algos = [a.strip() for a in args.algos.split(",") if a.strip()]
             types = [t.strip() for t in args.action_types.split(",") if t.strip()]
             seeds = parse_seeds(args.seeds)
-            for flag, value in (("--curve-episodes", args.curve_episodes), ("--eval-freq", args.eval_freq)):
-                if value < 1:  # checked before any training: the first checkpoint would fail otherwise
-                    raise ValueError(f"{flag} must be an integer >= 1, got {value}")
-            if args.timesteps is not None and args.timesteps < 1:
-                raise ValueError(f"--timesteps must be an integer >= 1, got {args.timesteps}")
+            # before any training (--curve-episodes 0 failed only at the first checkpoint)
+            counts = [("--curve-episodes", args.curve_episodes), ("--eval-freq", args.eval_freq)]
+            require_integers([*counts, ("--timesteps", args.timesteps)])
             pairs = []
             for algo in algos:
                 for t in types:
