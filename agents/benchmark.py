@@ -76,7 +76,7 @@ QUICK_VARIANTS = ("nominal", "R_1.1")
 #: the shipped suites, by name (package data, see :mod:`agents.scenarios`)
 DEFAULT_SCENARIOS = "standard"
 QUICK_SCENARIOS = "quick"
-#: the most processes ``--jobs`` may start for the DP solves (as benchmarks/robustness.py's ``--jobs``)
+#: the most processes ``--jobs`` may start for the DP solves (here and in benchmarks/robustness.py)
 MAX_JOBS = 16
 
 

@@ -45,7 +45,7 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:  # `python benchmarks/robustness.py` from anywhere in a checkout
     sys.path.insert(0, str(ROOT))
 
-from agents.benchmark import POLICIES, precompute_solutions, versions  # noqa: E402
+from agents.benchmark import MAX_JOBS, POLICIES, precompute_solutions, versions  # noqa: E402
 from agents.evaluate import compute_optimal_times, evaluate  # noqa: E402
 from agents.learned import ALGOS as LEARNED_ACTION_TYPES  # noqa: E402
 from agents.outputs import check_output_dir, write_json  # noqa: E402
@@ -358,12 +358,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--scenarios", default="quick", help="suite name (quick, standard) or a scenario file")
     ap.add_argument("--policies", nargs="+", default=list(POLICIES), choices=list(POLICIES))
     ap.add_argument("--axes", nargs="+", default=list(AXIS_KEYS), choices=list(AXIS_KEYS))
-    ap.add_argument("--jobs", type=int, default=1, help="processes for the DP solves (1..16)")
+    ap.add_argument("--jobs", type=int, default=1, help=f"processes for the DP solves (1..{MAX_JOBS})")
     ap.add_argument("--out-dir", type=Path, default=ROOT / "benchmarks" / "results")
     ap.add_argument("--progress", action="store_true", help="progress bars for the DP solves")
     args = ap.parse_args(argv)
-    if not 1 <= args.jobs <= 16:
-        ap.error(f"--jobs must be in 1..16, got {args.jobs}")
+    if not 1 <= args.jobs <= MAX_JOBS:
+        ap.error(f"--jobs must be in 1..{MAX_JOBS}, got {args.jobs}")
     argv = list(sys.argv[1:] if argv is None else argv)
     t0 = time.perf_counter()
     check_output_dir(args.out_dir)
