@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["EpisodeResult", "capture_step", "episode_from_trajectory", "is_success", "summarize"]
+__all__ = ["EpisodeResult", "capture_step", "episode_from_trajectory", "first_entry_step", "is_success", "summarize"]
 
 
 @dataclass
@@ -109,6 +109,15 @@ def capture_step(
         return None
     outside = np.flatnonzero(~inside)
     return 0 if outside.size == 0 else int(outside[-1]) + 1
+
+
+def first_entry_step(distances: Sequence[float] | np.ndarray, tolerance: float) -> int | None:
+    """Index of the first step with the distance ``<= tolerance`` (NaN outside), or None: where an
+    episode first reaches the tolerance ball, held or not. With :func:`capture_step` it splits a
+    capture time into the approach (to the first entry) and the settling (first entry to capture)."""
+    d = np.asarray(distances, dtype=np.float64).reshape(-1)
+    inside = np.flatnonzero(d <= tolerance)
+    return int(inside[0]) if inside.size else None
 
 
 def is_success(

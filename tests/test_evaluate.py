@@ -85,6 +85,23 @@ def test_capture_step_and_success(d, capture):
     assert ep.final_distance == pytest.approx(d[-1], nan_ok=True)
 
 
+@pytest.mark.parametrize(
+    ("d", "first"),
+    [
+        ([0.01, 0.2, 0.0], 0),  # the reset state counts
+        ([1.0, 0.01, 0.2, 0.04, 0.01], 1),  # first entry 1, capture 3 (the case above)
+        ([1.0, 0.5, 0.05], 2),  # d == tol counts as inside, as for capture_step
+        ([1.0, float("nan"), 0.06], None),  # never inside; NaN is outside
+    ],
+)
+def test_first_entry_step(d, first):
+    from agents.scoring import first_entry_step
+
+    assert first_entry_step(d, TOL) == first
+    capture = capture_step(d, TOL)
+    assert capture is None or (first is not None and first <= capture)
+
+
 def test_terminated_is_not_success_and_metrics():
     ep = _score([1.0, 0.01, 0.01], terminated=True)
     assert not ep.success and ep.terminated and ep.capture_time_s == 30.0

@@ -1,0 +1,172 @@
+"""Where a policy's capture time goes: the approach (to the first entry into the tolerance) or the settling.
+
+Usage::
+
+    python benchmarks/capture_split.py            # shipped PPO and energy-switching, standard suite
+    python benchmarks/capture_split.py --policies ppo,sac --scenarios quick --out-dir out/split
+
+Every policy x action type is rolled out on the suite (``LorentzPendulum-v0``, the registered 400 steps,
+:func:`agents.evaluate.run_episodes` with trajectories) and, over its successful episodes with a finite
+DP minimum time (:func:`agents.evaluate.compute_optimal_times`, the same DP per action type as the
+control benchmark's capture / optimal column), each capture time is split at the first step inside the
+tolerance (:func:`agents.scoring.first_entry_step`): *first entry / DP* says how late the policy
+arrives, *first entry to capture* how long it then takes to stay (:func:`agents.scoring.capture_step`,
+the success rule), and *re-entries* how often it leaves the tolerance and comes back before that.
+Medians over the episodes. Writes ``capture-split.md`` and ``capture-split.json`` into ``--out-dir``
+(default ``benchmarks/results``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+from agents.benchmark import versions  # noqa: E402
+from agents.evaluate import compute_optimal_times, run_episodes  # noqa: E402
+from agents.learned import ALGOS  # noqa: E402
+from agents.outputs import check_output_dir, write_json  # noqa: E402
+from agents.policies import make_policy  # noqa: E402
+from agents.scenarios import load_scenarios, scenario_source  # noqa: E402
+from agents.scoring import capture_step, first_entry_step  # noqa: E402
+
+ANALYTIC = ("paper-switching", "energy-switching", "optimal")
+ACTION_TYPES = ("continuous", "discrete")
+
+
+def split_episode(times: np.ndarray, distances: np.ndarray, tolerance: float) -> dict[str, float | int] | None:
+    """First entry (s), capture (s) and re-entries of one episode's trajectory; None if never captured."""
+    capture = capture_step(distances, tolerance)
+    if capture is None:
+        return None
+    first = first_entry_step(distances, tolerance)
+    inside = np.asarray(distances, dtype=np.float64) <= tolerance
+    entries = int(np.sum(inside[1:] & ~inside[:-1])) + int(inside[0])
+    return {"first_entry_s": float(times[first]), "capture_s": float(times[capture]), "re_entries": entries - 1}
+
+
+def measure(name: str, action_type: str, scenarios: list[Any], progress: bool) -> dict[str, Any]:
+    """The split of one policy x action type over the suite (per episode and the medians)."""
+    import gymnasium as gym
+
+    import lorentz_gym
+    from agents.rollouts import env_config
+
+    kwargs = {"action_type": action_type}
+    env = gym.make(lorentz_gym.ENV_ID, **kwargs)
+    policy = make_policy(name, env)
+    tolerance = env_config(kwargs).success_tolerance
+    optimal = compute_optimal_times(scenarios, kwargs, progress=progress)
+    results = run_episodes(policy, scenarios, kwargs, keep_trajectories=True, progress=progress)
+    rows = []
+    for scenario_index, (res, t_opt) in enumerate(zip(results, optimal, strict=True)):
+        if not res.success or t_opt is None or t_opt <= 0:
+            continue
+        parts = split_episode(res.trajectory["time"], res.trajectory["distance"], tolerance)
+        if parts is None:  # success implies a capture step; kept as a guard against a changed rule
+            raise RuntimeError(f"episode {res.name}: a success without a capture step")
+        rows.append({"index": scenario_index, "name": res.name, "optimal_s": t_opt, **parts})
+    if not rows:
+        return {"policy": name, "action_type": action_type, "episodes": len(scenarios), "successes": 0, "rows": []}
+    first = np.array([r["first_entry_s"] / r["optimal_s"] for r in rows])
+    capture = np.array([r["capture_s"] / r["optimal_s"] for r in rows])
+    settle = np.array([r["capture_s"] - r["first_entry_s"] for r in rows])
+    late = np.array([r["first_entry_s"] - r["optimal_s"] for r in rows])
+    return {
+        "policy": name,
+        "action_type": action_type,
+        "episodes": len(scenarios),
+        "successes": sum(r.success for r in results),
+        "scored": len(rows),
+        "median_first_entry_over_optimal": float(np.median(first)),
+        "median_capture_over_optimal": float(np.median(capture)),
+        "median_first_entry_minus_optimal_s": float(np.median(late)),
+        "median_first_entry_to_capture_s": float(np.median(settle)),
+        "share_re_entering": float(np.mean([r["re_entries"] > 0 for r in rows])),
+        "rows": rows,
+    }
+
+
+def _table(groups: list[dict[str, Any]]) -> str:
+    head = (
+        "| policy | actions | successes | scored | first entry / DP | capture / DP | first entry − DP (s) "
+        "| first entry → capture (s) | re-entering |\n|---|---|---|---|---|---|---|---|---|\n"
+    )
+    lines = []
+    for g in groups:
+        if not g["rows"]:
+            lines.append(f"| {g['policy']} | {g['action_type']} | 0/{g['episodes']} | 0 | – | – | – | – | – |")
+            continue
+        lines.append(
+            f"| {g['policy']} | {g['action_type']} | {g['successes']}/{g['episodes']} | {g['scored']} "
+            f"| {g['median_first_entry_over_optimal']:.2f} | {g['median_capture_over_optimal']:.2f} "
+            f"| {g['median_first_entry_minus_optimal_s']:.0f} | {g['median_first_entry_to_capture_s']:.0f} "
+            f"| {100 * g['share_re_entering']:.0f}% |"
+        )
+    return head + "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--policies", default="ppo,energy-switching", help="comma-separated (default ppo,energy-switching)")
+    p.add_argument("--action-types", default="continuous,discrete", help="comma-separated")
+    p.add_argument("--scenarios", default="standard", help="a shipped suite's name or a scenario file")
+    p.add_argument("--out-dir", default=str(ROOT / "benchmarks" / "results"))
+    p.add_argument("--no-progress", action="store_true")
+    args = p.parse_args(argv)
+    argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        out_dir = check_output_dir(args.out_dir)
+        policies = [x.strip() for x in args.policies.split(",") if x.strip()]
+        types = [x.strip() for x in args.action_types.split(",") if x.strip()]
+        known = (*ANALYTIC, *ALGOS)
+        for name in policies:
+            if name not in known:
+                raise ValueError(f"--policies: {name!r} is not one of {list(known)}")
+        for t in types:
+            if t not in ACTION_TYPES:
+                raise ValueError(f"--action-types: {t!r} is not one of {list(ACTION_TYPES)}")
+        pairs = [(n, t) for n in policies for t in types if n in ANALYTIC or t in ALGOS[n]]
+        if not pairs:
+            raise ValueError("--policies and --action-types leave no supported pair")
+        scenarios = load_scenarios(args.scenarios)
+    except ValueError as exc:
+        print(f"capture_split.py: error: {exc}", file=sys.stderr)
+        return 2
+    t0 = time.perf_counter()
+    groups = []
+    for name, t in pairs:
+        groups.append(measure(name, t, scenarios, progress=not args.no_progress))
+        g = groups[-1]
+        print(f"{name:16s} {t:10s} scored {g.get('scored', 0)} of {g['successes']} successes", flush=True)
+    wall = time.perf_counter() - t0
+    command = "python benchmarks/capture_split.py " + shlex.join(argv)
+    source = scenario_source(args.scenarios)
+    doc = {"command": command, "scenarios": source, "wall_s": wall, "versions": versions(), "groups": groups}
+    write_json(out_dir / "capture-split.json", doc)
+    text = (
+        "# Capture time split: the approach and the settling\n\n"
+        f"Written by `{command.strip()}` in {wall:.0f} s on {len(scenarios)} scenarios of `{source}` "
+        "(LorentzPendulum-v0, 400 steps of 30 s). Over each policy's successful episodes with a finite DP "
+        "minimum time: the first step inside the tolerance (d <= 0.05) and the capture step (the success "
+        "rule: inside from there to the end), as medians of first entry / DP time, capture / DP time, first "
+        "entry − DP time and the time from the first entry to the capture; *re-entering*: the share of "
+        "episodes that leave the tolerance after the first entry and come back. Do not edit by hand.\n\n"
+        + _table(groups)
+    )
+    (out_dir / "capture-split.md").write_text(text, encoding="utf-8")
+    print(f"wrote {out_dir / 'capture-split.md'} ({wall:.0f} s)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

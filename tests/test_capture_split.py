@@ -1,0 +1,63 @@
+"""benchmarks/capture_split.py: the split of a capture time into approach and settling, and its CLI."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _script():
+    spec = importlib.util.spec_from_file_location("capture_split", ROOT / "benchmarks" / "capture_split.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_split_episode_first_entry_capture_and_re_entries():
+    split = _script().split_episode
+    t = 30.0 * np.arange(7)
+    assert split(t, np.array([1.0, 0.04, 0.2, 0.03, 0.1, 0.01, 0.02]), 0.05) == {
+        "first_entry_s": 30.0,
+        "capture_s": 150.0,
+        "re_entries": 2,
+    }
+    assert split(t[:3], np.array([0.01, 0.02, 0.0]), 0.05) == {"first_entry_s": 0.0, "capture_s": 0.0, "re_entries": 0}
+    assert split(t[:3], np.array([1.0, 0.01, 0.2]), 0.05) is None  # entered, not held: no capture
+
+
+def test_quick_suite_writes_the_table(tmp_path, monkeypatch):
+    script = _script()
+    monkeypatch.setattr(script, "compute_optimal_times", lambda scenarios, *a, **k: [600.0] * len(scenarios))
+    assert script.main(["--policies", "energy-switching", "--action-types", "continuous", "--scenarios", "quick",
+                        "--out-dir", str(tmp_path), "--no-progress"]) == 0  # fmt: skip
+    doc = json.loads((tmp_path / "capture-split.json").read_text())
+    (group,) = doc["groups"]
+    assert group["policy"] == "energy-switching" and group["episodes"] == 16
+    assert group["scored"] == group["successes"] == len(group["rows"]) > 0
+    for row in group["rows"]:
+        assert 0.0 <= row["first_entry_s"] <= row["capture_s"] and row["re_entries"] >= 0
+    capture = np.median([r["capture_s"] / 600.0 for r in group["rows"]])
+    assert group["median_capture_over_optimal"] == pytest.approx(capture)
+    assert "| energy-switching | continuous |" in (tmp_path / "capture-split.md").read_text()
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--policies", "nope"], "--policies: 'nope' is not one of"),
+        (["--action-types", "both"], "--action-types: 'both' is not one of"),
+        (["--policies", "sac", "--action-types", "discrete"], "leave no supported pair"),
+        (["--scenarios", "no-such-suite.json"], "no-such-suite.json"),
+    ],
+)
+def test_bad_input_one_line_exit_2(tmp_path, capsys, argv, message):
+    assert _script().main([*argv, "--out-dir", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("capture_split.py: error:") and message in err[0]
+    assert not (tmp_path / "out" / "capture-split.md").exists()
