@@ -2,7 +2,7 @@
 
 Usage::
 
-    python benchmarks/capture_split.py            # shipped PPO and energy-switching, standard suite
+    python benchmarks/capture_split.py            # the DP, energy-switching, every shipped agent; standard suite
     python benchmarks/capture_split.py --policies ppo,sac --scenarios quick --out-dir out/split
 
 Every policy x action type is rolled out on the suite (``LorentzPendulum-v0``, the registered 400 steps,
@@ -41,6 +41,9 @@ from agents.scoring import capture_step, first_entry_step  # noqa: E402
 
 ANALYTIC = ("paper-switching", "energy-switching", "optimal")
 ACTION_TYPES = ("continuous", "discrete")
+#: the DP optimum first (its first entry / DP time is ~1: the yardstick's own check), then the heuristic and
+#: every shipped learned agent; the paper's switching law captures almost nothing on the suite
+DEFAULT_POLICIES = ("optimal", "energy-switching", *ALGOS)
 
 
 def split_episode(times: np.ndarray, distances: np.ndarray, tolerance: float) -> dict[str, float | int] | None:
@@ -117,7 +120,7 @@ def _table(groups: list[dict[str, Any]]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--policies", default="ppo,energy-switching", help="comma-separated (default ppo,energy-switching)")
+    p.add_argument("--policies", default=",".join(DEFAULT_POLICIES), help="comma-separated (default: all but paper-switching)")
     p.add_argument("--action-types", default="continuous,discrete", help="comma-separated")
     p.add_argument("--scenarios", default="standard", help="a shipped suite's name or a scenario file")
     p.add_argument("--out-dir", default=str(ROOT / "benchmarks" / "results"))
