@@ -120,7 +120,9 @@ def _table(groups: list[dict[str, Any]]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--policies", default=",".join(DEFAULT_POLICIES), help="comma-separated (default: all but paper-switching)")
+    p.add_argument(
+        "--policies", default=",".join(DEFAULT_POLICIES), help="comma-separated (default: all but paper-switching)"
+    )
     p.add_argument("--action-types", default="continuous,discrete", help="comma-separated")
     p.add_argument("--scenarios", default="standard", help="a shipped suite's name or a scenario file")
     p.add_argument("--out-dir", default=str(ROOT / "benchmarks" / "results"))
