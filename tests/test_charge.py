@@ -97,14 +97,9 @@ def test_the_documented_tables_are_the_generated_one():
 
 
 def _low_charge_module():
-    import importlib.util
-    from pathlib import Path
+    from _benchmark_scripts import load_benchmark
 
-    path = Path(__file__).resolve().parents[1] / "benchmarks" / "low_charge.py"
-    spec = importlib.util.spec_from_file_location("low_charge", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_benchmark("low_charge")
 
 
 def test_low_charge_holdable_targets():

@@ -2,15 +2,14 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
-import sys
 import warnings
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 import pytest
+from _benchmark_scripts import load_benchmark
 
 import lorentz_gym
 from lorentz_gym import ECCENTRIC_DISCRETE_ENV_ID, ECCENTRIC_ENV_ID, SatelliteParams
@@ -24,15 +23,6 @@ from agents.learned import TRAINED_DIR, trained_paths  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 ACTION_TYPES = ["continuous", "discrete"]
-
-
-def _load_benchmark_module(name: str):
-    """benchmarks/<name>.py as a module (benchmarks/ is scripts, not a package)."""
-    spec = importlib.util.spec_from_file_location(f"_bench_{name}", ROOT / "benchmarks" / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
 
 
 @pytest.mark.parametrize("action_type", ACTION_TYPES)
@@ -79,7 +69,7 @@ def test_v0_agent_in_an_eccentric_slot_is_refused(tmp_path):
 
 
 def test_eccentric_trainer_writes_a_loadable_agent(tmp_path):
-    train = _load_benchmark_module("eccentric_train")
+    train = load_benchmark("eccentric_train")
     hp = ("n_envs=4", "n_steps=16", "batch_size=32", "n_epochs=1")
     manifest = train.train_eccentric(
         "discrete",
@@ -108,7 +98,7 @@ def test_eccentric_trainer_writes_a_loadable_agent(tmp_path):
 
 
 def test_trainer_cli_bad_input_is_one_line_exit_2(capsys):
-    train = _load_benchmark_module("eccentric_train")
+    train = load_benchmark("eccentric_train")
     assert train.main(["--action-type", "continuous", "--eccentricity", "-0.5", "--out", "/nonexistent/x"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "eccentricity" in err
@@ -118,7 +108,7 @@ def test_trainer_cli_bad_input_is_one_line_exit_2(capsys):
 @pytest.mark.parametrize("action_type", ACTION_TYPES)
 def test_local_energy_adapter_is_the_circle_policy_on_the_physical_circle(action_type, feedforward):
     # e = 0 with the physical v_rel: R(nu) = R, v_t = v_rel, no forcing, so the adapter changes nothing
-    bench = _load_benchmark_module("eccentric")
+    bench = load_benchmark("eccentric")
     ecc = EccentricConfig.from_kwargs(eccentricity=0.0, action_type=action_type, params=SatelliteParams.physical())
     base = make_policy("energy-switching", ecc.env)
     orbit = ecc.consts().orbit
@@ -140,7 +130,7 @@ def test_local_energy_adapter_is_the_circle_policy_on_the_physical_circle(action
 
 def test_local_energy_adapter_rescales_off_the_circle():
     # at e = 0.1: R(nu) / R_p is (r_p / r)^3, the along-track speed ratio is above 1 at perigee, below at apogee
-    bench = _load_benchmark_module("eccentric")
+    bench = load_benchmark("eccentric")
     ecc = EccentricConfig.from_kwargs(eccentricity=0.1)
     adapter = bench.LocalEnergyAdapter(make_policy("energy-switching", ecc.env), ecc.env, ecc.consts().orbit)
     r_ratio, v_ratio = adapter._local(np.array([1.0, -1.0]))  # perigee, apogee
@@ -149,7 +139,7 @@ def test_local_energy_adapter_rescales_off_the_circle():
 
 
 def test_benchmark_rows_and_files(tmp_path):
-    bench = _load_benchmark_module("eccentric")
+    bench = load_benchmark("eccentric")
     out = tmp_path / "ecc"
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -173,7 +163,7 @@ def test_feedforward_cancels_the_forcing():
     # where the Lorentz torque has authority, the adapter's alpha makes the eccentric torques the circle's
     from lorentz_gym.orbit import pitch_rates_from_sincos
 
-    bench = _load_benchmark_module("eccentric")
+    bench = load_benchmark("eccentric")
     ecc = EccentricConfig.from_kwargs(eccentricity=0.1, alpha_max=50.0)
     orbit = ecc.consts().orbit
     adapter = bench.LocalEnergyAdapter(None, ecc.env, orbit, feedforward=True)

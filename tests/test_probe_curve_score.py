@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import shutil
 from pathlib import Path
 
 import gymnasium as gym
 import pytest
+from _benchmark_scripts import load_benchmark
 
 pytest.importorskip("torch")
 
@@ -17,10 +17,7 @@ TRAINED = ROOT / "agents" / "trained"
 
 
 def _script():
-    spec = importlib.util.spec_from_file_location("probe_curve_score", ROOT / "benchmarks" / "probe_curve_score.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_benchmark("probe_curve_score")
 
 
 def _copy(dst: Path, stem: str) -> None:

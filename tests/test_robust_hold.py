@@ -182,14 +182,9 @@ def test_memory_rows_are_independent(name):
 
 
 def _robustness_module():
-    import importlib.util
-    from pathlib import Path
+    from _benchmark_scripts import load_benchmark
 
-    path = Path(__file__).resolve().parents[1] / "benchmarks" / "robustness.py"
-    spec = importlib.util.spec_from_file_location("robustness_benchmark", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_benchmark("robustness")
 
 
 def test_robustness_sweep_writes_tables_figure_and_json(tmp_path):

@@ -404,16 +404,13 @@ def test_out_of_plane_period_at_a_hold_equilibrium_is_one_orbit():
 
 
 def test_sim_to_real_benchmark_writes_its_tables(tmp_path):
-    import importlib.util
     import json
-    from pathlib import Path
+
+    from _benchmark_scripts import load_benchmark
 
     from agents.scenarios import load_scenarios, scenarios_to_json
 
-    root = Path(__file__).resolve().parents[1]
-    spec = importlib.util.spec_from_file_location("sim_to_real", root / "benchmarks" / "sim_to_real.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    mod = load_benchmark("sim_to_real")
     suite = tmp_path / "two.json"
     suite.write_text(json.dumps(scenarios_to_json(load_scenarios("quick")[:2])))
     out = tmp_path / "out"

@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 
 import pytest
+from _benchmark_scripts import load_benchmark
 
 optuna = pytest.importorskip("optuna")
 pytest.importorskip("stable_baselines3")
@@ -30,13 +31,7 @@ def _trials(url: str, name: str) -> list:
 
 
 def _learning():
-    """benchmarks/learning.py as a module (benchmarks/ is not a package)."""
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location("learning", ROOT / "benchmarks" / "learning.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_benchmark("learning")
 
 
 def test_tiny_study_embedded_storage_and_export_round_trip(tmp_path, monkeypatch):
