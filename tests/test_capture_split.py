@@ -3,13 +3,10 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
 from _benchmark_scripts import load_benchmark
-
-ROOT = Path(__file__).resolve().parent.parent
 
 
 def _script():

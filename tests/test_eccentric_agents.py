@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import warnings
-from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -21,7 +20,6 @@ pytest.importorskip("stable_baselines3")
 from agents import make_policy  # noqa: E402
 from agents.learned import TRAINED_DIR, trained_paths  # noqa: E402
 
-ROOT = Path(__file__).resolve().parent.parent
 ACTION_TYPES = ["continuous", "discrete"]
 
 

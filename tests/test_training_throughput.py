@@ -2,14 +2,10 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
 from _benchmark_scripts import load_benchmark
 
 pytest.importorskip("stable_baselines3")
-
-ROOT = Path(__file__).resolve().parent.parent
 
 
 def _script():
