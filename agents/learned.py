@@ -420,8 +420,9 @@ def _activation_of(manifest: Mapping[str, Any], algo: str) -> str:
     act = manifest.get("activation")
     if act is None:
         text = str((manifest.get("hyperparams") or {}).get("policy_kwargs", ""))
-        m = re.search(r"activation_fn\s*=\s*nn\.(\w+)", text)
+        m = re.search(r"activation_fn\s*=\s*(?:nn\.)?(\w+)", text)
         act = m.group(1).lower() if m else DEFAULT_ACTIVATION[algo]
+        act = {"fasttanh": "tanh"}.get(act, act)  # agents.activations.FastTanh: tanh by numpy
     return str(act)
 
 

@@ -5,7 +5,8 @@ One YAML per algorithm, ``agents/hyperparams/<algo>.yml``, keyed by env id as th
 ``action_type="discrete"``; ``import lorentz_gym`` registers both). The Zoo's conventions are
 kept: ``n_envs``, ``n_timesteps``, ``policy``, ``normalize`` (bool or a VecNormalize kwargs dict
 string), ``policy_kwargs`` (a ``dict(...)`` string with ``nn`` and SB3's ``RMSpropTFLike`` in scope, as
-in the Zoo: ``optimizer_class=RMSpropTFLike`` is SB3's advice for a stabler A2C), ``lin_X`` linear
+in the Zoo: ``optimizer_class=RMSpropTFLike`` is SB3's advice for a stabler A2C; and
+:class:`agents.activations.FastTanh`, ``tanh`` by numpy's faster CPU kernel), ``lin_X`` linear
 schedules, ``noise_type``/``noise_std`` (action noise of the off-policy algorithms), ``train_freq``
 as an int or ``[n, "step"|"episode"]``; every other key goes to the algorithm's constructor.
 """
@@ -127,8 +128,8 @@ def _schedule(value: Any, key: str) -> Any:
 
 
 def eval_kwargs(text: str, key: str) -> dict[str, Any]:
-    """Evaluate a Zoo ``policy_kwargs`` / ``normalize`` string (only ``dict``, ``nn``, ``RMSpropTFLike``
-    and literals in scope)."""
+    """Evaluate a Zoo ``policy_kwargs`` / ``normalize`` string (only ``dict``, ``nn``, ``RMSpropTFLike``,
+    ``FastTanh`` and literals in scope)."""
     from torch import nn
 
     scope: dict[str, Any] = {"dict": dict, "nn": nn, "True": True, "False": False}
@@ -136,6 +137,10 @@ def eval_kwargs(text: str, key: str) -> dict[str, Any]:
         from stable_baselines3.common.sb2_compat.rmsprop_tf_like import RMSpropTFLike
 
         scope["RMSpropTFLike"] = RMSpropTFLike
+    if "FastTanh" in text:
+        from agents.activations import FastTanh
+
+        scope["FastTanh"] = FastTanh
     try:
         value = eval(text, {"__builtins__": {}}, scope)  # noqa: S307
     except Exception as exc:  # noqa: BLE001 - any error in the user's expression
@@ -146,15 +151,19 @@ def eval_kwargs(text: str, key: str) -> dict[str, Any]:
 
 
 def activation_name(policy_kwargs: dict[str, Any] | None, algo: str) -> str:
-    """``"tanh"`` or ``"relu"``: the MLP activation ``policy_kwargs`` selects (SB3's default otherwise)."""
+    """``"tanh"`` or ``"relu"``: the MLP activation ``policy_kwargs`` selects (SB3's default otherwise).
+
+    :class:`agents.activations.FastTanh` is ``"tanh"``: the same function by another kernel.
+    """
     from agents.learned import DEFAULT_ACTIVATION
 
     fn = (policy_kwargs or {}).get("activation_fn")
     if fn is None:
         return DEFAULT_ACTIVATION[algo]
     name = getattr(fn, "__name__", str(fn)).lower()
+    name = {"fasttanh": "tanh"}.get(name, name)
     if name not in ("tanh", "relu"):
-        raise ValueError(f"policy_kwargs activation_fn must be nn.Tanh or nn.ReLU, got {name!r}")
+        raise ValueError(f"policy_kwargs activation_fn must be nn.Tanh, nn.ReLU or FastTanh, got {name!r}")
     return name
 
 
