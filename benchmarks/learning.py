@@ -44,6 +44,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from agents.checks import require_integers  # noqa: E402
+from agents.commands._common import parse_env_kwargs  # noqa: E402
 from agents.learned import ALGOS, check_algo_action_type  # noqa: E402
 from agents.learned_eval import CURVE_EVAL_SEED, evaluate_policy_success  # noqa: E402
 
@@ -137,8 +138,12 @@ def run_one(
     eval_freq: int,
     n_curve: int,
     overrides: list[str],
+    env_kwargs: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
-    """Train one seed, scoring every periodic checkpoint on the curve draw; writes and returns its curve.json."""
+    """Train one seed, scoring every periodic checkpoint on the curve draw; writes and returns its curve.json.
+
+    ``env_kwargs`` go to the training env only (e.g. ``reward_weights``); the curve draw is always scored on
+    the registered env with its defaults."""
     from agents.train import train
 
     run_dir = runs_dir / f"{algo}-{action_type}" / f"s{seed}"
@@ -170,6 +175,7 @@ def run_one(
         algo=algo,
         on_eval=on_eval,
         overrides=overrides,
+        env_kwargs=env_kwargs,
     )
     best_t = manifest["best_checkpoint"]["timesteps"]
     selected = next(p for p in points if p["timesteps"] == best_t)
@@ -187,6 +193,7 @@ def run_one(
         "n_envs": manifest["n_envs"],
         "hyperparams": manifest["hyperparams"],
         "overrides": overrides,
+        "train_env_kwargs": env_kwargs or {},
         "trainer_final_eval": manifest["final_eval"],
         "command": command,
         "machine": manifest["machine"],
@@ -434,6 +441,12 @@ def main(argv: list[str] | None = None) -> int:
     )
     p.add_argument("--curve-episodes", type=int, default=100, help="episodes of the held-out draw (default 100)")
     p.add_argument("--hp", action="append", default=[], metavar="KEY=VALUE", help="override a YAML hyperparameter")
+    p.add_argument(
+        "--env-kwargs",
+        default="{}",
+        help='JSON object of training-env kwargs, e.g. \'{"reward_weights": {"charge": 0.0}}\' (the curve draw '
+        "is scored on the default env)",
+    )
     p.add_argument("--runs-dir", default="runs/learning", help="where runs are kept (default runs/learning)")
     p.add_argument("--out", default=str(RESULTS), help="report folder (default benchmarks/results)")
     p.add_argument("--report-only", action="store_true", help="only rebuild the report from finished runs")
@@ -467,6 +480,9 @@ def main(argv: list[str] | None = None) -> int:
             # before any training (--curve-episodes 0 failed only at the first checkpoint)
             counts = [("--curve-episodes", args.curve_episodes), ("--eval-freq", args.eval_freq)]
             require_integers([*counts, ("--timesteps", args.timesteps)])
+            env_kwargs = parse_env_kwargs(args.env_kwargs)
+            if "action_type" in env_kwargs:
+                raise ValueError("--env-kwargs: give the action type with --action-types, not action_type")
             pairs = []
             for algo in algos:
                 for t in types:
@@ -480,7 +496,8 @@ def main(argv: list[str] | None = None) -> int:
                         print(f"skip {algo} {t} seed {seed} (done)", flush=True)
                         continue
                     t0 = time.time()
-                    r = run_one(algo, t, seed, runs_dir, args.timesteps, args.eval_freq, args.curve_episodes, args.hp)
+                    budget = (args.timesteps, args.eval_freq, args.curve_episodes)
+                    r = run_one(algo, t, seed, runs_dir, *budget, args.hp, env_kwargs)
                     print(
                         f"{algo} {t} seed {seed}: selected {100 * r['selected']['success_rate']:.0f}%, "
                         f"final {100 * r['final']['success_rate']:.0f}% ({time.time() - t0:.0f}s)",

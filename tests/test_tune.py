@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -9,6 +10,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 from _benchmark_scripts import load_benchmark
 
@@ -323,6 +325,8 @@ def test_learning_figure_draws_runs_that_never_succeed(tmp_path):
         (["--curve-episodes", "0"], "--curve-episodes must be an integer >= 1, got 0"),
         (["--eval-freq", "-5"], "--eval-freq must be an integer >= 1, got -5"),
         (["--timesteps", "0"], "--timesteps must be an integer >= 1, got 0"),
+        (["--env-kwargs", "[1]"], "--env-kwargs must be a JSON object, got '[1]'"),
+        (["--env-kwargs", '{"action_type": "discrete"}'], "--env-kwargs: give the action type with --action-types"),
     ],
 )
 def test_learning_bad_numbers_fail_before_any_training(tmp_path, monkeypatch, capsys, argv, message):
@@ -334,5 +338,42 @@ def test_learning_bad_numbers_fail_before_any_training(tmp_path, monkeypatch, ca
     runs = tmp_path / "runs"
     assert learning.main(["--seeds", "0", "--runs-dir", str(runs), "--out", str(tmp_path / "out"), *argv]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert err == [f"benchmarks/learning.py: error: {message}"]
+    assert len(err) == 1 and err[0].startswith(f"benchmarks/learning.py: error: {message}")
     assert not (runs / "ppo-continuous").exists()
+
+
+def test_learning_env_kwargs_reach_the_training_env_only(tmp_path, monkeypatch):
+    """``--env-kwargs`` go to the trainer's env; the curve draw keeps the default env; curve.json records them."""
+    import agents.train
+
+    learning = _learning()
+    seen = {}
+
+    def fake_train(action_type, **kw):
+        seen.update(kw)
+        kw["out_dir"].mkdir(parents=True)  # as the trainer does
+        row = {"timesteps": 10, "train_wall_time_s": 1.0, "success_rate": 0.5}
+        kw["on_eval"](row, lambda obs: np.zeros((len(obs), 1), dtype=np.float32))
+        return {
+            "best_checkpoint": {"timesteps": 10},
+            "timesteps_trained": 10,
+            "train_wall_time_s": 1.0,
+            "steps_per_second": 10.0,
+            "n_envs": 1,
+            "hyperparams": {},
+            "final_eval": {},
+            "machine": {},
+        }
+
+    monkeypatch.setattr(agents.train, "train", fake_train)
+
+    def fake_curve(predict, kw, n, seed):
+        seen["curve"] = kw
+        return {"success_rate": 0.0, "capture_time_s": []}
+
+    monkeypatch.setattr(learning, "evaluate_policy_success", fake_curve)
+    weights = {"reward_weights": {"charge": 0.0}}
+    r = learning.run_one("ppo", "continuous", 0, tmp_path, 10, 10, 2, [], weights)
+    assert seen["env_kwargs"] == weights and seen["curve"] == {"action_type": "continuous"}
+    assert r["train_env_kwargs"] == weights
+    assert json.loads((tmp_path / "ppo-continuous" / "s0" / "curve.json").read_text())["train_env_kwargs"] == weights
