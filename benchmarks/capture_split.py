@@ -12,6 +12,9 @@ control benchmark's capture / optimal column), each capture time is split at the
 tolerance (:func:`agents.scoring.first_entry_step`): *first entry / DP* says how late the policy
 arrives, *first entry to capture* how long it then takes to stay (:func:`agents.scoring.capture_step`,
 the success rule), and *re-entries* how often it leaves the tolerance and comes back before that.
+*Approach charge* (:func:`approach_charge`) is how hard the policy pumps on the way: the mean of
+``|alpha| / alpha_max`` over the charge commands before the first entry, and the share of them at
+``|alpha| >= 0.95 alpha_max`` (a minimum-time swing-up is bang-bang: the DP sits at full charge).
 Medians over the episodes. Writes ``capture-split.md`` and ``capture-split.json`` into ``--out-dir``
 (default ``benchmarks/results``).
 """
@@ -57,6 +60,17 @@ def split_episode(times: np.ndarray, distances: np.ndarray, tolerance: float) ->
     return {"first_entry_s": float(times[first]), "capture_s": float(times[capture]), "re_entries": entries - 1}
 
 
+def approach_charge(alphas: np.ndarray, first: int, alpha_max: float) -> dict[str, float] | None:
+    """Mean ``|alpha| / alpha_max`` and the share at ``>= 0.95 alpha_max`` of the commands before step ``first``.
+
+    ``alphas[i]`` is the charge ratio that brought the episode to its ``i``-th state (``alphas[0]``, the
+    reset, is not a command), so the approach is ``alphas[1 : first + 1]``; None when it starts inside."""
+    commands = np.abs(np.asarray(alphas, dtype=np.float64)[1 : first + 1]) / alpha_max
+    if commands.size == 0:
+        return None
+    return {"mean_abs_alpha_fraction": float(commands.mean()), "full_charge_share": float(np.mean(commands >= 0.95))}
+
+
 def measure(name: str, action_type: str, scenarios: list[Any], progress: bool) -> dict[str, Any]:
     """The split of one policy x action type over the suite (per episode and the medians)."""
     import gymnasium as gym
@@ -67,7 +81,8 @@ def measure(name: str, action_type: str, scenarios: list[Any], progress: bool) -
     kwargs = {"action_type": action_type}
     env = gym.make(lorentz_gym.ENV_ID, **kwargs)
     policy = make_policy(name, env)
-    tolerance = env_config(kwargs).success_tolerance
+    cfg = env_config(kwargs)
+    tolerance = cfg.success_tolerance
     optimal = compute_optimal_times(scenarios, kwargs, progress=progress)
     results = run_episodes(policy, scenarios, kwargs, keep_trajectories=True, progress=progress)
     rows = []
@@ -77,13 +92,16 @@ def measure(name: str, action_type: str, scenarios: list[Any], progress: bool) -
         parts = split_episode(res.trajectory["time"], res.trajectory["distance"], tolerance)
         if parts is None:  # success implies a capture step; kept as a guard against a changed rule
             raise RuntimeError(f"episode {res.name}: a success without a capture step")
-        rows.append({"index": scenario_index, "name": res.name, "optimal_s": t_opt, **parts})
+        first = first_entry_step(res.trajectory["distance"], tolerance)
+        charge = approach_charge(res.trajectory["alpha"], first, cfg.alpha_max)
+        rows.append({"index": scenario_index, "name": res.name, "optimal_s": t_opt, **parts, "approach_charge": charge})
     if not rows:
         return {"policy": name, "action_type": action_type, "episodes": len(scenarios), "successes": 0, "rows": []}
     first = np.array([r["first_entry_s"] / r["optimal_s"] for r in rows])
     capture = np.array([r["capture_s"] / r["optimal_s"] for r in rows])
     settle = np.array([r["capture_s"] - r["first_entry_s"] for r in rows])
     late = np.array([r["first_entry_s"] - r["optimal_s"] for r in rows])
+    charges = [r["approach_charge"] for r in rows if r["approach_charge"] is not None]
     return {
         "policy": name,
         "action_type": action_type,
@@ -95,6 +113,8 @@ def measure(name: str, action_type: str, scenarios: list[Any], progress: bool) -
         "median_first_entry_minus_optimal_s": float(np.median(late)),
         "median_first_entry_to_capture_s": float(np.median(settle)),
         "share_re_entering": float(np.mean([r["re_entries"] > 0 for r in rows])),
+        "median_approach_abs_alpha_fraction": float(np.median([c["mean_abs_alpha_fraction"] for c in charges])),
+        "median_approach_full_charge_share": float(np.median([c["full_charge_share"] for c in charges])),
         "rows": rows,
     }
 
@@ -102,18 +122,20 @@ def measure(name: str, action_type: str, scenarios: list[Any], progress: bool) -
 def _table(groups: list[dict[str, Any]]) -> str:
     head = (
         "| policy | actions | successes | scored | first entry / DP | capture / DP | first entry − DP (s) "
-        "| first entry → capture (s) | re-entering |\n|---|---|---|---|---|---|---|---|---|\n"
+        "| first entry → capture (s) | re-entering | approach mean abs(α)/α_max | approach at full charge |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|\n"
     )
     lines = []
     for g in groups:
         if not g["rows"]:
-            lines.append(f"| {g['policy']} | {g['action_type']} | 0/{g['episodes']} | 0 | – | – | – | – | – |")
+            lines.append(f"| {g['policy']} | {g['action_type']} | 0/{g['episodes']} | 0 | – | – | – | – | – | – | – |")
             continue
         lines.append(
             f"| {g['policy']} | {g['action_type']} | {g['successes']}/{g['episodes']} | {g['scored']} "
             f"| {g['median_first_entry_over_optimal']:.2f} | {g['median_capture_over_optimal']:.2f} "
             f"| {g['median_first_entry_minus_optimal_s']:.0f} | {g['median_first_entry_to_capture_s']:.0f} "
-            f"| {100 * g['share_re_entering']:.0f}% |"
+            f"| {100 * g['share_re_entering']:.0f}% | {g['median_approach_abs_alpha_fraction']:.2f} "
+            f"| {100 * g['median_approach_full_charge_share']:.0f}% |"
         )
     return head + "\n".join(lines) + "\n"
 
@@ -165,8 +187,9 @@ def main(argv: list[str] | None = None) -> int:
         "minimum time: the first step inside the tolerance (d <= 0.05) and the capture step (the success "
         "rule: inside from there to the end), as medians of first entry / DP time, capture / DP time, first "
         "entry − DP time and the time from the first entry to the capture; *re-entering*: the share of "
-        "episodes that leave the tolerance after the first entry and come back. Do not edit by hand.\n\n"
-        + _table(groups)
+        "episodes that leave the tolerance after the first entry and come back; *approach*: the charge commands "
+        "before the first entry, their mean abs(α)/α_max and the share at >= 0.95 α_max (medians over the "
+        "episodes). Do not edit by hand.\n\n" + _table(groups)
     )
     (out_dir / "capture-split.md").write_text(text, encoding="utf-8")
     print(f"wrote {out_dir / 'capture-split.md'} ({wall:.0f} s)")

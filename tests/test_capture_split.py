@@ -25,6 +25,14 @@ def test_split_episode_first_entry_capture_and_re_entries():
     assert split(t[:3], np.array([1.0, 0.01, 0.2]), 0.05) is None  # entered, not held: no capture
 
 
+def test_approach_charge_counts_the_commands_before_the_first_entry():
+    charge = _script().approach_charge
+    alphas = np.array([0.0, 3.0, -3.0, 1.5, 0.3, -2.9])  # [0] is the reset, not a command
+    assert charge(alphas, 3, 3.0) == pytest.approx({"mean_abs_alpha_fraction": 5 / 6, "full_charge_share": 2 / 3})
+    assert charge(alphas, 5, 3.0)["full_charge_share"] == pytest.approx(3 / 5)  # 2.9 >= 0.95 * 3
+    assert charge(alphas, 0, 3.0) is None  # started inside the tolerance: no approach
+
+
 def test_quick_suite_writes_the_table(tmp_path, monkeypatch):
     script = _script()
     monkeypatch.setattr(script, "compute_optimal_times", lambda scenarios, *a, **k: [600.0] * len(scenarios))
@@ -36,6 +44,10 @@ def test_quick_suite_writes_the_table(tmp_path, monkeypatch):
     assert group["scored"] == group["successes"] == len(group["rows"]) > 0
     for row in group["rows"]:
         assert 0.0 <= row["first_entry_s"] <= row["capture_s"] and row["re_entries"] >= 0
+        if row["approach_charge"] is not None:
+            assert 0.0 <= row["approach_charge"]["full_charge_share"] <= 1.0
+            assert 0.0 <= row["approach_charge"]["mean_abs_alpha_fraction"] <= 1.0
+    assert 0.0 < group["median_approach_abs_alpha_fraction"] <= 1.0
     capture = np.median([r["capture_s"] / 600.0 for r in group["rows"]])
     assert group["median_capture_over_optimal"] == pytest.approx(capture)
     assert "| energy-switching | continuous |" in (tmp_path / "capture-split.md").read_text()
