@@ -65,7 +65,7 @@ def a2c(trial: Any, action_type: str) -> dict[str, Any]:
         "learning_rate": f"lin_{trial.suggest_float('learning_rate', 1e-4, 3e-3, log=True):.3g}",
         "n_steps": trial.suggest_categorical("n_steps", [5, 8, 16, 32]),
         "gamma": trial.suggest_categorical("gamma", [0.98, 0.99, 0.995]),
-        "gae_lambda": trial.suggest_categorical("gae_lambda", [0.9, 0.95, 1.0]),
+        "gae_lambda": trial.suggest_categorical("gae_lambda", [0.9, 0.95, 0.97, 1.0]),  # 0.97: the shipped recipes
         "ent_coef": trial.suggest_float("ent_coef", 1e-8, 1e-2, log=True),
         "policy_kwargs": _net(trial, "tanh", True, action_type == "continuous"),
     }
