@@ -30,7 +30,8 @@ class _FastTanhFunction(torch.autograd.Function):
 
     @staticmethod
     def forward(ctx: torch.autograd.function.FunctionCtx, x: torch.Tensor) -> torch.Tensor:  # type: ignore[override]
-        y = torch.from_numpy(np.tanh(x.detach().numpy()))
+        a = x.detach().numpy()
+        y = torch.from_numpy(np.tanh(a, out=np.empty(a.shape, dtype=a.dtype)))  # out=: an array for 0-d too
         ctx.save_for_backward(y)
         return y
 

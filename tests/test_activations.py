@@ -29,6 +29,7 @@ def test_values_match_torch_tanh_to_an_ulp(dtype):
 def test_strided_and_other_dtypes():
     x = torch.randn(64, 33)[:, ::2].T  # not contiguous
     assert torch.allclose(fast_tanh(x), torch.tanh(x), rtol=0, atol=2e-7)
+    assert fast_tanh(torch.tensor(0.5)).shape == () and fast_tanh(torch.empty(0, 3)).shape == (0, 3)
     h = torch.randn(16, dtype=torch.bfloat16)  # not a numpy dtype: torch's own tanh
     assert torch.equal(fast_tanh(h), torch.tanh(h))
 
