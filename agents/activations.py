@@ -1,9 +1,9 @@
 """A faster CPU ``tanh`` for the SB3 policies: numpy's vectorised kernel inside a torch autograd function.
 
-torch's CPU ``tanh`` (2.13, the pinned CPU wheel) runs a scalar loop, several times slower than
+torch's CPU ``tanh`` (2.13, the pinned CPU wheel) is several times slower than
 ``numpy.tanh``'s vectorised kernel and far slower than ``relu`` on the same tensor
 (``python benchmarks/activation_speed.py``, ``benchmarks/results/activation-speed.md``); in the update of
-a small PPO tanh network that loop is one of the largest single costs. :class:`FastTanh` is the same
+a small PPO tanh network it is one of the larger single costs. :class:`FastTanh` is the same
 function, ``tanh``, computed by numpy (within one float32 ulp of torch's, and the function the numpy actor
 of :mod:`agents.learned` evaluates at inference), with the gradient ``g · (1 − y²)`` from torch's own
 ``tanh_backward``. Name it in a ``policy_kwargs`` string as ``activation_fn=FastTanh``

@@ -26,6 +26,11 @@
 # gradient average started at one; SB3's advice for a stabler A2C) was below both shipped recipes: continuous
 # a8 with it 29.2 % [16.6, 42.2] (a17), with learning rate 3e-3 33.4 % [22.8, 42.8] (a19); discrete a16 with it
 # 57.2 % [47.4, 70.2] (a18) (agents/README.md, "Round 15").
+# Round 16, both entries unchanged: the Optuna study with 3 seeds per trial (lorentz-gym tune --algo a2c
+# --seeds-per-trial 3) found, for the continuous entry, n_steps 16, gamma 0.98, gae_lambda 0.95, learning rate
+# lin_1.32e-3, ent_coef 2e-7, log_std_init -0.94 (probe a21): 61, 98, 95, 94, 99 % on the curve draw, 89.4 %
+# [75.2, 97.8], its interval still over 10 points, and its seed 0 (the shipped seed) the weak one; not shipped
+# yet (agents/README.md, "Round 16").
 
 LorentzPendulum-v0:
   n_envs: 32
