@@ -26,11 +26,14 @@
 # gradient average started at one; SB3's advice for a stabler A2C) was below both shipped recipes: continuous
 # a8 with it 29.2 % [16.6, 42.2] (a17), with learning rate 3e-3 33.4 % [22.8, 42.8] (a19); discrete a16 with it
 # 57.2 % [47.4, 70.2] (a18) (agents/README.md, "Round 15").
-# Round 16, both entries unchanged: the Optuna study with 3 seeds per trial (lorentz-gym tune --algo a2c
+# Round 16: the Optuna study with 3 seeds per trial (lorentz-gym tune --algo a2c
 # --seeds-per-trial 3) found, for the continuous entry, n_steps 16, gamma 0.98, gae_lambda 0.95, learning rate
 # lin_1.32e-3, ent_coef 2e-7, log_std_init -0.94 (probe a21): 61, 98, 95, 94, 99 % on the curve draw, 89.4 %
 # [75.2, 97.8], its interval still over 10 points, and its seed 0 (the shipped seed) the weak one; not shipped
-# yet (agents/README.md, "Round 16").
+# yet (agents/README.md, "Round 16"). Its four settings that the continuous search found (n_steps 16, gamma
+# 0.98, gae_lambda 0.95, learning rate lin_1.32e-3) on the discrete entry, a16's other settings kept (probe a23):
+# 97, 99, 63, 96, 98 % on the curve draw, 90.6 % [76.8, 98.2] against a16's 72.8 % [64.8, 81.4]: by round 13's
+# rule (the higher 5-seed mean ships; the shipped agent is seed 0) the discrete entry now.
 
 LorentzPendulum-v0:
   n_envs: 32
@@ -67,13 +70,13 @@ LorentzPendulumDiscrete-v0:
     - agents.features.PolePhaseFeatures
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': True}"
-  n_steps: 8
-  gamma: 0.995
-  gae_lambda: 0.97
+  n_steps: 16
+  gamma: 0.98
+  gae_lambda: 0.95
   ent_coef: 0.01
   vf_coef: 0.5
   max_grad_norm: 0.5
-  learning_rate: lin_1e-3
+  learning_rate: lin_1.32e-3
   use_rms_prop: true
   normalize_advantage: true
   policy_kwargs: "dict(ortho_init=True, activation_fn=nn.Tanh, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
