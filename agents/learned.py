@@ -72,6 +72,9 @@ ALGOS: dict[str, tuple[str, ...]] = {
 }
 #: SB3's default activation of each algorithm's MlpPolicy (used when a manifest does not say)
 DEFAULT_ACTIVATION = {"ppo": "tanh", "a2c": "tanh", "sac": "relu", "td3": "relu", "dqn": "relu"}
+#: activation classes that compute one of the numpy actor's functions by another kernel (lower-case class name ->
+#: the function): ``agents.activations.FastTanh`` is ``tanh``
+ACTIVATION_ALIASES = {"fasttanh": "tanh"}
 #: the keys of the statistics file (float64 arrays / scalars)
 STATS_KEYS = ("mean", "var", "clip_obs", "epsilon")
 
@@ -422,7 +425,7 @@ def _activation_of(manifest: Mapping[str, Any], algo: str) -> str:
         text = str((manifest.get("hyperparams") or {}).get("policy_kwargs", ""))
         m = re.search(r"activation_fn\s*=\s*(?:nn\.)?(\w+)", text)
         act = m.group(1).lower() if m else DEFAULT_ACTIVATION[algo]
-        act = {"fasttanh": "tanh"}.get(act, act)  # agents.activations.FastTanh: tanh by numpy
+        act = ACTIVATION_ALIASES.get(act, act)
     return str(act)
 
 

@@ -155,13 +155,13 @@ def activation_name(policy_kwargs: dict[str, Any] | None, algo: str) -> str:
 
     :class:`agents.activations.FastTanh` is ``"tanh"``: the same function by another kernel.
     """
-    from agents.learned import DEFAULT_ACTIVATION
+    from agents.learned import ACTIVATION_ALIASES, DEFAULT_ACTIVATION
 
     fn = (policy_kwargs or {}).get("activation_fn")
     if fn is None:
         return DEFAULT_ACTIVATION[algo]
     name = getattr(fn, "__name__", str(fn)).lower()
-    name = {"fasttanh": "tanh"}.get(name, name)
+    name = ACTIVATION_ALIASES.get(name, name)
     if name not in ("tanh", "relu"):
         raise ValueError(f"policy_kwargs activation_fn must be nn.Tanh, nn.ReLU or FastTanh, got {name!r}")
     return name

@@ -81,3 +81,11 @@ def test_activation_speed_script(tmp_path, capsys):
     assert doc["max_abs_difference"] < 1e-6
     assert all(row["median_us"] > 0 for rows in doc["shapes"].values() for row in rows.values())
     assert "torch.tanh / fast_tanh" in (tmp_path / "activation-speed.md").read_text()
+
+
+def test_a_manifest_without_its_activation_reads_fasttanh_as_tanh():
+    """Older manifests carry no ``activation``: the loader reads it from ``policy_kwargs``, FastTanh as tanh."""
+    from agents.learned import _activation_of
+
+    assert _activation_of({"hyperparams": {"policy_kwargs": "dict(activation_fn=FastTanh)"}}, "ppo") == "tanh"
+    assert _activation_of({"hyperparams": {"policy_kwargs": "dict(activation_fn=nn.ReLU)"}}, "ppo") == "relu"
