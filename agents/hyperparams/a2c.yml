@@ -34,6 +34,12 @@
 # 0.98, gae_lambda 0.95, learning rate lin_1.32e-3) on the discrete entry, a16's other settings kept (probe a23):
 # 97, 99, 63, 96, 98 % on the curve draw, 90.6 % [76.8, 98.2] against a16's 72.8 % [64.8, 81.4]: by round 13's
 # rule (the higher 5-seed mean ships; the shipped agent is seed 0) the discrete entry now.
+# Round 17, continuous entry: a21 with log_std_init -0.5 instead of -0.94 (probe a30). a21's and a27's weak seeds
+# stall because the Gaussian's mean runs past the action bound (a27's seed 4: mean 2-5 in action units with sigma
+# 0.27, so every sample clips to alpha_max and the gradient has nothing to compare); the wider start keeps the
+# samples on both sides of the bound. 5 seeds 98, 96, 99, 95, 99 % on the curve draw, 97.4 % [96.0, 98.8] (a8: 70.2 %
+# [49.8, 89.4]); 97.2-98.6 % on a fresh draw of 500; 110-113 of the standard suite's 119 (agents/README.md,
+# "Round 17").
 
 LorentzPendulum-v0:
   n_envs: 32
@@ -47,16 +53,16 @@ LorentzPendulum-v0:
     - agents.features.PolePhaseFeatures
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': True}"
-  n_steps: 8
-  gamma: 0.995
-  gae_lambda: 0.97
-  ent_coef: 0.0
+  n_steps: 16
+  gamma: 0.98
+  gae_lambda: 0.95
+  ent_coef: 2.062406964028802e-07
   vf_coef: 0.5
   max_grad_norm: 0.5
-  learning_rate: lin_1e-3
+  learning_rate: lin_0.00132
   use_rms_prop: true
   normalize_advantage: false
-  policy_kwargs: "dict(log_std_init=-1.0, ortho_init=True, activation_fn=nn.Tanh, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
+  policy_kwargs: "dict(log_std_init=-0.5,ortho_init=True,activation_fn=nn.Tanh,net_arch=dict(pi=[64,64],vf=[64,64]))"
 
 LorentzPendulumDiscrete-v0:
   n_envs: 32
