@@ -40,12 +40,11 @@
 # samples on both sides of the bound. 5 seeds 98, 96, 99, 95, 99 % on the curve draw, 97.4 % [96.0, 98.8] (a8: 70.2 %
 # [49.8, 89.4]); 97.2-98.6 % on a fresh draw of 500; 110-113 of the standard suite's 119 (agents/README.md,
 # "Round 17").
-# Round 17, discrete entry: a23 with ent_coef 0.03 instead of 0.01 (probe a24): 5 seeds 95, 96, 79, 93, 97 % on the
-# curve draw, 92.0 % [85.4, 96.2] against a23's 90.6 % [76.8, 98.2], captures 1.60-1.81x the DP time (a23:
-# 1.83-2.22x). Its interval spans 10.8 points, so the discrete recipe is still not done by the issue's rule. Round
-# 17's shipping rule, declared before its 5-seed runs finished: the higher 5-seed mean on the curve draw ships,
-# provided its seed 0 (the seed the CLI trains by default and the project ships) is not below the recipe's
-# median seed (a24: seed 0 at 95 %, the median).
+# Round 17, discrete entry: a23 with ent_coef 0.05 instead of 0.01 (probe a28): 5 seeds 99, 99, 94, 100, 100 % on the
+# curve draw, 98.4 % [96.2, 99.8] against a23's 90.6 % [76.8, 98.2], captures 1.48-1.66x the DP time (a23:
+# 1.83-2.22x). With 0.03 (probe a24) 92.0 % [85.4, 96.2], one seed at 79 %. Round 17's shipping rule, declared before
+# its 5-seed runs finished: the higher 5-seed mean on the curve draw ships, provided its seed 0 (the seed the CLI
+# trains by default and the project ships) is not below the recipe's median seed (a28: seed 0 at 99 %, the median).
 
 LorentzPendulum-v0:
   n_envs: 32
@@ -85,7 +84,7 @@ LorentzPendulumDiscrete-v0:
   n_steps: 16
   gamma: 0.98
   gae_lambda: 0.95
-  ent_coef: 0.03
+  ent_coef: 0.05
   vf_coef: 0.5
   max_grad_norm: 0.5
   learning_rate: lin_1.32e-3
