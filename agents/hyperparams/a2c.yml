@@ -34,10 +34,10 @@
 # 0.98, gae_lambda 0.95, learning rate lin_1.32e-3) on the discrete entry, a16's other settings kept (probe a23):
 # 97, 99, 63, 96, 98 % on the curve draw, 90.6 % [76.8, 98.2] against a16's 72.8 % [64.8, 81.4]: by round 13's
 # rule (the higher 5-seed mean ships; the shipped agent is seed 0) the discrete entry now.
-# Round 17, continuous entry: a21 with log_std_init -0.5 instead of -0.94 (probe a30). a21's and a27's weak seeds
-# stall because the Gaussian's mean runs past the action bound (a27's seed 4: mean 2-5 in action units with sigma
-# 0.27, so every sample clips to alpha_max and the gradient has nothing to compare); the wider start keeps the
-# samples on both sides of the bound. 5 seeds 98, 96, 99, 95, 99 % on the curve draw, 97.4 % [96.0, 98.8] (a8: 70.2 %
+# Round 17, continuous entry: a21 with log_std_init -0.5 instead of -0.94 (probe a30). a27's weak seed (a21 with
+# ent_coef 0.001) stalls because the Gaussian's mean runs past the action bound (mean 2-5 in action units with sigma
+# 0.27, so every sample clips to alpha_max and the gradient has nothing to compare), and a21's weak seed runs its
+# charge into the bound or settles off the target; the wider start keeps the samples on both sides of the bound. 5 seeds 98, 96, 99, 95, 99 % on the curve draw, 97.4 % [96.0, 98.8] (a8: 70.2 %
 # [49.8, 89.4]); 97.2-98.6 % on a fresh draw of 500; 110-113 of the standard suite's 119 (agents/README.md,
 # "Round 17").
 # Round 17, discrete entry: a23 with ent_coef 0.05 instead of 0.01 (probe a28): 5 seeds 99, 99, 94, 100, 100 % on the
