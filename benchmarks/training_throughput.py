@@ -2,7 +2,7 @@
 
 Usage::
 
-    python benchmarks/training_throughput.py              # 3 rounds x 65 536 steps each, writes the results
+    python benchmarks/training_throughput.py              # 3 rounds x 262 144 steps each, writes the results
     python benchmarks/training_throughput.py --quick      # 1 round x 16 384 steps (a smoke run)
     python benchmarks/training_throughput.py --variant 'w32e4b2048={"n_epochs": 4, "batch_size": 2048}'
 
@@ -11,7 +11,7 @@ the shipped continuous entry (with ``"action_type": "discrete"`` the shipped dis
 object's keys replaced (any of ``n_envs``, ``n_steps``, ``batch_size``, ``n_epochs``, ``learning_rate``,
 ``policy_kwargs``, ``vec_env_wrapper``; the learning rate does not change the cost, but the JSON then
 records a probe's whole recipe) and a ``width`` shortcut
-for the 64-64 network's hidden width (``"width": 32`` is a 32-32 network, everything else of the
+for the two-layer networks' hidden width (``"width": 16`` is a 16-16 network, everything else of the
 shipped ``policy_kwargs`` kept).
 
 *Previous* is how the PPO agents were trained before issue 12: SB3's ``DummyVecEnv`` of 16
@@ -24,14 +24,21 @@ network); *shipped-discrete* its discrete entry on discrete actions (more gradie
 sample); *round-3* round 3's shipped continuous recipe (minibatch 4 096, 6 epochs), for the speed
 the round-4 recipe gave up for seed robustness; *round-4* round 4's shipped continuous recipe (probe
 cF: 256 envs, no curriculum), which round 6's c6bV (the shipped entry now: 512 envs and the
-``vec_env_wrapper`` training curriculum, applied as ``agents.train`` applies it) replaced.
+``vec_env_wrapper`` training curriculum, applied as ``agents.train`` applies it) replaced; *round-10*
+rounds 10-17's shipped continuous recipe (probe c10FF: minibatch 1 024 x 15 epochs on 64-64 networks,
+with the shipped curriculum and input features), which round 18's few-pass GW (the shipped entry now)
+replaced.
 All: VecNormalize of observations and rewards,
 torch on one thread (``--torch-threads``), no evaluations; steps/s = env steps / wall time of ``model.learn`` (rollouts
 and updates), and steps per CPU s = env steps / CPU seconds of the process over that call
 (``time.process_time``: on a shared machine the wall-time ratio swings with the other jobs' load,
 the CPU-time ratio much less). The rounds alternate (previous, batched-64, round-3, shipped, ...)
 so a load change on a shared machine hits all; the
-tables give every round and the medians. Writes ``benchmarks/results/training-throughput.md`` and
+tables give every round and the medians. Each measurement is one ``model.learn`` call of ``--steps``
+env steps (default 262 144: 16 updates of the 512-env recipes). Its fixed cost (the first reset of every
+env, with the training curriculum's re-resets one env at a time, and SB3's set-up) is paid once per call,
+as it is once per 3M-step training run; at the 65 536 steps of rounds 14-17 (4 updates) it was about a
+tenth of the fast recipes' measured time. Writes ``benchmarks/results/training-throughput.md`` and
 ``.json``.
 """
 
@@ -98,6 +105,20 @@ ROUND_4 = {
 }
 
 
+#: rounds 10-17's shipped continuous recipe (probe c10FF: 512 envs x 32 steps, minibatch 1 024 x 15 epochs,
+#: 64-64 tanh networks), which round 18's GW replaced (agents/README.md, "Round 18"); its
+#: ``vec_env_wrapper`` list (training curriculum and input features) is the shipped entry's
+ROUND_10 = {
+    "n_envs": 512,
+    "n_steps": 32,
+    "batch_size": 1024,
+    "n_epochs": 15,
+    "vec_env": "native-numpy",
+    "policy_kwargs": "dict(log_std_init=-0.844, ortho_init=True, activation_fn=nn.Tanh, "
+    "net_arch=dict(pi=[64, 64], vf=[64, 64]))",
+}
+
+
 def _configs() -> dict[str, dict[str, Any]]:
     from agents.learned_hparams import load_hyperparams
 
@@ -111,6 +132,7 @@ def _configs() -> dict[str, dict[str, Any]]:
         "shipped": {**shipped, "vec_env": "native-numpy"},
         "shipped-discrete": {**discrete, "vec_env": "native-numpy", "action_type": "discrete"},
         "round-4": ROUND_4,
+        "round-10": {**ROUND_10, "vec_env_wrapper": shipped.get("vec_env_wrapper")},
     }
 
 
@@ -157,10 +179,10 @@ def parse_variant(
         width = over["width"]
         if not isinstance(width, int) or not 1 <= width <= 1024:
             raise ValueError(f"--variant {name}: width must be an integer in [1, 1024], got {width!r}")
-        kwargs, n = re.subn(r"\[\s*64\s*,\s*64\s*\]", f"[{width}, {width}]", cfg["policy_kwargs"])
-        if n != 2:  # pi and vf: anything else is not the 64-64 network the shortcut is for
+        kwargs, n = re.subn(r"(pi|vf)=\[\s*\d+\s*,\s*\d+\s*\]", rf"\1=[{width}, {width}]", cfg["policy_kwargs"])
+        if n != 2:  # pi and vf: anything else is not the two-layer network the shortcut is for
             raise ValueError(
-                f"--variant {name}: width needs a policy_kwargs with pi=[64, 64] and vf=[64, 64], "
+                f"--variant {name}: width needs a policy_kwargs with two-layer pi=[.., ..] and vf=[.., ..], "
                 f"got {cfg['policy_kwargs']!r}; give policy_kwargs instead"
             )
         cfg["policy_kwargs"] = kwargs
@@ -230,7 +252,7 @@ def main(argv: list[str] | None = None) -> int:
     """Alternate the two configurations for ``--rounds`` rounds and write the tables."""
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--rounds", type=int, default=3, help="rounds of (previous, batched-64, shipped) (default 3)")
-    p.add_argument("--steps", type=int, default=65_536, help="env steps per measurement (default 65536)")
+    p.add_argument("--steps", type=int, default=262_144, help="env steps per measurement (default 262144)")
     p.add_argument("--quick", action="store_true", help="1 round x 16384 steps")
     p.add_argument("--out", default=str(RESULTS), help="results folder (default benchmarks/results)")
     p.add_argument(
@@ -313,6 +335,8 @@ def main(argv: list[str] | None = None) -> int:
         "cpu_ratio_shipped_discrete_over_previous": cpu_med["shipped-discrete"] / cpu_med["previous"],
         "ratio_round_4_over_previous": med["round-4"] / med["previous"],
         "cpu_ratio_round_4_over_previous": cpu_med["round-4"] / cpu_med["previous"],
+        "ratio_round_10_over_previous": med["round-10"] / med["previous"],
+        "cpu_ratio_round_10_over_previous": cpu_med["round-10"] / cpu_med["previous"],
         "machine": {
             "platform": platform.platform(),
             "cpu_count": os.cpu_count(),
@@ -352,7 +376,9 @@ def main(argv: list[str] | None = None) -> int:
         f"{doc['cpu_ratio_shipped_over_batched_64']:.1f}x CPU; shipped-discrete / previous: "
         f"{med['shipped-discrete'] / med['previous']:.1f}x wall, "
         f"{doc['cpu_ratio_shipped_discrete_over_previous']:.1f}x CPU; round-4 (shipped before round 6) / previous: "
-        f"{doc['ratio_round_4_over_previous']:.1f}x wall, {doc['cpu_ratio_round_4_over_previous']:.1f}x CPU.",
+        f"{doc['ratio_round_4_over_previous']:.1f}x wall, {doc['cpu_ratio_round_4_over_previous']:.1f}x CPU; "
+        f"round-10 (shipped in rounds 10-17) / previous: {doc['ratio_round_10_over_previous']:.1f}x wall, "
+        f"{doc['cpu_ratio_round_10_over_previous']:.1f}x CPU.",
         "",
         "Per sample the configurations differ in update compute as well as env stepping: gradient steps",
         "per 1 000 env steps = epochs / minibatch x 1 000: "
@@ -382,10 +408,12 @@ def main(argv: list[str] | None = None) -> int:
     lines += [
         "",
         f"Ten times previous's steps per CPU s is {10 * cpu_med['previous']:,.0f}: {target_us:.1f} CPU µs per env "
-        "step for rollouts and updates together. The shipped recipe's updates alone take "
-        f"{upd_med['shipped']:.1f} µs per step ({upd_med['shipped'] * 1e-6 * 10 * cpu_med['previous']:.1f}x that "
-        "budget): a 10x recipe must do a fraction of its passes over each sample, which is what the fast "
-        "updates that lost success did (agents/README.md, probe cT and round 11's probes).",
+        f"step for rollouts and updates together. The shipped recipe takes {roll_med['shipped']:.1f} µs in "
+        f"rollouts and {upd_med['shipped']:.1f} µs in updates per step "
+        f"({(roll_med['shipped'] + upd_med['shipped']) * 1e-6 * 10 * cpu_med['previous']:.2f}x that budget); "
+        f"round-10's updates alone took {upd_med['round-10']:.1f} µs "
+        f"({upd_med['round-10'] * 1e-6 * 10 * cpu_med['previous']:.1f}x): a 10x recipe does a few passes over "
+        "each sample (agents/README.md, rounds 11 and 18).",
         "",
     ]
     (out / "training-throughput.md").write_text("\n".join(lines))

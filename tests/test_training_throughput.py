@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import pytest
 from _benchmark_scripts import load_benchmark
 
@@ -15,28 +17,33 @@ def _script():
 def test_variant_replaces_keys_of_the_shipped_entry():
     script = _script()
     shipped = script._configs()["shipped"]
-    name, cfg = script.parse_variant('fast={"n_epochs": 4, "batch_size": 2048, "width": 32}', shipped)
+    name, cfg = script.parse_variant('fast={"n_epochs": 3, "batch_size": 4096, "width": 16}', shipped)
     assert name == "fast"
-    assert cfg["n_epochs"] == 4 and cfg["batch_size"] == 2048
+    assert cfg["n_epochs"] == 3 and cfg["batch_size"] == 4096
     assert "width" not in cfg
-    assert script._net(cfg["policy_kwargs"]) == "32-32"
-    assert script._net(shipped["policy_kwargs"]) == "64-64"
+    assert script._net(cfg["policy_kwargs"]) == "16-16"
+    assert script._net(shipped["policy_kwargs"]) != "16-16"
     # everything not named is the shipped entry's
     for key in ("n_envs", "n_steps", "vec_env", "vec_env_wrapper"):
         assert cfg[key] == shipped[key]
-    assert cfg["policy_kwargs"].replace("32, 32", "64, 64") == shipped["policy_kwargs"]
+
+    def without_nets(kwargs: str) -> str:
+        return re.sub(r"(pi|vf)=\[[0-9, ]*\]", r"\1=[]", kwargs)
+
+    assert without_nets(cfg["policy_kwargs"]) == without_nets(shipped["policy_kwargs"])
+    assert "vf=[16, 16]" in cfg["policy_kwargs"]
 
 
 def test_discrete_variant_starts_from_the_shipped_discrete_entry():
     script = _script()
     configs = script._configs()
-    text = 'dfast={"action_type": "discrete", "n_envs": 512, "n_epochs": 4, "width": 32}'
+    text = 'dfast={"action_type": "discrete", "n_envs": 1024, "n_epochs": 4, "width": 32}'
     name, cfg = script.parse_variant(text, configs["shipped"], configs["shipped-discrete"])
     assert name == "dfast" and cfg["action_type"] == "discrete"
-    assert cfg["n_envs"] == 512 and cfg["n_epochs"] == 4 and script._net(cfg["policy_kwargs"]) == "32-32"
+    assert cfg["n_envs"] == 1024 and cfg["n_epochs"] == 4 and script._net(cfg["policy_kwargs"]) == "32-32"
     for key in ("batch_size", "n_steps", "vec_env_wrapper"):
         assert cfg[key] == configs["shipped-discrete"][key]
-    assert cfg["batch_size"] != configs["shipped"]["batch_size"]  # not the continuous entry's
+    assert cfg["vec_env_wrapper"] != configs["shipped"]["vec_env_wrapper"]  # not the continuous entry's
 
 
 @pytest.mark.parametrize(

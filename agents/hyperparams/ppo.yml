@@ -55,7 +55,16 @@ LorentzPendulum-v0:
   # tanh network cannot resolve from sin(theta) and the rate when the swing is 0.01 rad): 5 seeds at
   # 100, 100, 100, 100, 99 % on the curve draw (c7E15: 96-99 %), 99.6-99.8 % on a fresh draw of 500, and
   # 112-115 of the standard suite's 119 (c7E15: 107-111), capture 1.77-2.01x the DP time (c7E15
-  # 1.81-2.24x); c7E15 with the features alone (c10F) scored 111-113 (agents/README.md, "Round 10")
+  # 1.81-2.24x); c7E15 with the features alone (c10F) scored 111-113 (agents/README.md, "Round 10").
+  # Round 18's GW (shipped): c10FF with round 11's few passes (probe G: minibatch 2 048 x 4 epochs = 32
+  # gradient steps per update instead of 240, learning rate lin_4e-3, 32-32 networks), the numpy tanh
+  # kernel agents.activations.FastTanh (the same function, another rounding), and round 17's A2C lesson, a
+  # wider start (log_std_init -0.5 instead of -0.844): 5 seeds at 100, 100, 100, 100, 99 % on the curve draw
+  # (99.8 % [99.4, 100.0], as c10FF), 99.4-100 % on the fresh 50M draw and 112-114 of the standard suite's
+  # 119 (c10FF 99.6-99.8 % and 112-115), captures 1.87-2.37x the DP time (c10FF 1.77-2.01x), at about 10x
+  # the pre-issue-12 training throughput (c10FF 1.4x; benchmarks/results/training-throughput.md). Not taken:
+  # GW with fused Adam (99, 100, 99, 100, 100 %: seed 0 below the median) and GW with 3 epochs (96, 99, 100,
+  # 97, 100 %; agents/README.md, "Round 18")
   n_envs: 512
   n_timesteps: !!float 3e6
   vec_env_wrapper:
@@ -68,16 +77,16 @@ LorentzPendulum-v0:
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': True}"
   n_steps: 32
-  batch_size: 1024
+  batch_size: 2048
   gamma: 0.995
   gae_lambda: 0.97
-  n_epochs: 15
+  n_epochs: 4
   ent_coef: 1.248e-06
-  learning_rate: lin_1e-3
+  learning_rate: lin_4e-3
   clip_range: 0.2
   max_grad_norm: 0.5
   vf_coef: 0.5
-  policy_kwargs: "dict(log_std_init=-0.844, ortho_init=True, activation_fn=nn.Tanh, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
+  policy_kwargs: "dict(log_std_init=-0.5, ortho_init=True, activation_fn=FastTanh, net_arch=dict(pi=[32, 32], vf=[32, 32]))"
 
 LorentzPendulumDiscrete-v0:
   # study ppo-discrete, trial 8 of 10 (99% on the tuner's 100 held-out episodes at 1M steps, 105 s),
