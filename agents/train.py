@@ -434,8 +434,16 @@ def train(
         tb_log: str | None = str(logs / "tb")
     except ImportError:
         tb_log = None
+    from agents.sb3_speedups import trainer_algo_defaults, unvalidated_distributions
+
     model = _algo_class(algo)(
-        settings["policy"], venv, seed=seed, device="cpu", verbose=0, tensorboard_log=tb_log, **algo_kwargs
+        settings["policy"],
+        venv,
+        seed=seed,
+        device="cpu",
+        verbose=0,
+        tensorboard_log=tb_log,
+        **{**trainer_algo_defaults(algo), **algo_kwargs},
     )
     callback = _make_eval_callback(
         eval_freq, n_eval_episodes, kwargs, logs / "best", verbose, on_eval, observation_features=features
@@ -446,7 +454,8 @@ def train(
             flush=True,
         )
     t0 = time.time()
-    model.learn(total_timesteps=total, callback=callback, progress_bar=progress_bar, tb_log_name=algo)
+    with unvalidated_distributions():  # the same values, without torch's per-call checks (agents.sb3_speedups)
+        model.learn(total_timesteps=total, callback=callback, progress_bar=progress_bar, tb_log_name=algo)
     train_wall = time.time() - t0 - callback.eval_wall_s
     if not callback.history or callback.history[-1]["timesteps"] != model.num_timesteps:
         callback.run_eval()  # the last model competes for "best" too

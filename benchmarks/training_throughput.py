@@ -27,7 +27,10 @@ cF: 256 envs, no curriculum), which round 6's c6bV (the shipped entry now: 512 e
 ``vec_env_wrapper`` training curriculum, applied as ``agents.train`` applies it) replaced; *round-10*
 rounds 10-17's shipped continuous recipe (probe c10FF: minibatch 1 024 x 15 epochs on 64-64 networks,
 with the shipped curriculum and input features), which round 18's few-pass GW (the shipped entry now)
-replaced.
+replaced. *Shipped* and *shipped-discrete* (and every ``--variant``) train as ``lorentz-gym train`` does:
+with :mod:`agents.sb3_speedups` (the torch-gathered rollout buffer and torch.distributions without
+argument checks, both bit-identical to plain SB3); *shipped-plain-sb3* is the shipped entry on plain
+SB3, as every earlier configuration ran (column "SB3").
 All: VecNormalize of observations and rewards,
 torch on one thread (``--torch-threads``), no evaluations; steps/s = env steps / wall time of ``model.learn`` (rollouts
 and updates), and steps per CPU s = env steps / CPU seconds of the process over that call
@@ -45,6 +48,7 @@ tenth of the fast recipes' measured time. Writes ``benchmarks/results/training-t
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import platform
@@ -129,8 +133,14 @@ def _configs() -> dict[str, dict[str, Any]]:
         "previous": PREVIOUS,
         "batched-64": BATCHED_64,
         "round-3": ROUND_3,
-        "shipped": {**shipped, "vec_env": "native-numpy"},
-        "shipped-discrete": {**discrete, "vec_env": "native-numpy", "action_type": "discrete"},
+        "shipped": {**shipped, "vec_env": "native-numpy", "trainer_speedups": True},
+        "shipped-plain-sb3": {**shipped, "vec_env": "native-numpy"},
+        "shipped-discrete": {
+            **discrete,
+            "vec_env": "native-numpy",
+            "action_type": "discrete",
+            "trainer_speedups": True,
+        },
         "round-4": ROUND_4,
         "round-10": {**ROUND_10, "vec_env_wrapper": shipped.get("vec_env_wrapper")},
     }
@@ -209,13 +219,14 @@ def measure(config: dict[str, Any], steps: int, seed: int = 0, threads: int = 1)
     from stable_baselines3.common.vec_env import VecNormalize
 
     from agents.learned_hparams import load_hyperparams, prepare_hyperparams
+    from agents.sb3_speedups import trainer_algo_defaults, unvalidated_distributions
     from agents.train import algo_gamma, make_train_vec_env
 
     torch.set_num_threads(threads)
     action_type = config.get("action_type", "continuous")
     raw = load_hyperparams("ppo", action_type)
     raw.pop("vec_env_wrapper", None)
-    raw.update({k: v for k, v in config.items() if k not in ("n_envs", "vec_env", "action_type")})
+    raw.update({k: v for k, v in config.items() if k not in ("n_envs", "vec_env", "action_type", "trainer_speedups")})
     settings, kwargs = prepare_hyperparams(raw, "ppo")
     venv, _ = make_train_vec_env(config["n_envs"], seed, {"action_type": action_type}, config["vec_env"])
     from agents.curriculum import apply_wrapper
@@ -223,7 +234,9 @@ def measure(config: dict[str, Any], steps: int, seed: int = 0, threads: int = 1)
     gamma = algo_gamma("ppo", kwargs)
     venv, _ = apply_wrapper(venv, settings["vec_env_wrapper"], seed, gamma=gamma)  # as agents.train applies it
     venv = VecNormalize(venv, **settings["normalize"])
-    model = PPO(settings["policy"], venv, seed=seed, device="cpu", verbose=0, **kwargs)
+    speedups = bool(config.get("trainer_speedups"))
+    extra = trainer_algo_defaults("ppo") if speedups else {}  # as agents.train passes them
+    model = PPO(settings["policy"], venv, seed=seed, device="cpu", verbose=0, **{**extra, **kwargs})
     split = {"collect_rollouts": 0.0, "train": 0.0}
 
     def timed(name: str) -> Any:
@@ -241,7 +254,8 @@ def measure(config: dict[str, Any], steps: int, seed: int = 0, threads: int = 1)
     model.collect_rollouts = timed("collect_rollouts")  # instance attributes: PPO itself is untouched
     model.train = timed("train")
     t0, c0 = time.perf_counter(), time.process_time()
-    model.learn(total_timesteps=steps)
+    with unvalidated_distributions() if speedups else contextlib.nullcontext():
+        model.learn(total_timesteps=steps)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     n = model.num_timesteps
     venv.close()
@@ -337,6 +351,8 @@ def main(argv: list[str] | None = None) -> int:
         "cpu_ratio_round_4_over_previous": cpu_med["round-4"] / cpu_med["previous"],
         "ratio_round_10_over_previous": med["round-10"] / med["previous"],
         "cpu_ratio_round_10_over_previous": cpu_med["round-10"] / cpu_med["previous"],
+        "ratio_shipped_plain_sb3_over_previous": med["shipped-plain-sb3"] / med["previous"],
+        "cpu_ratio_shipped_plain_sb3_over_previous": cpu_med["shipped-plain-sb3"] / cpu_med["previous"],
         "machine": {
             "platform": platform.platform(),
             "cpu_count": os.cpu_count(),
@@ -357,16 +373,17 @@ def main(argv: list[str] | None = None) -> int:
         "Steps per CPU s: env steps / CPU seconds of the training process (`time.process_time`), which",
         "depends much less on the other jobs than wall time does.",
         "",
-        "| configuration | VecEnv | n_envs | n_steps | minibatch | epochs | network | steps/s per round "
+        "| configuration | VecEnv | SB3 | n_envs | n_steps | minibatch | epochs | network | steps/s per round "
         "| median steps/s | steps per CPU s per round | median steps per CPU s |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for name, cfg in configs.items():
         venv = "DummyVecEnv (16 gym.make)" if cfg["vec_env"] == "dummy" else "lorentz_gym.make_sb3_vec_env"
         per = ", ".join(f"{v:,.0f}" for v in results[name])
         cpu_per = ", ".join(f"{v:,.0f}" for v in cpu_results[name])
         lines.append(
-            f"| {name} | {venv} | {cfg['n_envs']} | {cfg['n_steps']} | {cfg['batch_size']} | {cfg['n_epochs']} "
+            f"| {name} | {venv} | {'as lorentz-gym train' if cfg.get('trainer_speedups') else 'plain'} "
+            f"| {cfg['n_envs']} | {cfg['n_steps']} | {cfg['batch_size']} | {cfg['n_epochs']} "
             f"| {_net(cfg['policy_kwargs'])} | {per} | **{med[name]:,.0f}** | {cpu_per} | **{cpu_med[name]:,.0f}** |"
         )
     lines += [
@@ -378,7 +395,9 @@ def main(argv: list[str] | None = None) -> int:
         f"{doc['cpu_ratio_shipped_discrete_over_previous']:.1f}x CPU; round-4 (shipped before round 6) / previous: "
         f"{doc['ratio_round_4_over_previous']:.1f}x wall, {doc['cpu_ratio_round_4_over_previous']:.1f}x CPU; "
         f"round-10 (shipped in rounds 10-17) / previous: {doc['ratio_round_10_over_previous']:.1f}x wall, "
-        f"{doc['cpu_ratio_round_10_over_previous']:.1f}x CPU.",
+        f"{doc['cpu_ratio_round_10_over_previous']:.1f}x CPU; shipped-plain-sb3 (the shipped recipe on SB3's own "
+        f"rollout buffer and distribution checks) / previous: {doc['ratio_shipped_plain_sb3_over_previous']:.1f}x "
+        f"wall, {doc['cpu_ratio_shipped_plain_sb3_over_previous']:.1f}x CPU.",
         "",
         "Per sample the configurations differ in update compute as well as env stepping: gradient steps",
         "per 1 000 env steps = epochs / minibatch x 1 000: "
