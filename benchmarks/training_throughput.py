@@ -40,8 +40,8 @@ so a load change on a shared machine hits all; the
 tables give every round and the medians. Each measurement is one ``model.learn`` call of ``--steps``
 env steps (default 262 144: 16 updates of the 512-env recipes). Its fixed cost (the first reset of every
 env, with the training curriculum's re-resets one env at a time, and SB3's set-up) is paid once per call,
-as it is once per 3M-step training run; at the 65 536 steps of rounds 14-17 (4 updates) it was about a
-tenth of the fast recipes' measured time. Writes ``benchmarks/results/training-throughput.md`` and
+as it is once per 3M-step training run, and at the 65 536 steps of rounds 14-17 (4 updates) it weighed on
+the fast recipes' measured time. Writes ``benchmarks/results/training-throughput.md`` and
 ``.json``.
 """
 

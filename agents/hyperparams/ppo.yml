@@ -62,7 +62,10 @@ LorentzPendulum-v0:
   # wider start (log_std_init -0.5 instead of -0.844): 5 seeds at 100, 100, 100, 100, 99 % on the curve draw
   # (99.8 % [99.4, 100.0], as c10FF), 99.4-100 % on the fresh 50M draw and 112-114 of the standard suite's
   # 119 (c10FF 99.6-99.8 % and 112-115), captures 1.87-2.37x the DP time (c10FF 1.77-2.01x), at about 10x
-  # the pre-issue-12 training throughput (c10FF 1.4x; benchmarks/results/training-throughput.md). Not taken:
+  # the pre-issue-12 training throughput (10.2x in the committed side-by-side run, 9.7x in an earlier one; c10FF
+  # 1.6x; benchmarks/results/training-throughput.md); on the standard suite's control benchmark 113/119 at 2.01x
+  # (c10FF 115/119 at 1.84x), and weaker off the training distribution (actuator gain 0.7: 61 % against 90 %;
+  # agents/README.md, "Round 18"). Not taken:
   # GW with fused Adam (99, 100, 99, 100, 100 %: seed 0 below the median) and GW with 3 epochs (96, 99, 100,
   # 97, 100 %; agents/README.md, "Round 18")
   n_envs: 512
