@@ -96,6 +96,7 @@ class _Recorder:
                 "theta_dot": np.asarray(self.theta_dot),
                 "alpha": np.asarray(self.alpha),
                 "distance": np.asarray(self.distance),
+                "reward": np.asarray([0.0, *self.reward]),
             }
             if self.out_of_plane is not None:
                 traj["out_of_plane"] = np.asarray(self.out_of_plane)

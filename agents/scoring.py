@@ -32,7 +32,7 @@ class EpisodeResult:
 
     ``trajectory`` holds arrays over steps ``k = 0..T`` (``k = 0`` the reset state): ``time`` (s),
     ``theta`` (rad), ``theta_dot`` (rad/s), ``alpha`` (applied; the entry at k is the alpha applied
-    during step k, 0 at k = 0), ``distance``.
+    during step k, 0 at k = 0), ``distance``, ``reward`` (the env's reward of step k, 0 at k = 0).
     """
 
     name: str

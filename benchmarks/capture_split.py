@@ -15,8 +15,11 @@ the success rule), and *re-entries* how often it leaves the tolerance and comes 
 *Approach charge* (:func:`approach_charge`) is how hard the policy pumps on the way: the mean of
 ``|alpha| / alpha_max`` over the charge commands before the first entry, and the share of them at
 ``|alpha| >= 0.95 alpha_max`` (a minimum-time swing-up is bang-bang: the DP sits at full charge).
-Medians over the episodes. Writes ``capture-split.md`` and ``capture-split.json`` into ``--out-dir``
-(default ``benchmarks/results``).
+Medians over the episodes. *Return*: the env's own reward summed over each episode, discounted at
+``--gamma`` (default 0.995, the learned recipes' discount) and not discounted, the means over all the
+suite's episodes (successful or not; every policy runs the same episodes): whether the reward the agents
+are trained on prefers the DP's fast captures to their own slower ones. Writes ``capture-split.md`` and
+``capture-split.json`` into ``--out-dir`` (default ``benchmarks/results``).
 """
 
 from __future__ import annotations
@@ -71,8 +74,15 @@ def approach_charge(alphas: np.ndarray, first: int, alpha_max: float) -> dict[st
     return {"mean_abs_alpha_fraction": float(commands.mean()), "full_charge_share": float(np.mean(commands >= 0.95))}
 
 
-def measure(name: str, action_type: str, scenarios: list[Any], progress: bool) -> dict[str, Any]:
-    """The split of one policy x action type over the suite (per episode and the medians)."""
+def discounted_return(rewards: np.ndarray, gamma: float) -> float:
+    """``sum_k gamma^k r_k`` of one episode's rewards ``r_0, r_1, ...`` (its steps in order)."""
+    r = np.asarray(rewards, dtype=np.float64)
+    return float(np.sum(r * gamma ** np.arange(r.size)))
+
+
+def measure(name: str, action_type: str, scenarios: list[Any], progress: bool, gamma: float = 0.995) -> dict[str, Any]:
+    """The split of one policy x action type over the suite (per episode and the medians), and its mean
+    return (discounted at ``gamma`` and not) over all the episodes."""
     import gymnasium as gym
 
     import lorentz_gym
@@ -85,6 +95,13 @@ def measure(name: str, action_type: str, scenarios: list[Any], progress: bool) -
     tolerance = cfg.success_tolerance
     optimal = compute_optimal_times(scenarios, kwargs, progress=progress)
     results = run_episodes(policy, scenarios, kwargs, keep_trajectories=True, progress=progress)
+    returns = {
+        "gamma": gamma,
+        "mean_discounted_return": float(
+            np.mean([discounted_return(r.trajectory["reward"][1:], gamma) for r in results])
+        ),
+        "mean_return": float(np.mean([r.return_ for r in results])),
+    }
     rows = []
     for scenario_index, (res, t_opt) in enumerate(zip(results, optimal, strict=True)):
         if not res.success or t_opt is None or t_opt <= 0:
@@ -96,7 +113,14 @@ def measure(name: str, action_type: str, scenarios: list[Any], progress: bool) -
         charge = approach_charge(res.trajectory["alpha"], first, cfg.alpha_max)
         rows.append({"index": scenario_index, "name": res.name, "optimal_s": t_opt, **parts, "approach_charge": charge})
     if not rows:
-        return {"policy": name, "action_type": action_type, "episodes": len(scenarios), "successes": 0, "rows": []}
+        return {
+            "policy": name,
+            "action_type": action_type,
+            "episodes": len(scenarios),
+            "successes": 0,
+            **returns,
+            "rows": [],
+        }
     first = np.array([r["first_entry_s"] / r["optimal_s"] for r in rows])
     capture = np.array([r["capture_s"] / r["optimal_s"] for r in rows])
     settle = np.array([r["capture_s"] - r["first_entry_s"] for r in rows])
@@ -115,27 +139,33 @@ def measure(name: str, action_type: str, scenarios: list[Any], progress: bool) -
         "share_re_entering": float(np.mean([r["re_entries"] > 0 for r in rows])),
         "median_approach_abs_alpha_fraction": float(np.median([c["mean_abs_alpha_fraction"] for c in charges])),
         "median_approach_full_charge_share": float(np.median([c["full_charge_share"] for c in charges])),
+        **returns,
         "rows": rows,
     }
 
 
 def _table(groups: list[dict[str, Any]]) -> str:
+    gamma = groups[0]["gamma"]
     head = (
         "| policy | actions | successes | scored | first entry / DP | capture / DP | first entry − DP (s) "
-        "| first entry → capture (s) | re-entering | approach mean abs(α)/α_max | approach at full charge |\n"
-        "|---|---|---|---|---|---|---|---|---|---|---|\n"
+        "| first entry → capture (s) | re-entering | approach mean abs(α)/α_max | approach at full charge "
+        f"| mean return (γ = {gamma:g}) | mean return (undiscounted) |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
     )
     lines = []
     for g in groups:
+        ret = f"| {g['mean_discounted_return']:.1f} | {g['mean_return']:.1f} |"
         if not g["rows"]:
-            lines.append(f"| {g['policy']} | {g['action_type']} | 0/{g['episodes']} | 0 | – | – | – | – | – | – | – |")
+            lines.append(
+                f"| {g['policy']} | {g['action_type']} | 0/{g['episodes']} | 0 | – | – | – | – | – | – | – " + ret
+            )
             continue
         lines.append(
             f"| {g['policy']} | {g['action_type']} | {g['successes']}/{g['episodes']} | {g['scored']} "
             f"| {g['median_first_entry_over_optimal']:.2f} | {g['median_capture_over_optimal']:.2f} "
             f"| {g['median_first_entry_minus_optimal_s']:.0f} | {g['median_first_entry_to_capture_s']:.0f} "
             f"| {100 * g['share_re_entering']:.0f}% | {g['median_approach_abs_alpha_fraction']:.2f} "
-            f"| {100 * g['median_approach_full_charge_share']:.0f}% |"
+            f"| {100 * g['median_approach_full_charge_share']:.0f}% " + ret
         )
     return head + "\n".join(lines) + "\n"
 
@@ -149,6 +179,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--scenarios", default="standard", help="a shipped suite's name or a scenario file")
     p.add_argument("--out-dir", default=str(ROOT / "benchmarks" / "results"))
     p.add_argument("--no-progress", action="store_true")
+    p.add_argument(
+        "--gamma", type=float, default=0.995, help="discount of the return column, in (0, 1] (default 0.995)"
+    )
     args = p.parse_args(argv)
     argv = list(sys.argv[1:] if argv is None else argv)
     try:
@@ -165,6 +198,8 @@ def main(argv: list[str] | None = None) -> int:
         pairs = [(n, t) for n in policies for t in types if n in ANALYTIC or t in ALGOS[n]]
         if not pairs:
             raise ValueError("--policies and --action-types leave no supported pair")
+        if not 0.0 < args.gamma <= 1.0:
+            raise ValueError(f"--gamma must be in (0, 1], got {args.gamma!r}")
         scenarios = load_scenarios(args.scenarios)
     except ValueError as exc:
         print(f"capture_split.py: error: {exc}", file=sys.stderr)
@@ -172,7 +207,7 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     groups = []
     for name, t in pairs:
-        groups.append(measure(name, t, scenarios, progress=not args.no_progress))
+        groups.append(measure(name, t, scenarios, progress=not args.no_progress, gamma=args.gamma))
         g = groups[-1]
         print(f"{name:16s} {t:10s} scored {g.get('scored', 0)} of {g['successes']} successes", flush=True)
     wall = time.perf_counter() - t0
@@ -189,7 +224,8 @@ def main(argv: list[str] | None = None) -> int:
         "entry − DP time and the time from the first entry to the capture; *re-entering*: the share of "
         "episodes that leave the tolerance after the first entry and come back; *approach*: the charge commands "
         "before the first entry, their mean abs(α)/α_max and the share at >= 0.95 α_max (medians over the "
-        "episodes). Do not edit by hand.\n\n" + _table(groups)
+        "episodes); *mean return*: the env's own reward summed over each episode, discounted and not, the mean "
+        "over all the episodes (every policy runs the same ones). Do not edit by hand.\n\n" + _table(groups)
     )
     (out_dir / "capture-split.md").write_text(text, encoding="utf-8")
     print(f"wrote {out_dir / 'capture-split.md'} ({wall:.0f} s)")

@@ -33,6 +33,13 @@ def test_approach_charge_counts_the_commands_before_the_first_entry():
     assert charge(alphas, 0, 3.0) is None  # started inside the tolerance: no approach
 
 
+def test_discounted_return():
+    ret = _script().discounted_return
+    assert ret(np.array([1.0, 2.0, 3.0]), 0.5) == pytest.approx(1.0 + 1.0 + 0.75)
+    assert ret(np.array([1.0, 2.0, 3.0]), 1.0) == pytest.approx(6.0)
+    assert ret(np.array([]), 0.9) == 0.0
+
+
 def test_quick_suite_writes_the_table(tmp_path, monkeypatch):
     script = _script()
     monkeypatch.setattr(script, "compute_optimal_times", lambda scenarios, *a, **k: [600.0] * len(scenarios))
@@ -51,6 +58,27 @@ def test_quick_suite_writes_the_table(tmp_path, monkeypatch):
     capture = np.median([r["capture_s"] / 600.0 for r in group["rows"]])
     assert group["median_capture_over_optimal"] == pytest.approx(capture)
     assert "| energy-switching | continuous |" in (tmp_path / "capture-split.md").read_text()
+    # the return columns: the env's reward over every episode, discounted at the default 0.995 and not
+    assert group["gamma"] == 0.995
+    assert group["mean_discounted_return"] < group["mean_return"]  # the reward is positive on a held target
+    assert "mean return (γ = 0.995)" in (tmp_path / "capture-split.md").read_text()
+
+
+def test_trajectory_rewards_sum_to_the_episode_return():
+    """The rollouts' per-step ``reward`` trajectory (0 at the reset) is what ``return_`` sums."""
+    import gymnasium as gym
+
+    import lorentz_gym
+    from agents.evaluate import run_episodes
+    from agents.policies import make_policy
+    from agents.scenarios import load_scenarios
+
+    scenarios = load_scenarios("quick")[:3]
+    policy = make_policy("energy-switching", gym.make(lorentz_gym.ENV_ID))
+    for res in run_episodes(policy, scenarios, keep_trajectories=True):
+        reward = res.trajectory["reward"]
+        assert reward.shape == res.trajectory["time"].shape and reward[0] == 0.0
+        assert float(np.sum(reward)) == pytest.approx(res.return_, rel=1e-12)
 
 
 @pytest.mark.parametrize(
@@ -60,6 +88,8 @@ def test_quick_suite_writes_the_table(tmp_path, monkeypatch):
         (["--action-types", "both"], "--action-types: 'both' is not one of"),
         (["--policies", "sac", "--action-types", "discrete"], "leave no supported pair"),
         (["--scenarios", "no-such-suite.json"], "no-such-suite.json"),
+        (["--gamma", "0"], "--gamma must be in (0, 1]"),
+        (["--gamma", "1.5"], "--gamma must be in (0, 1]"),
     ],
 )
 def test_bad_input_one_line_exit_2(tmp_path, capsys, argv, message):

@@ -349,7 +349,10 @@ def test_vector_backend_reproduces_the_single_env():
             assert jb.pop("return") == pytest.approx(ja.pop("return"), rel=1e-12, abs=1e-12)
             assert ja == jb
             for key in a.trajectory:
-                assert np.array_equal(a.trajectory[key], b.trajectory[key]), key
+                if key == "reward":  # the per-step rewards, to the same last few bits as the return
+                    np.testing.assert_allclose(b.trajectory[key], a.trajectory[key], rtol=1e-12, atol=1e-12)
+                else:
+                    assert np.array_equal(a.trajectory[key], b.trajectory[key]), key
     assert any(e.terminated for e in got)
 
 
