@@ -19,7 +19,10 @@ also ``curve_capture_s``, every episode's capture time (s; null where it failed)
 comparisons of two runs on the same draw. ``--scenarios SUITE`` (a shipped suite's name, e.g.
 ``standard``, or a scenario file) also rolls the checkpoint out on that suite as
 ``benchmarks/control.py`` does (:func:`agents.evaluate.evaluate`, no optimal times) and adds
-``suite``: its name, the success count and rate, and the names of the failed scenarios.
+``suite``: its name, the success count and rate, and the names of the failed scenarios;
+``--suite-env-kwargs JSON`` rolls the suite out on a changed env (e.g. ``'{"alpha_gain": 0.7}'``, a
+weaker actuator the policy is not told about; merged over the manifest's env kwargs, recorded as the
+suite's ``env_kwargs``; the curve draw stays on the trained env).
 ``--reference RUN`` scores RUN on the same draw too and adds
 ``paired``: over the episodes both capture, their count, each run's median capture (s), the median
 of the per-episode ratio (run / reference) and the share of them the run captures later.
@@ -93,8 +96,9 @@ def score_run(run_dir: Path, n_episodes: int, seed: int = CURVE_EVAL_SEED, per_e
     return row
 
 
-def score_suite(run_dir: Path, suite: str) -> dict[str, Any]:
-    """The checkpoint in ``run_dir`` on a scenario suite (a shipped suite's name or a file).
+def score_suite(run_dir: Path, suite: str, env_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The checkpoint in ``run_dir`` on a scenario suite (a shipped suite's name or a file), on the trained
+    env with ``env_kwargs`` merged over its kwargs (None: unchanged).
 
     Rolled out as the control benchmark rolls its policies out (:func:`agents.evaluate.evaluate`)."""
     from agents.evaluate import evaluate
@@ -102,10 +106,12 @@ def score_suite(run_dir: Path, suite: str) -> dict[str, Any]:
 
     policy, manifest = _load(run_dir)
     scenarios = load_scenarios(suite)
-    _, episodes = evaluate(policy, scenarios, manifest.get("env_kwargs") or {}, optimal=False)
+    kwargs = {**(manifest.get("env_kwargs") or {}), **(env_kwargs or {})}
+    _, episodes = evaluate(policy, scenarios, kwargs, optimal=False)
     n_ok = sum(bool(e.success) for e in episodes)
     return {
         "scenarios": suite,
+        "env_kwargs": kwargs,
         "n": len(episodes),
         "n_success": n_ok,
         "success_rate": n_ok / len(episodes),
@@ -158,7 +164,23 @@ def main(argv: list[str] | None = None) -> int:
         metavar="SUITE",
         help="also score each run on a scenario suite (a shipped suite's name, e.g. standard, or a file)",
     )
+    p.add_argument(
+        "--suite-env-kwargs",
+        default=None,
+        metavar="JSON",
+        help="with --scenarios: env kwargs of the suite's rollouts, e.g. '{\"alpha_gain\": 0.7}'",
+    )
     args = p.parse_args(argv)
+    suite_kwargs = None
+    if args.suite_env_kwargs is not None:
+        from agents.commands._common import parse_env_kwargs
+
+        if args.scenarios is None:
+            p.error("--suite-env-kwargs needs --scenarios")
+        try:
+            suite_kwargs = parse_env_kwargs(args.suite_env_kwargs, "--suite-env-kwargs")
+        except ValueError as exc:
+            p.error(str(exc))
     if args.curve_episodes < 1:
         p.error(f"--curve-episodes must be an integer >= 1, got {args.curve_episodes}")
     if args.seed < 0:
@@ -179,7 +201,7 @@ def main(argv: list[str] | None = None) -> int:
                 if not args.per_episode:
                     del row["curve_capture_s"]
             if args.scenarios is not None:
-                row["suite"] = score_suite(run, args.scenarios)
+                row["suite"] = score_suite(run, args.scenarios, suite_kwargs)
         except (OSError, ValueError) as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 2

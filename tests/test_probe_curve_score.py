@@ -127,3 +127,37 @@ def test_scenarios_scores_a_suite_as_the_control_benchmark(tmp_path, capsys):
     assert suite["failed"] == [e.name for e in episodes if not e.success]
     assert script.main([str(tmp_path), "--curve-episodes", "2", "--scenarios", str(tmp_path / "missing.json")]) == 2
     assert "error" in capsys.readouterr().err
+
+
+def test_suite_env_kwargs_score_the_suite_on_a_changed_env(tmp_path, capsys):
+    from agents.evaluate import evaluate
+    from agents.policies import make_policy
+    from agents.scenarios import load_scenarios
+
+    script = _script()
+    _copy(tmp_path, "ppo-discrete")
+    argv = [str(tmp_path), "--curve-episodes", "2", "--scenarios", "quick", "--suite-env-kwargs", '{"alpha_gain": 0.5}']
+    assert script.main(argv) == 0
+    suite = json.loads(capsys.readouterr().out.strip())["suite"]
+    kwargs = {"action_type": "discrete", "alpha_gain": 0.5}
+    assert suite["env_kwargs"] == kwargs
+    policy = make_policy("ppo", gym.make("LorentzPendulum-v0", action_type="discrete"), directory=tmp_path)
+    _, episodes = evaluate(policy, load_scenarios("quick"), kwargs, optimal=False)
+    assert suite["n_success"] == sum(e.success for e in episodes)
+    _, nominal = evaluate(policy, load_scenarios("quick"), {"action_type": "discrete"}, optimal=False)
+    assert [e.capture_time_s for e in episodes] != [e.capture_time_s for e in nominal]  # the gain did act
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--suite-env-kwargs", '{"alpha_gain": 0.5}'], "--suite-env-kwargs needs --scenarios"),
+        (["--scenarios", "quick", "--suite-env-kwargs", '{"no_such_key": 1}'], "no_such_key"),
+        (["--scenarios", "quick", "--suite-env-kwargs", "[1]"], "--suite-env-kwargs"),
+    ],
+)
+def test_bad_suite_env_kwargs_exit_2(tmp_path, capsys, extra, message):
+    with pytest.raises(SystemExit) as exc:
+        _script().main([str(tmp_path), *extra])
+    assert exc.value.code == 2
+    assert message in capsys.readouterr().err
