@@ -64,6 +64,7 @@ from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvObs, VecEnvStepReturn
 
 from agents.features import PolePhaseFeatures
+from agents.randomization import ActuatorGainRandomization
 from agents.shaping import EscapeShaping
 from lorentz_gym.validate import finite_real
 
@@ -209,6 +210,7 @@ class RestStartCurriculum(VecEnvWrapper):
 
 #: the ``vec_env_wrapper`` classes a hyperparameter file may name (nothing else is imported)
 WRAPPERS: dict[str, type[VecEnvWrapper]] = {
+    "agents.randomization.ActuatorGainRandomization": ActuatorGainRandomization,
     "agents.curriculum.RestStartCurriculum": RestStartCurriculum,
     "agents.shaping.EscapeShaping": EscapeShaping,
     "agents.features.PolePhaseFeatures": PolePhaseFeatures,

@@ -1,23 +1,27 @@
 """Speed-ups of SB3's training that leave it bit-identical: a rollout buffer that gathers its minibatches
-by torch, not numpy (PPO and A2C), and torch.distributions without argument checks.
+by torch, not numpy (PPO and A2C), torch.distributions without argument checks, and SB3's episode
+statistics read from the ended envs' infos only.
 
 SB3's :class:`~stable_baselines3.common.buffers.RolloutBuffer` builds every minibatch by numpy fancy
 indexing of six arrays followed by a ``torch.tensor`` copy of each. For the few-pass PPO recipes
 (512 envs x 32 steps, minibatch 2 048) that is several percent of the update's CPU time.
 :class:`TorchIndexedRolloutBuffer` converts each flattened array to a tensor once per update
-(``torch.from_numpy``: no copy) and gathers each minibatch by torch indexing. The samples are the same
-float32 values in the same order (the permutation is still ``np.random.permutation`` of SB3's
-``get``), so training is bit-identical to SB3's buffer. :func:`unvalidated_distributions` skips
-torch's checks of the action distributions' parameters and samples, which do not change a value.
+(``torch.from_numpy``: no copy), gathers each field once per epoch in the permutation's order
+(``index_select``) and hands out the minibatches as slices of that. The samples are the same float32
+values in the same order (the permutation is still ``np.random.permutation`` of SB3's ``get``), so
+training is bit-identical to SB3's buffer. :func:`unvalidated_distributions` skips torch's checks of the
+action distributions' parameters and samples, which do not change a value. :func:`done_only_info_buffer`
+skips SB3's per-step look into every env's info for the one or two envs that ended.
 
-``agents.train`` passes the buffer to PPO and A2C as ``rollout_buffer_class`` unless the hyperparameters
-name one (:func:`trainer_algo_defaults`) and runs ``model.learn`` inside :func:`unvalidated_distributions`;
-``tests/test_sb3_speedups.py`` checks that both leave the trained parameters bit-identical.
+``agents.train.make_model`` passes the buffer to PPO and A2C as ``rollout_buffer_class`` unless the
+hyperparameters name one (:func:`trainer_algo_defaults`), and every trainer runs ``model.learn`` inside
+:func:`learning_speedups` (the other two); ``tests/test_sb3_speedups.py`` checks that together they leave
+the trained parameters, the logged episode statistics and the saved model bit-identical.
 """
 
 from __future__ import annotations
 
-from collections.abc import Generator
+from collections.abc import Callable, Generator
 from contextlib import contextmanager
 from typing import Any
 
@@ -26,7 +30,13 @@ import torch
 from stable_baselines3.common.buffers import RolloutBuffer
 from stable_baselines3.common.type_aliases import RolloutBufferSamples
 
-__all__ = ["TorchIndexedRolloutBuffer", "trainer_algo_defaults", "unvalidated_distributions"]
+__all__ = [
+    "TorchIndexedRolloutBuffer",
+    "done_only_info_buffer",
+    "learning_speedups",
+    "trainer_algo_defaults",
+    "unvalidated_distributions",
+]
 
 #: the buffer fields a minibatch holds, in :class:`RolloutBufferSamples` order
 _FIELDS = ("observations", "actions", "values", "log_probs", "advantages", "returns")
@@ -53,9 +63,15 @@ class TorchIndexedRolloutBuffer(RolloutBuffer):
             self.generator_ready = True
         if batch_size is None:
             batch_size = n
+        # one gather per field and epoch in the permutation's order; the minibatches are its slices (views)
+        idx = torch.from_numpy(indices.astype(np.int64, copy=False)).to(self.device)
+        shuffled = [self._tensors[name].index_select(0, idx) for name in _FIELDS]
         start = 0
         while start < n:
-            yield self._get_samples(indices[start : start + batch_size])
+            obs, actions, values, log_probs, advantages, returns = (t[start : start + batch_size] for t in shuffled)
+            yield RolloutBufferSamples(
+                obs, actions, values.flatten(), log_probs.flatten(), advantages.flatten(), returns.flatten()
+            )
             start += batch_size
 
     def _get_samples(self, batch_inds: np.ndarray, env: Any = None) -> RolloutBufferSamples:
@@ -93,3 +109,66 @@ def unvalidated_distributions() -> Generator[None, None, None]:
         yield
     finally:
         torch.distributions.Distribution.set_default_validate_args(before)
+
+
+def _sb3_update_info_buffer(model: Any) -> Callable[..., None]:
+    """The ``_update_info_buffer`` that ``model``'s class inherits or defines (not this module's)."""
+    for klass in type(model).__mro__:
+        method = klass.__dict__.get("_update_info_buffer")
+        if method is not None and not getattr(method, "_done_only", False):
+            return method
+    raise AttributeError(f"{type(model).__name__} has no _update_info_buffer")
+
+
+def _update_info_buffer_done_only(self: Any, infos: list[dict[str, Any]], dones: np.ndarray | None = None) -> None:
+    """SB3's ``BaseAlgorithm._update_info_buffer`` over the ended envs only (see :func:`done_only_info_buffer`)."""
+    if dones is None:  # no done flags to go by: SB3's own loop over every info
+        _sb3_update_info_buffer(self)(self, infos, dones)
+        return
+    assert self.ep_info_buffer is not None
+    assert self.ep_success_buffer is not None
+    for idx in np.flatnonzero(dones).tolist():
+        info = infos[idx]
+        maybe_ep_info = info.get("episode")
+        maybe_is_success = info.get("is_success")
+        if maybe_ep_info is not None:
+            self.ep_info_buffer.extend([maybe_ep_info])
+        if maybe_is_success is not None:
+            self.ep_success_buffer.append(maybe_is_success)
+
+
+_update_info_buffer_done_only._done_only = True  # type: ignore[attr-defined]
+
+
+@contextmanager
+def done_only_info_buffer(model: Any) -> Generator[None, None, None]:
+    """``model``'s episode-statistics update reads the infos of the ended envs only, inside the block.
+
+    SB3 looks at every env's info after every step for a monitor's ``"episode"`` entry and, where the env
+    ended, its ``"is_success"``; at 512 envs that is 512 pairs of dict lookups per step for the one or two
+    envs that ended. ``VecMonitor`` and ``Monitor`` (the monitors of ``agents.train``'s training envs) write
+    ``"episode"`` only into the info of an env that ended, so reading only those infos fills
+    ``ep_info_buffer`` and ``ep_success_buffer`` with the same entries in the same order; they feed SB3's
+    logged episode statistics only, never a gradient. The method is replaced on the model's class for the
+    block (restored after), not on the instance: SB3's ``save`` writes the instance's attributes, and a
+    checkpoint saved inside the block is the same file as without it.
+    """
+    klass = type(model)
+    own = klass.__dict__.get("_update_info_buffer")
+    klass._update_info_buffer = _update_info_buffer_done_only
+    try:
+        yield
+    finally:
+        if own is None:
+            del klass._update_info_buffer
+        else:
+            klass._update_info_buffer = own
+
+
+@contextmanager
+def learning_speedups(model: Any) -> Generator[None, None, None]:
+    """Every speed-up of ``model.learn`` that this module has, inside the block:
+    :func:`unvalidated_distributions` and :func:`done_only_info_buffer`. The rollout buffer is a
+    constructor argument (:func:`trainer_algo_defaults`)."""
+    with unvalidated_distributions(), done_only_info_buffer(model):
+        yield

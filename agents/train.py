@@ -115,6 +115,31 @@ def make_train_vec_env(n_envs: int, seed: int, env_kwargs: dict[str, Any], kind:
     return venv, "stable_baselines3.make_vec_env(DummyVecEnv over gym.make)"
 
 
+def make_model(
+    algo: str,
+    policy: str,
+    venv: Any,
+    seed: int,
+    algo_kwargs: dict[str, Any],
+    tensorboard_log: str | None = None,
+) -> Any:
+    """The SB3 model of ``algo`` that every trainer here builds (``agents.train``, the eccentric trainer, the
+    throughput benchmark): CPU, silent, with :func:`agents.sb3_speedups.trainer_algo_defaults` (the
+    torch-gathered rollout buffer of PPO and A2C) unless ``algo_kwargs`` names its own. Train it inside
+    :func:`agents.sb3_speedups.learning_speedups`; both leave training bit-identical to plain SB3."""
+    from agents.sb3_speedups import trainer_algo_defaults
+
+    return _algo_class(algo)(
+        policy,
+        venv,
+        seed=seed,
+        device="cpu",
+        verbose=0,
+        tensorboard_log=tensorboard_log,
+        **{**trainer_algo_defaults(algo), **algo_kwargs},
+    )
+
+
 # -- evaluation during training ------------------------------------------------------------------
 def model_predictor(
     model: Any, vec_normalize: Any, observation_features: str | None = None
@@ -434,17 +459,9 @@ def train(
         tb_log: str | None = str(logs / "tb")
     except ImportError:
         tb_log = None
-    from agents.sb3_speedups import trainer_algo_defaults, unvalidated_distributions
+    from agents.sb3_speedups import learning_speedups
 
-    model = _algo_class(algo)(
-        settings["policy"],
-        venv,
-        seed=seed,
-        device="cpu",
-        verbose=0,
-        tensorboard_log=tb_log,
-        **{**trainer_algo_defaults(algo), **algo_kwargs},
-    )
+    model = make_model(algo, settings["policy"], venv, seed, algo_kwargs, tensorboard_log=tb_log)
     callback = _make_eval_callback(
         eval_freq, n_eval_episodes, kwargs, logs / "best", verbose, on_eval, observation_features=features
     )
@@ -454,7 +471,7 @@ def train(
             flush=True,
         )
     t0 = time.time()
-    with unvalidated_distributions():  # the same values, without torch's per-call checks (agents.sb3_speedups)
+    with learning_speedups(model):  # the same values, fewer checks and lookups per step (agents.sb3_speedups)
         model.learn(total_timesteps=total, callback=callback, progress_bar=progress_bar, tb_log_name=algo)
     train_wall = time.time() - t0 - callback.eval_wall_s
     if not callback.history or callback.history[-1]["timesteps"] != model.num_timesteps:

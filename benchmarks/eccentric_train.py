@@ -9,7 +9,9 @@ Usage::
 ``lorentz-gym train`` is LorentzPendulum-v0's trainer; this script is the same recipe on the
 eccentric env: SB3 PPO with the Zoo-format entry ``LorentzPendulumEccentric-v0`` /
 ``LorentzPendulumEccentricDiscrete-v0`` of ``agents/hyperparams/ppo.yml`` (the fast batched recipe,
-256 envs on :func:`lorentz_gym.make_sb3_eccentric_vec_env`), torch on one thread, a periodic
+256 envs on :func:`lorentz_gym.make_sb3_eccentric_vec_env`), built and trained as ``agents.train``
+does (:func:`agents.train.make_model` and :func:`agents.sb3_speedups.learning_speedups`, bit-identical
+to plain SB3), torch on one thread, a periodic
 deterministic evaluation on held-out seeded episodes of the eccentric env through the project's
 one success rule (:func:`agents.learned_eval.evaluate_policy_success`), the best checkpoint
 shipped. It writes, into ``--out`` (default ``agents/trained``), the files
@@ -33,6 +35,7 @@ from typing import Any
 from agents.learned import load_learned_policy_from_files, trained_paths
 from agents.learned_eval import FINAL_EVAL_SEED, evaluate_policy_success, summary
 from agents.learned_hparams import activation_name, hyperparams_path, parse_override, prepare_hyperparams
+from agents.sb3_speedups import learning_speedups
 from agents.train import (
     _best_checkpoint,
     _file_records,
@@ -43,6 +46,7 @@ from agents.train import (
     _StatsOnly,
     _versions,
     _zero,
+    make_model,
 )
 from lorentz_gym import ECCENTRIC_DISCRETE_ENV_ID, ECCENTRIC_ENV_ID
 from lorentz_gym.eccentric import DEFAULT_ECCENTRICITY, ECC_OBS_DIM, EccentricConfig
@@ -120,7 +124,7 @@ def train_eccentric(
     vec_normalize = None
     if settings["normalize"] is not None:
         venv = vec_normalize = VecNormalize(venv, **settings["normalize"])
-    model = PPO(settings["policy"], venv, seed=seed, device="cpu", verbose=0, **algo_kwargs)
+    model = make_model("ppo", settings["policy"], venv, seed, algo_kwargs)  # as agents.train builds it
 
     def evaluate(predict: Any, n: int, first_seed: int) -> dict[str, Any]:
         return evaluate_policy_success(predict, env_kwargs, n, first_seed, batch=n, env_id=ECCENTRIC_ENV_ID)
@@ -132,7 +136,8 @@ def train_eccentric(
         f"training PPO ({action_type}) on {ECCENTRIC_ENV_ID} e={eccentricity}: {total} steps, seed {seed}", flush=True
     )
     t0 = time.time()
-    model.learn(total_timesteps=total, callback=callback, progress_bar=progress_bar)
+    with learning_speedups(model):  # bit-identical, as in agents.train
+        model.learn(total_timesteps=total, callback=callback, progress_bar=progress_bar)
     train_wall = time.time() - t0 - callback.eval_wall_s
     if not callback.history or callback.history[-1]["timesteps"] != model.num_timesteps:
         callback.run_eval()

@@ -35,8 +35,9 @@ All: VecNormalize of observations and rewards,
 torch on one thread (``--torch-threads``), no evaluations; steps/s = env steps / wall time of ``model.learn`` (rollouts
 and updates), and steps per CPU s = env steps / CPU seconds of the process over that call
 (``time.process_time``: on a shared machine the wall-time ratio swings with the other jobs' load,
-the CPU-time ratio much less). The rounds alternate (previous, batched-64, round-3, shipped, ...)
-so a load change on a shared machine hits all; the
+the CPU-time ratio much less). The rounds alternate (previous, shipped, shipped-plain-sb3, batched-64,
+...; previous and shipped next to each other, so the headline ratio's two measurements of a round are
+seconds apart) so a load change on a shared machine hits all; the
 tables give every round and the medians. Each measurement is one ``model.learn`` call of ``--steps``
 env steps (default 262 144: 16 updates of the 512-env recipes). Its fixed cost (the first reset of every
 env, with the training curriculum's re-resets one env at a time, and SB3's set-up) is paid once per call,
@@ -129,12 +130,14 @@ def _configs() -> dict[str, dict[str, Any]]:
     keys = ("n_envs", "n_steps", "batch_size", "n_epochs", "policy_kwargs", "vec_env_wrapper")
     shipped = {k: v for k, v in load_hyperparams("ppo", "continuous").items() if k in keys}
     discrete = {k: v for k, v in load_hyperparams("ppo", "discrete").items() if k in keys}
+    # previous and shipped first and next to each other: the headline ratio's two measurements of a round run
+    # seconds apart, not minutes (the machine's speed drifts within minutes, up to 30 % within the hour)
     return {
         "previous": PREVIOUS,
-        "batched-64": BATCHED_64,
-        "round-3": ROUND_3,
         "shipped": {**shipped, "vec_env": "native-numpy", "trainer_speedups": True},
         "shipped-plain-sb3": {**shipped, "vec_env": "native-numpy"},
+        "batched-64": BATCHED_64,
+        "round-3": ROUND_3,
         "shipped-discrete": {
             **discrete,
             "vec_env": "native-numpy",
@@ -219,8 +222,8 @@ def measure(config: dict[str, Any], steps: int, seed: int = 0, threads: int = 1)
     from stable_baselines3.common.vec_env import VecNormalize
 
     from agents.learned_hparams import load_hyperparams, prepare_hyperparams
-    from agents.sb3_speedups import trainer_algo_defaults, unvalidated_distributions
-    from agents.train import algo_gamma, make_train_vec_env
+    from agents.sb3_speedups import learning_speedups
+    from agents.train import algo_gamma, make_model, make_train_vec_env
 
     torch.set_num_threads(threads)
     action_type = config.get("action_type", "continuous")
@@ -235,8 +238,10 @@ def measure(config: dict[str, Any], steps: int, seed: int = 0, threads: int = 1)
     venv, _ = apply_wrapper(venv, settings["vec_env_wrapper"], seed, gamma=gamma)  # as agents.train applies it
     venv = VecNormalize(venv, **settings["normalize"])
     speedups = bool(config.get("trainer_speedups"))
-    extra = trainer_algo_defaults("ppo") if speedups else {}  # as agents.train passes them
-    model = PPO(settings["policy"], venv, seed=seed, device="cpu", verbose=0, **{**extra, **kwargs})
+    if speedups:  # as agents.train builds and trains it
+        model = make_model("ppo", settings["policy"], venv, seed, kwargs)
+    else:  # plain SB3
+        model = PPO(settings["policy"], venv, seed=seed, device="cpu", verbose=0, **kwargs)
     split = {"collect_rollouts": 0.0, "train": 0.0}
 
     def timed(name: str) -> Any:
@@ -254,7 +259,7 @@ def measure(config: dict[str, Any], steps: int, seed: int = 0, threads: int = 1)
     model.collect_rollouts = timed("collect_rollouts")  # instance attributes: PPO itself is untouched
     model.train = timed("train")
     t0, c0 = time.perf_counter(), time.process_time()
-    with unvalidated_distributions() if speedups else contextlib.nullcontext():
+    with learning_speedups(model) if speedups else contextlib.nullcontext():
         model.learn(total_timesteps=steps)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     n = model.num_timesteps
@@ -265,7 +270,7 @@ def measure(config: dict[str, Any], steps: int, seed: int = 0, threads: int = 1)
 def main(argv: list[str] | None = None) -> int:
     """Alternate the two configurations for ``--rounds`` rounds and write the tables."""
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--rounds", type=int, default=3, help="rounds of (previous, batched-64, shipped) (default 3)")
+    p.add_argument("--rounds", type=int, default=3, help="rounds of every configuration, alternating (default 3)")
     p.add_argument("--steps", type=int, default=262_144, help="env steps per measurement (default 262144)")
     p.add_argument("--quick", action="store_true", help="1 round x 16384 steps")
     p.add_argument("--out", default=str(RESULTS), help="results folder (default benchmarks/results)")
@@ -326,6 +331,9 @@ def main(argv: list[str] | None = None) -> int:
     upd_med = {name: statistics.median(v) for name, v in update_us.items()}
     ratio = med["shipped"] / med["previous"]
     cpu_ratio = cpu_med["shipped"] / cpu_med["previous"]
+    # each round's own ratio (the two measurements of a round run minutes apart, under the same load)
+    round_ratios = [s / p for s, p in zip(results["shipped"], results["previous"], strict=True)]
+    cpu_round_ratios = [s / p for s, p in zip(cpu_results["shipped"], cpu_results["previous"], strict=True)]
     doc = {
         "command": shlex.join(
             ["python", "benchmarks/training_throughput.py", *(sys.argv[1:] if argv is None else argv)]
@@ -343,6 +351,8 @@ def main(argv: list[str] | None = None) -> int:
         "median_rollout_cpu_us_per_step": roll_med,
         "median_update_cpu_us_per_step": upd_med,
         "ratio_shipped_over_previous": ratio,
+        "ratio_shipped_over_previous_per_round": round_ratios,
+        "cpu_ratio_shipped_over_previous_per_round": cpu_round_ratios,
         "ratio_shipped_over_batched_64": med["shipped"] / med["batched-64"],
         "cpu_ratio_shipped_over_previous": cpu_ratio,
         "cpu_ratio_shipped_over_batched_64": cpu_med["shipped"] / cpu_med["batched-64"],
@@ -398,6 +408,12 @@ def main(argv: list[str] | None = None) -> int:
         f"{doc['cpu_ratio_round_10_over_previous']:.1f}x CPU; shipped-plain-sb3 (the shipped recipe on SB3's own "
         f"rollout buffer and distribution checks) / previous: {doc['ratio_shipped_plain_sb3_over_previous']:.1f}x "
         f"wall, {doc['cpu_ratio_shipped_plain_sb3_over_previous']:.1f}x CPU.",
+        "",
+        "Shipped / previous in each round (wall time): "
+        + ", ".join(f"{x:.2f}x" for x in round_ratios)
+        + f" (range {min(round_ratios):.2f}-{max(round_ratios):.2f}x); in CPU time: "
+        + ", ".join(f"{x:.2f}x" for x in cpu_round_ratios)
+        + ".",
         "",
         "Per sample the configurations differ in update compute as well as env stepping: gradient steps",
         "per 1 000 env steps = epochs / minibatch x 1 000: "

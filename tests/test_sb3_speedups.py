@@ -1,7 +1,11 @@
-"""agents.sb3_speedups: the torch-gathered rollout buffer and the unvalidated distributions train
-bit-identically to SB3's own buffer and torch's default checks (PPO and A2C, both action types)."""
+"""agents.sb3_speedups: the torch-gathered rollout buffer, the unvalidated distributions and the done-only
+episode statistics train bit-identically to SB3's own buffer, torch's default checks and SB3's info loop
+(PPO and A2C, both action types), and leave the logged episode statistics and the saved model the same."""
 
 from __future__ import annotations
+
+import contextlib
+import json
 
 import pytest
 
@@ -13,7 +17,13 @@ from stable_baselines3 import A2C, PPO  # noqa: E402
 from stable_baselines3.common.buffers import RolloutBuffer  # noqa: E402
 
 import lorentz_gym  # noqa: E402
-from agents.sb3_speedups import TorchIndexedRolloutBuffer, trainer_algo_defaults, unvalidated_distributions  # noqa: E402
+from agents.sb3_speedups import (  # noqa: E402
+    TorchIndexedRolloutBuffer,
+    done_only_info_buffer,
+    learning_speedups,
+    trainer_algo_defaults,
+    unvalidated_distributions,
+)
 
 SETTINGS = {
     "ppo": {"n_steps": 16, "batch_size": 32, "n_epochs": 2},
@@ -21,12 +31,13 @@ SETTINGS = {
 }
 
 
-def _train(algo: str, action_type: str, buffer: type, validate: bool) -> tuple[list[torch.Tensor], list[torch.Tensor]]:
-    """(initial, trained) parameters of a tiny run: 3 updates of 8 envs."""
+def _model(algo: str, action_type: str, buffer: type) -> PPO | A2C:
     torch.set_num_threads(1)
-    venv = lorentz_gym.make_sb3_vec_env(8, seed=3, action_type=action_type)
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    venv = VecMonitor(lorentz_gym.make_sb3_vec_env(8, seed=3, action_type=action_type, max_episode_steps=20))
     cls = PPO if algo == "ppo" else A2C
-    model = cls(
+    return cls(
         "MlpPolicy",
         venv,
         seed=3,
@@ -35,24 +46,67 @@ def _train(algo: str, action_type: str, buffer: type, validate: bool) -> tuple[l
         policy_kwargs={"net_arch": [16, 16]},
         **SETTINGS[algo],
     )
+
+
+def _train(algo: str, action_type: str, fast: bool) -> tuple[list[torch.Tensor], list[torch.Tensor], PPO | A2C]:
+    """(initial, trained) parameters and the model of a tiny run: 3 updates of 8 envs (episodes of 20 steps,
+    so the monitor reports some)."""
+    model = _model(algo, action_type, TorchIndexedRolloutBuffer if fast else RolloutBuffer)
     initial = [p.detach().clone() for p in model.policy.parameters()]
-    if validate:
+    with learning_speedups(model) if fast else contextlib.nullcontext():
         model.learn(8 * 16 * 3)
-    else:
-        with unvalidated_distributions():
-            model.learn(8 * 16 * 3)
-    return initial, [p.detach().clone() for p in model.policy.parameters()]
+    return initial, [p.detach().clone() for p in model.policy.parameters()], model
 
 
 @pytest.mark.parametrize("algo", ["ppo", "a2c"])
 @pytest.mark.parametrize("action_type", ["continuous", "discrete"])
-def test_speedups_train_bit_identically(algo, action_type):
-    initial, reference = _train(algo, action_type, RolloutBuffer, validate=True)
-    _, fast = _train(algo, action_type, TorchIndexedRolloutBuffer, validate=False)
+def test_speedups_train_bit_identically(algo, action_type, tmp_path):
+    initial, reference, ref_model = _train(algo, action_type, fast=False)
+    _, fast, fast_model = _train(algo, action_type, fast=True)
     assert len(reference) == len(fast)
     for a, b in zip(reference, fast, strict=True):
         assert torch.equal(a, b)
     assert any(not torch.equal(a, b) for a, b in zip(initial, fast, strict=True))  # the runs did train
+    # the episode statistics SB3 logs: the same entries in the same order, and some of them
+    assert len(ref_model.ep_info_buffer) > 0 and len(ref_model.ep_success_buffer) > 0
+
+    def returns_and_lengths(model):  # "t", the monitor's wall clock, differs between any two runs
+        return [(e["r"], e["l"]) for e in model.ep_info_buffer]
+
+    assert returns_and_lengths(ref_model) == returns_and_lengths(fast_model)
+    assert list(ref_model.ep_success_buffer) == list(fast_model.ep_success_buffer)
+    assert "_update_info_buffer" not in type(fast_model).__dict__  # the class is restored
+
+
+def test_model_saved_inside_the_block_is_the_same_file(tmp_path):
+    """A checkpoint saved inside ``learning_speedups`` (as the eval callback does) holds no trace of it."""
+    import zipfile
+
+    paths = []
+    for fast in (False, True):
+        model = _model("ppo", "continuous", TorchIndexedRolloutBuffer)
+        path = tmp_path / f"model-{fast}.zip"
+        with learning_speedups(model) if fast else contextlib.nullcontext():
+            model.save(path)
+        paths.append(path)
+    with zipfile.ZipFile(paths[0]) as a, zipfile.ZipFile(paths[1]) as b:
+        assert a.namelist() == b.namelist()
+        data_a, data_b = (json.loads(z.read("data")) for z in (a, b))
+    data_a.pop("_last_obs", None), data_b.pop("_last_obs", None)
+    assert data_a.keys() == data_b.keys()
+    assert "_update_info_buffer" not in data_b
+
+
+def test_done_only_info_buffer_reads_every_info_without_dones():
+    """Without done flags SB3 reads every info's "episode"; so does the done-only version."""
+    model = _model("ppo", "continuous", RolloutBuffer)
+    model._setup_learn(16)
+    infos = [{"episode": {"r": 1.0, "l": 3}}, {}, {"episode": {"r": 2.0, "l": 4}, "is_success": True}]
+    with done_only_info_buffer(model):
+        model._update_info_buffer(infos, None)
+        model._update_info_buffer(infos, np.array([False, False, True]))
+    assert list(model.ep_info_buffer) == [infos[0]["episode"], infos[2]["episode"], infos[2]["episode"]]
+    assert list(model.ep_success_buffer) == [True]
 
 
 def test_buffer_minibatches_are_sb3s():

@@ -1,0 +1,74 @@
+"""agents.randomization.ActuatorGainRandomization: a training episode with gain g is the env at alpha_gain = g;
+gains are drawn per episode; bad settings and discrete actions raise ValueError."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+import lorentz_gym  # noqa: E402
+from agents.curriculum import apply_wrapper, wrapper_specs  # noqa: E402
+from agents.randomization import ActuatorGainRandomization  # noqa: E402
+
+
+def _rollout(venv, actions: np.ndarray) -> np.ndarray:
+    venv.seed(5)
+    obs = [venv.reset()]
+    for a in actions:
+        o, _, _, _ = venv.step(a)
+        obs.append(o)
+    return np.asarray(obs)
+
+
+def test_gain_episode_is_the_env_at_that_alpha_gain():
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-1.5, 1.5, size=(60, 4, 1)).astype(np.float32)  # beyond the bounds too: clipped first
+    wrapped = ActuatorGainRandomization(lorentz_gym.make_sb3_vec_env(4), fraction=1.0, low=0.7, high=0.7, seed=1)
+    plant = lorentz_gym.make_sb3_vec_env(4, alpha_gain=0.7)
+    nominal = lorentz_gym.make_sb3_vec_env(4)
+    a, b, c = _rollout(wrapped, actions), _rollout(plant, actions), _rollout(nominal, actions)
+    np.testing.assert_allclose(a, b, rtol=0, atol=1e-5)  # float32 observations of the same trajectory
+    assert np.abs(a - c).max() > 1e-2  # and not the nominal plant's
+
+
+def test_fraction_zero_is_the_nominal_env():
+    rng = np.random.default_rng(1)
+    actions = rng.uniform(-1, 1, size=(30, 3, 1)).astype(np.float32)
+    wrapped = ActuatorGainRandomization(lorentz_gym.make_sb3_vec_env(3), fraction=0.0, seed=1)
+    np.testing.assert_array_equal(_rollout(wrapped, actions), _rollout(lorentz_gym.make_sb3_vec_env(3), actions))
+    assert wrapped.n_randomized == 0 and np.all(wrapped.gains == 1.0)
+
+
+def test_gains_are_drawn_per_episode_within_the_range():
+    venv = ActuatorGainRandomization(
+        lorentz_gym.make_sb3_vec_env(64, max_episode_steps=5), fraction=0.5, low=0.6, high=0.9, seed=3
+    )
+    venv.reset()
+    first = venv.gains.copy()
+    drawn = first != 1.0
+    assert 10 < drawn.sum() < 54  # about half of 64
+    assert np.all((first[drawn] >= 0.6) & (first[drawn] <= 0.9))
+    for _ in range(4):
+        venv.step(np.zeros((64, 1), dtype=np.float32))
+        np.testing.assert_array_equal(venv.gains, first)  # kept within the episode
+    _, _, dones, _ = venv.step(np.zeros((64, 1), dtype=np.float32))  # every episode ends at step 5
+    assert dones.all()
+    assert not np.array_equal(venv.gains, first)
+    assert venv.n_randomized > drawn.sum()
+
+
+def test_yaml_spec_and_errors():
+    (spec,) = wrapper_specs([{"agents.randomization.ActuatorGainRandomization": {"fraction": 0.5, "low": 0.6}}])
+    venv, described = apply_wrapper(lorentz_gym.make_sb3_vec_env(2), spec, seed=0)
+    assert isinstance(venv, ActuatorGainRandomization) and "ActuatorGainRandomization" in described
+    with pytest.raises(ValueError, match="unknown argument"):
+        wrapper_specs([{"agents.randomization.ActuatorGainRandomization": {"gain": 0.5}}])
+    for kwargs, name in (({"high": 1.2}, "high"), ({"low": 0.0}, "low"), ({"low": 0.9, "high": 0.8}, "low")):
+        with pytest.raises(ValueError, match=name):
+            ActuatorGainRandomization(lorentz_gym.make_sb3_vec_env(2), **kwargs)
+    with pytest.raises(ValueError, match="fraction"):
+        ActuatorGainRandomization(lorentz_gym.make_sb3_vec_env(2), fraction=1.5)
+    with pytest.raises(ValueError, match="continuous actions"):
+        ActuatorGainRandomization(lorentz_gym.make_sb3_vec_env(2, action_type="discrete"))
