@@ -37,13 +37,18 @@ from lorentz_gym.validate import finite_real
 
 __all__ = ["ActuatorGainRandomization"]
 
+#: the second word of the wrapper's seed, ``default_rng([seed, _STREAM])``: "gain" in ASCII
+_STREAM = 0x6761696E
+
 
 class ActuatorGainRandomization(VecEnvWrapper):
     """Per-episode actuator gains of the training envs (see the module docstring).
 
     ``fraction``: probability that a new episode gets a gain drawn uniform in [``low``, ``high``] (else 1);
-    ``seed``: the wrapper's own generator (the trainer passes the training seed). ``gains`` holds each env's
-    gain for its current episode; ``n_randomized`` counts the episodes that drew one.
+    ``seed``: the wrapper's own generator, ``numpy.random.default_rng([seed, 0x6761696E])`` (the trainer passes
+    the training seed; the second word keeps its draws independent of the training curriculum's, which is seeded
+    with the same training seed). ``gains`` holds each env's gain for its current episode; ``n_randomized``
+    counts the episodes that drew one.
     """
 
     def __init__(
@@ -54,16 +59,22 @@ class ActuatorGainRandomization(VecEnvWrapper):
         high: float = 1.0,
         seed: int | None = None,
     ) -> None:
-        if not isinstance(venv.action_space, spaces.Box):
+        space = venv.action_space
+        if not isinstance(space, spaces.Box):
             raise ValueError(
-                "ActuatorGainRandomization needs continuous actions (a Box action space), "
-                f"got {type(venv.action_space).__name__}"
+                f"ActuatorGainRandomization needs continuous actions (a Box action space), got {type(space).__name__}"
+            )
+        if not (np.all(space.low == -1.0) and np.all(space.high == 1.0)):
+            raise ValueError(
+                f"ActuatorGainRandomization needs the env's action bounds [-1, 1], got [{space.low}, {space.high}]"
             )
         super().__init__(venv)
         self.fraction = finite_real("fraction", fraction, low=0.0, high=1.0)
         self.high = finite_real("high", high, low=0.0, high=1.0, low_open=True)
         self.low = finite_real("low", low, low=0.0, high=self.high, low_open=True)
-        self.rng = np.random.default_rng(seed)
+        # a stream of its own: with the bare training seed its draws would repeat the training curriculum's
+        # (the same seed, the same first call, rng.random(n) < fraction), i.e. pick the same envs
+        self.rng = np.random.default_rng(None if seed is None else [int(seed), _STREAM])
         self.gains = np.ones(self.num_envs)
         self.n_randomized = 0
 

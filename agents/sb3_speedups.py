@@ -21,6 +21,7 @@ the trained parameters, the logged episode statistics and the saved model bit-id
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable, Generator
 from contextlib import contextmanager
 from typing import Any
@@ -140,6 +141,11 @@ def _update_info_buffer_done_only(self: Any, infos: list[dict[str, Any]], dones:
 _update_info_buffer_done_only._done_only = True  # type: ignore[attr-defined]
 
 
+#: classes whose ``_update_info_buffer`` is swapped now: class -> [open blocks, the class's own attribute or None]
+_SWAPPED: dict[type, list[Any]] = {}
+_SWAP_LOCK = threading.Lock()
+
+
 @contextmanager
 def done_only_info_buffer(model: Any) -> Generator[None, None, None]:
     """``model``'s episode-statistics update reads the infos of the ended envs only, inside the block.
@@ -149,20 +155,37 @@ def done_only_info_buffer(model: Any) -> Generator[None, None, None]:
     envs that ended. ``VecMonitor`` and ``Monitor`` (the monitors of ``agents.train``'s training envs) write
     ``"episode"`` only into the info of an env that ended, so reading only those infos fills
     ``ep_info_buffer`` and ``ep_success_buffer`` with the same entries in the same order; they feed SB3's
-    logged episode statistics only, never a gradient. The method is replaced on the model's class for the
-    block (restored after), not on the instance: SB3's ``save`` writes the instance's attributes, and a
-    checkpoint saved inside the block is the same file as without it.
+    logged episode statistics only, never a gradient.
+
+    The method is replaced on the model's class, not on the instance (SB3's ``save`` writes the instance's
+    attributes, and a checkpoint saved inside the block must be the same file), so while a block is open every
+    instance of that class uses it. Blocks may nest and overlap, in one thread or several: the class gets its
+    own method back when the last open block on it closes. A class that defines its own
+    ``_update_info_buffer`` (not SB3's) is left alone.
     """
+    from stable_baselines3.common.base_class import BaseAlgorithm
+
     klass = type(model)
-    own = klass.__dict__.get("_update_info_buffer")
-    klass._update_info_buffer = _update_info_buffer_done_only
+    if _sb3_update_info_buffer(model) is not BaseAlgorithm._update_info_buffer:
+        yield  # a statistics update of its own: not ours to replace
+        return
+    with _SWAP_LOCK:
+        entry = _SWAPPED.get(klass)
+        if entry is None:
+            entry = _SWAPPED[klass] = [0, klass.__dict__.get("_update_info_buffer")]
+            klass._update_info_buffer = _update_info_buffer_done_only
+        entry[0] += 1
     try:
         yield
     finally:
-        if own is None:
-            del klass._update_info_buffer
-        else:
-            klass._update_info_buffer = own
+        with _SWAP_LOCK:
+            entry[0] -= 1
+            if entry[0] == 0:
+                del _SWAPPED[klass]
+                if entry[1] is None:
+                    del klass._update_info_buffer
+                else:
+                    klass._update_info_buffer = entry[1]
 
 
 @contextmanager

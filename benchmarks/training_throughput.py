@@ -26,11 +26,12 @@ the round-4 recipe gave up for seed robustness; *round-4* round 4's shipped cont
 cF: 256 envs, no curriculum), which round 6's c6bV (the shipped entry now: 512 envs and the
 ``vec_env_wrapper`` training curriculum, applied as ``agents.train`` applies it) replaced; *round-10*
 rounds 10-17's shipped continuous recipe (probe c10FF: minibatch 1 024 x 15 epochs on 64-64 networks,
-with the shipped curriculum and input features), which round 18's few-pass GW (the shipped entry now)
-replaced. *Shipped* and *shipped-discrete* (and every ``--variant``) train as ``lorentz-gym train`` does:
-with :mod:`agents.sb3_speedups` (the torch-gathered rollout buffer and torch.distributions without
-argument checks, both bit-identical to plain SB3); *shipped-plain-sb3* is the shipped entry on plain
-SB3, as every earlier configuration ran (column "SB3").
+with its training curriculum and input features), which round 18's few-pass GW replaced (round 19's GR2,
+the shipped entry now, is GW with a training-only actuator-gain randomization in its ``vec_env_wrapper``
+list). *Shipped* and *shipped-discrete* (and every ``--variant``) train as ``lorentz-gym train`` does:
+with :mod:`agents.sb3_speedups` (the torch-gathered rollout buffer, torch.distributions without
+argument checks and the done-only episode statistics, all bit-identical to plain SB3);
+*shipped-plain-sb3* is the shipped entry on plain SB3, as every earlier configuration ran (column "SB3").
 All: VecNormalize of observations and rewards,
 torch on one thread (``--torch-threads``), no evaluations; steps/s = env steps / wall time of ``model.learn`` (rollouts
 and updates), and steps per CPU s = env steps / CPU seconds of the process over that call
@@ -111,14 +112,25 @@ ROUND_4 = {
 
 
 #: rounds 10-17's shipped continuous recipe (probe c10FF: 512 envs x 32 steps, minibatch 1 024 x 15 epochs,
-#: 64-64 tanh networks), which round 18's GW replaced (agents/README.md, "Round 18"); its
-#: ``vec_env_wrapper`` list (training curriculum and input features) is the shipped entry's
+#: 64-64 tanh networks), which round 18's GW replaced (agents/README.md, "Round 18"), with its
+#: ``vec_env_wrapper`` list: the training curriculum and the input features
 ROUND_10 = {
     "n_envs": 512,
     "n_steps": 32,
     "batch_size": 1024,
     "n_epochs": 15,
     "vec_env": "native-numpy",
+    "vec_env_wrapper": [
+        {
+            "agents.curriculum.RestStartCurriculum": {
+                "fraction": 0.25,
+                "target_fraction": 0.4,
+                "target_window": 0.1,
+                "fast_fraction": 0.15,
+            }
+        },
+        "agents.features.PolePhaseFeatures",
+    ],
     "policy_kwargs": "dict(log_std_init=-0.844, ortho_init=True, activation_fn=nn.Tanh, "
     "net_arch=dict(pi=[64, 64], vf=[64, 64]))",
 }
@@ -145,7 +157,7 @@ def _configs() -> dict[str, dict[str, Any]]:
             "trainer_speedups": True,
         },
         "round-4": ROUND_4,
-        "round-10": {**ROUND_10, "vec_env_wrapper": shipped.get("vec_env_wrapper")},
+        "round-10": ROUND_10,
     }
 
 
@@ -331,7 +343,7 @@ def main(argv: list[str] | None = None) -> int:
     upd_med = {name: statistics.median(v) for name, v in update_us.items()}
     ratio = med["shipped"] / med["previous"]
     cpu_ratio = cpu_med["shipped"] / cpu_med["previous"]
-    # each round's own ratio (the two measurements of a round run minutes apart, under the same load)
+    # each round's own ratio (the round's two measurements run one after the other, seconds apart)
     round_ratios = [s / p for s, p in zip(results["shipped"], results["previous"], strict=True)]
     cpu_round_ratios = [s / p for s, p in zip(cpu_results["shipped"], cpu_results["previous"], strict=True)]
     doc = {

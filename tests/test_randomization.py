@@ -59,6 +59,18 @@ def test_gains_are_drawn_per_episode_within_the_range():
     assert venv.n_randomized > drawn.sum()
 
 
+def test_draws_are_independent_of_the_curriculum_with_the_same_seed():
+    """The trainer seeds every wrapper with the training seed; the gain wrapper's first draw over the envs must not
+    be the training curriculum's (``default_rng(seed).random(n) < fraction``, its first call)."""
+    for seed in (0, 1, 2):
+        venv = ActuatorGainRandomization(lorentz_gym.make_sb3_vec_env(512), fraction=0.25, seed=seed)
+        venv.reset()
+        curriculum_first = np.random.default_rng(seed).random(512) < 0.25
+        gained = venv.gains != 1.0
+        assert not np.array_equal(gained, curriculum_first)
+        assert (gained & curriculum_first).sum() < 0.5 * curriculum_first.sum()  # about a quarter, not all
+
+
 def test_yaml_spec_and_errors():
     (spec,) = wrapper_specs([{"agents.randomization.ActuatorGainRandomization": {"fraction": 0.5, "low": 0.6}}])
     venv, described = apply_wrapper(lorentz_gym.make_sb3_vec_env(2), spec, seed=0)
@@ -72,3 +84,18 @@ def test_yaml_spec_and_errors():
         ActuatorGainRandomization(lorentz_gym.make_sb3_vec_env(2), fraction=1.5)
     with pytest.raises(ValueError, match="continuous actions"):
         ActuatorGainRandomization(lorentz_gym.make_sb3_vec_env(2, action_type="discrete"))
+    import gymnasium as gym
+    from stable_baselines3.common.vec_env import VecEnvWrapper
+
+    class Wide(VecEnvWrapper):
+        def __init__(self, venv):
+            super().__init__(venv, action_space=gym.spaces.Box(-2.0, 2.0, (1,), dtype=np.float32))
+
+        def reset(self):
+            return self.venv.reset()
+
+        def step_wait(self):
+            return self.venv.step_wait()
+
+    with pytest.raises(ValueError, match=r"action bounds \[-1, 1\]"):
+        ActuatorGainRandomization(Wide(lorentz_gym.make_sb3_vec_env(2)))

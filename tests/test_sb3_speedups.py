@@ -79,7 +79,8 @@ def test_speedups_train_bit_identically(algo, action_type, tmp_path):
 
 
 def test_model_saved_inside_the_block_is_the_same_file(tmp_path):
-    """A checkpoint saved inside ``learning_speedups`` (as the eval callback does) holds no trace of it."""
+    """A checkpoint saved inside ``learning_speedups`` (as the eval callback does) holds no trace of it: the same
+    members, the same parameters and optimizer bytes, the same data but the creation time."""
     import zipfile
 
     paths = []
@@ -91,10 +92,47 @@ def test_model_saved_inside_the_block_is_the_same_file(tmp_path):
         paths.append(path)
     with zipfile.ZipFile(paths[0]) as a, zipfile.ZipFile(paths[1]) as b:
         assert a.namelist() == b.namelist()
+        for name in ("policy.pth", "policy.optimizer.pth", "pytorch_variables.pth"):
+            assert a.read(name) == b.read(name), name
         data_a, data_b = (json.loads(z.read("data")) for z in (a, b))
-    data_a.pop("_last_obs", None), data_b.pop("_last_obs", None)
-    assert data_a.keys() == data_b.keys()
     assert "_update_info_buffer" not in data_b
+    assert data_a.keys() == data_b.keys()
+
+    def described(value):  # a space's pickle carries its generator's state; its description is what counts
+        return {k: v for k, v in value.items() if k != ":serialized:"} if isinstance(value, dict) else value
+
+    differ = sorted(k for k in data_a if described(data_a[k]) != described(data_b[k]))
+    assert set(differ) <= {"start_time"}, differ  # SB3's wall-clock stamp of the model
+
+
+def test_overlapping_blocks_restore_the_class():
+    """Blocks that overlap without nesting (threads) leave the class as it was once the last one closes."""
+    first, second = (_model("ppo", "continuous", TorchIndexedRolloutBuffer) for _ in range(2))
+    a, b = done_only_info_buffer(first), done_only_info_buffer(second)
+    a.__enter__()
+    b.__enter__()
+    a.__exit__(None, None, None)
+    assert "_update_info_buffer" in PPO.__dict__  # b is still open
+    b.__exit__(None, None, None)
+    assert "_update_info_buffer" not in PPO.__dict__
+    with pytest.raises(RuntimeError), done_only_info_buffer(first):  # and after an exception
+        raise RuntimeError("inside")
+    assert "_update_info_buffer" not in PPO.__dict__
+
+
+def test_a_class_with_its_own_statistics_update_keeps_it():
+    class Logged(PPO):
+        def _update_info_buffer(self, infos, dones=None):
+            self.calls = getattr(self, "calls", 0) + 1
+            super()._update_info_buffer(infos, dones)
+
+    own = Logged.__dict__["_update_info_buffer"]
+    venv = lorentz_gym.make_sb3_vec_env(2, seed=0)
+    model = Logged("MlpPolicy", venv, n_steps=8, batch_size=16, seed=0, device="cpu")
+    with done_only_info_buffer(model):
+        assert Logged.__dict__["_update_info_buffer"] is own
+        model.learn(16)
+    assert model.calls == 8
 
 
 def test_done_only_info_buffer_reads_every_info_without_dones():

@@ -67,21 +67,14 @@ LorentzPendulum-v0:
   # (c10FF 115/119 at 1.84x), and weaker off the training distribution (actuator gain 0.7: 61 % against 90 %;
   # agents/README.md, "Round 18"). Not taken:
   # GW with fused Adam (99, 100, 99, 100, 100 %: seed 0 below the median) and GW with 3 epochs (96, 99, 100,
-  # 97, 100 %; agents/README.md, "Round 18").
-  # Round 19's GR2 (shipped): GW plus the training-only actuator-gain randomization
-  # agents.randomization.ActuatorGainRandomization (a quarter of the training episodes run with the plant's
-  # actuator gain drawn uniform in [0.7, 1]; the env and every evaluation unchanged): 5 seeds at 100, 100, 100,
-  # 99, 100 % on the curve draw (99.8 % [99.4, 100.0], as GW), 112-113 of the standard suite's 119 (GW 112-114),
-  # captures 1.83-2.15x the DP time (GW 1.87-2.37x), and at actuator gain 0.7 93-109 of the standard suite
-  # (GW 73-101, c10FF's seed 0 107); on the fresh 50M draw 98.6-99.6 % (GW 99.4-100 %). Not taken: GR, half
-  # the episodes at gain U[0.6, 1] (94, 98, 98, 87, 99 % on the curve draw; agents/README.md, "Round 19")
+  # 97, 100 %; agents/README.md, "Round 18"). Round 19's actuator-gain randomization
+  # (agents.randomization.ActuatorGainRandomization, for the weaker actuator) was not taken either: a quarter of
+  # the training episodes at gain U[0.7, 1] (GR2i) lifts the standard suite at gain 0.7 from GW's 73-101 to
+  # 86-108 of 119 but costs the nominal task (curve draw 98, 100, 98, 100, 100 %; one seed at 93.6 % on the fresh
+  # 50M draw); half of them at U[0.6, 1] (GR) 87-99 % (agents/README.md, "Round 19")
   n_envs: 512
   n_timesteps: !!float 3e6
   vec_env_wrapper:
-    - agents.randomization.ActuatorGainRandomization:
-        fraction: 0.25
-        low: 0.7
-        high: 1.0
     - agents.curriculum.RestStartCurriculum:
         fraction: 0.25
         target_fraction: 0.4
