@@ -44,8 +44,9 @@ _FIELDS = ("observations", "actions", "values", "log_probs", "advantages", "retu
 
 
 class TorchIndexedRolloutBuffer(RolloutBuffer):
-    """:class:`RolloutBuffer` whose minibatches are torch gathers from one tensor per field (see the module
-    docstring); Box and Discrete observation spaces only, as SB3's own (non-dict) buffer."""
+    """:class:`RolloutBuffer` whose minibatches are slices of one torch gather per field and epoch (see the module
+    docstring); Box and Discrete observation spaces only, as SB3's own (non-dict) buffer. SB3's ``_get_samples``
+    (numpy indexing) is inherited unchanged and still valid on the flattened arrays."""
 
     _tensors: dict[str, torch.Tensor]
 
@@ -74,19 +75,6 @@ class TorchIndexedRolloutBuffer(RolloutBuffer):
                 obs, actions, values.flatten(), log_probs.flatten(), advantages.flatten(), returns.flatten()
             )
             start += batch_size
-
-    def _get_samples(self, batch_inds: np.ndarray, env: Any = None) -> RolloutBufferSamples:
-        """The samples ``batch_inds`` of every field (``env``, SB3's VecNormalize hook, is unused as in SB3)."""
-        idx = torch.from_numpy(np.asarray(batch_inds, dtype=np.int64)).to(self.device)
-        t = self._tensors
-        return RolloutBufferSamples(
-            t["observations"][idx],
-            t["actions"][idx],
-            t["values"][idx].flatten(),
-            t["log_probs"][idx].flatten(),
-            t["advantages"][idx].flatten(),
-            t["returns"][idx].flatten(),
-        )
 
 
 def trainer_algo_defaults(algo: str) -> dict[str, Any]:
