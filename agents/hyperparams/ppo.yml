@@ -71,7 +71,8 @@ LorentzPendulum-v0:
   # (agents.randomization.ActuatorGainRandomization, for the weaker actuator) was not taken either: a quarter of
   # the training episodes at gain U[0.7, 1] (GR2i) lifts the standard suite at gain 0.7 from GW's 73-101 to
   # 86-108 of 119 but costs the nominal task (curve draw 98, 100, 98, 100, 100 %; one seed at 93.6 % on the fresh
-  # 50M draw); half of them at U[0.6, 1] (GR) 87-99 % (agents/README.md, "Round 19")
+  # 50M draw); half of them at U[0.6, 1] (GR) 87-99 %, a tenth (GR3) a seed at 95 % on the curve draw
+  # (agents/README.md, "Round 19")
   n_envs: 512
   n_timesteps: !!float 3e6
   vec_env_wrapper:
