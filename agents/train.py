@@ -115,6 +115,36 @@ def make_train_vec_env(n_envs: int, seed: int, env_kwargs: dict[str, Any], kind:
     return venv, "stable_baselines3.make_vec_env(DummyVecEnv over gym.make)"
 
 
+def make_training_venv(
+    algo: str,
+    settings: dict[str, Any],
+    algo_kwargs: dict[str, Any],
+    n_envs: int,
+    seed: int,
+    env_kwargs: dict[str, Any],
+    kind: str = "auto",
+) -> tuple[Any, Any, str]:
+    """The training VecEnv every trainer here builds from prepared hyperparameters (``settings``,
+    ``algo_kwargs`` of :func:`agents.learned_hparams.prepare_hyperparams`): :func:`make_train_vec_env`, seeded
+    with ``seed`` (its action space too), the ``vec_env_wrapper`` list (:func:`agents.curriculum.apply_wrapper`,
+    with the algorithm's gamma) and VecNormalize when ``settings["normalize"]`` asks for it. Returns (venv, the
+    VecNormalize or None, a description for the manifest)."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    venv, described = make_train_vec_env(n_envs, seed, env_kwargs, kind)
+    venv.seed(seed)
+    venv.action_space.seed(seed)
+    if settings["vec_env_wrapper"] is not None:
+        from agents.curriculum import apply_wrapper
+
+        venv, wrappers = apply_wrapper(venv, settings["vec_env_wrapper"], seed, gamma=algo_gamma(algo, algo_kwargs))
+        described += f" + {wrappers}"
+    vec_normalize = None
+    if settings["normalize"] is not None:
+        venv = vec_normalize = VecNormalize(venv, **settings["normalize"])
+    return venv, vec_normalize, described
+
+
 def make_model(
     algo: str,
     policy: str,
@@ -434,25 +464,14 @@ def train(
 
     import torch
     from stable_baselines3.common.utils import set_random_seed
-    from stable_baselines3.common.vec_env import VecNormalize
 
     torch.set_num_threads(1)
     set_random_seed(seed)
     git_state = _git_state()  # of the code that trains
-    venv, venv_kind = make_train_vec_env(n_envs, seed, kwargs, vec_env)
-    venv.seed(seed)
-    venv.action_space.seed(seed)
-    if settings["vec_env_wrapper"] is not None:
-        from agents.curriculum import apply_wrapper
-
-        venv, described = apply_wrapper(venv, settings["vec_env_wrapper"], seed, gamma=algo_gamma(algo, algo_kwargs))
-        venv_kind += f" + {described}"
+    venv, vec_normalize, venv_kind = make_training_venv(algo, settings, algo_kwargs, n_envs, seed, kwargs, vec_env)
     from agents.curriculum import observation_features
 
     features = observation_features(settings["vec_env_wrapper"])
-    vec_normalize = None
-    if settings["normalize"] is not None:
-        venv = vec_normalize = VecNormalize(venv, **settings["normalize"])
     try:
         import tensorboard  # noqa: F401
 

@@ -231,11 +231,10 @@ def measure(config: dict[str, Any], steps: int, seed: int = 0, threads: int = 1)
     what is left of the CPU time (logging, the learn loop) is small."""
     import torch
     from stable_baselines3 import PPO
-    from stable_baselines3.common.vec_env import VecNormalize
 
     from agents.learned_hparams import load_hyperparams, prepare_hyperparams
     from agents.sb3_speedups import learning_speedups
-    from agents.train import algo_gamma, make_model, make_train_vec_env
+    from agents.train import make_model, make_training_venv
 
     torch.set_num_threads(threads)
     action_type = config.get("action_type", "continuous")
@@ -243,12 +242,8 @@ def measure(config: dict[str, Any], steps: int, seed: int = 0, threads: int = 1)
     raw.pop("vec_env_wrapper", None)
     raw.update({k: v for k, v in config.items() if k not in ("n_envs", "vec_env", "action_type", "trainer_speedups")})
     settings, kwargs = prepare_hyperparams(raw, "ppo")
-    venv, _ = make_train_vec_env(config["n_envs"], seed, {"action_type": action_type}, config["vec_env"])
-    from agents.curriculum import apply_wrapper
-
-    gamma = algo_gamma("ppo", kwargs)
-    venv, _ = apply_wrapper(venv, settings["vec_env_wrapper"], seed, gamma=gamma)  # as agents.train applies it
-    venv = VecNormalize(venv, **settings["normalize"])
+    env_kwargs = {"action_type": action_type}  # the env stack as agents.train builds it
+    venv, _, _ = make_training_venv("ppo", settings, kwargs, config["n_envs"], seed, env_kwargs, config["vec_env"])
     speedups = bool(config.get("trainer_speedups"))
     if speedups:  # as agents.train builds and trains it
         model = make_model("ppo", settings["policy"], venv, seed, kwargs)
