@@ -72,7 +72,13 @@ LorentzPendulum-v0:
   # the training episodes at gain U[0.7, 1] (GR2i) lifts the standard suite at gain 0.7 from GW's 73-101 to
   # 86-108 of 119 but costs the nominal task (curve draw 98, 100, 98, 100, 100 %; one seed at 93.6 % on the fresh
   # 50M draw); half of them at U[0.6, 1] (GR) 87-99 %, a tenth (GR3) a seed at 95 % on the curve draw
-  # (agents/README.md, "Round 19")
+  # (agents/README.md, "Round 19").
+  # Round 20's G99 (shipped): GW with a shorter discount, gamma 0.99 and GAE lambda 0.95 (a 100-step horizon
+  # instead of 200): 5 seeds at 100 % on the curve draw (GW 100, 100, 100, 100, 99), 99.0-100 % on the fresh
+  # 50M draw (GW 99.4-100), 111-113 of the standard suite's 119 (GW 112-114), captures 1.79-1.91x the DP time
+  # (GW 1.87-2.37x) and, off the training distribution, 90-107 of 119 at actuator gain 0.7 (GW 73-101, the
+  # shipped seed 107 against 73), at GW's speed (the discount costs nothing). Not taken: gamma 0.98 (97-100 %,
+  # seeds below 99) and gamma 0.99 with lambda 0.97 (98-100 %; agents/README.md, "Round 20")
   n_envs: 512
   n_timesteps: !!float 3e6
   vec_env_wrapper:
@@ -86,8 +92,8 @@ LorentzPendulum-v0:
   normalize: "{'norm_obs': True, 'norm_reward': True}"
   n_steps: 32
   batch_size: 2048
-  gamma: 0.995
-  gae_lambda: 0.97
+  gamma: 0.99
+  gae_lambda: 0.95
   n_epochs: 4
   ent_coef: 1.248e-06
   learning_rate: lin_4e-3
