@@ -118,7 +118,13 @@ LorentzPendulumDiscrete-v0:
   # d8F trained for 3M steps instead of 2M (the linear learning-rate decay stretched with it): 5 seeds at
   # 112-114 of the standard suite's 119 (d8F 110-115; every seed >= 95 % of the 117 feasible starts),
   # 98.8-99.8 % on the fresh 50M draw (d8F 98.2-99.2) and faster captures, 1.61-1.87x the DP time on the
-  # curve draw (d8F 1.85-1.95x; agents/README.md, "Round 11")
+  # curve draw (d8F 1.85-1.95x; agents/README.md, "Round 11").
+  # Round 20's DG99 (shipped): d11 with gamma 0.99 and GAE lambda 0.95, as the continuous entry's G99: 5 seeds at
+  # 100, 100, 100, 99, 100 % on the curve draw (d11 100 % on all 5), 99.2-100 % on the fresh 50M draw (d11
+  # 98.8-99.8), 114-115 of the standard suite's 119 (d11 112-114) and captures 1.54-1.78x the DP time (d11
+  # 1.61-1.87x). Not taken: DGF, the continuous entry's few passes on discrete actions (512 envs, minibatch 2 048 x 4
+  # epochs, lin_4e-3, 32-32 FastTanh networks) at gamma 0.99: 100, 100, 100, 98, 99 % and captures 1.99-2.22x
+  # (agents/README.md, "Round 20")
   n_envs: 256
   n_timesteps: !!float 3e6
   vec_env_wrapper:
@@ -131,8 +137,8 @@ LorentzPendulumDiscrete-v0:
   normalize: "{'norm_obs': True, 'norm_reward': True}"
   n_steps: 32
   batch_size: 2048
-  gamma: 0.995
-  gae_lambda: 0.97
+  gamma: 0.99
+  gae_lambda: 0.95
   n_epochs: 10
   ent_coef: 1.517e-06
   learning_rate: lin_2.84e-3
