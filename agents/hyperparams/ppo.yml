@@ -119,12 +119,13 @@ LorentzPendulumDiscrete-v0:
   # 112-114 of the standard suite's 119 (d8F 110-115; every seed >= 95 % of the 117 feasible starts),
   # 98.8-99.8 % on the fresh 50M draw (d8F 98.2-99.2) and faster captures, 1.61-1.87x the DP time on the
   # curve draw (d8F 1.85-1.95x; agents/README.md, "Round 11").
-  # Round 20's DG99 (shipped): d11 with gamma 0.99 and GAE lambda 0.95, as the continuous entry's G99: 5 seeds at
-  # 100, 100, 100, 99, 100 % on the curve draw (d11 100 % on all 5), 99.2-100 % on the fresh 50M draw (d11
-  # 98.8-99.8), 114-115 of the standard suite's 119 (d11 112-114) and captures 1.54-1.78x the DP time (d11
-  # 1.61-1.87x). Not taken: DGF, the continuous entry's few passes on discrete actions (512 envs, minibatch 2 048 x 4
-  # epochs, lin_4e-3, 32-32 FastTanh networks) at gamma 0.99: 100, 100, 100, 98, 99 % and captures 1.99-2.22x
-  # (agents/README.md, "Round 20")
+  # Round 20's DG99 (d11 with gamma 0.99 and GAE lambda 0.95, as the continuous entry's G99) was shipped and then
+  # not taken: 5 seeds at 100, 100, 100, 99, 100 % on the curve draw, 114-115 of the standard suite's 119 (d11
+  # 112-114) and captures 1.54-1.78x the DP time (d11 1.61-1.87x), but weaker off the training distribution: at
+  # actuator gain 0.7 its seeds hold 89, 97, 99, 105 and 89 of the suite's 119, d11's shipped seed 113 (the
+  # robustness benchmark's discrete PPO row 75 % against 95 %). DGF, the continuous entry's few passes on discrete
+  # actions (512 envs, minibatch 2 048 x 4 epochs, lin_4e-3, 32-32 FastTanh networks) at gamma 0.99: 100, 100,
+  # 100, 98, 99 % and captures 1.99-2.22x (agents/README.md, "Round 20")
   n_envs: 256
   n_timesteps: !!float 3e6
   vec_env_wrapper:
@@ -137,8 +138,8 @@ LorentzPendulumDiscrete-v0:
   normalize: "{'norm_obs': True, 'norm_reward': True}"
   n_steps: 32
   batch_size: 2048
-  gamma: 0.99
-  gae_lambda: 0.95
+  gamma: 0.995
+  gae_lambda: 0.97
   n_epochs: 10
   ent_coef: 1.517e-06
   learning_rate: lin_2.84e-3
