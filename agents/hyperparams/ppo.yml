@@ -78,7 +78,8 @@ LorentzPendulum-v0:
   # 50M draw (GW 99.4-100), 111-113 of the standard suite's 119 (GW 112-114), captures 1.79-1.91x the DP time
   # (GW 1.87-2.37x) and, off the training distribution, 90-107 of 119 at actuator gain 0.7 (GW 73-101, the
   # shipped seed 107 against 73), at GW's speed (the discount costs nothing). Not taken: gamma 0.98 (97-100 %,
-  # seeds below 99) and gamma 0.99 with lambda 0.97 (98-100 %; agents/README.md, "Round 20")
+  # seeds below 99), gamma 0.99 with lambda 0.97 (98-100 %) and G99 for 6M steps (99-100 %, captures
+  # 1.70-1.90x; agents/README.md, "Round 20")
   n_envs: 512
   n_timesteps: !!float 3e6
   vec_env_wrapper:
