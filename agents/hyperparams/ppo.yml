@@ -79,7 +79,13 @@ LorentzPendulum-v0:
   # (GW 1.87-2.37x) and, off the training distribution, 90-107 of 119 at actuator gain 0.7 (GW 73-101, the
   # shipped seed 107 against 73), at GW's speed (the discount costs nothing). Not taken: gamma 0.98 (97-100 %,
   # seeds below 99), gamma 0.99 with lambda 0.97 (98-100 %) and G99 for 6M steps (99-100 %, captures
-  # 1.70-1.90x; agents/README.md, "Round 20")
+  # 1.70-1.90x; agents/README.md, "Round 20").
+  # Round 20's G99S0 (shipped, replacing G99 the same round): G99 with a wider start still, log_std_init 0 (sigma
+  # 1.0 of alpha_max at the start instead of 0.61): 5 seeds at 100, 99, 100, 100, 100 % on the curve draw (G99 100
+  # % on all 5), 98.8-100 % on the fresh 50M draw (G99 99.0-100), 112-115 of the standard suite's 119, every seed
+  # >= 95 % of its 117 feasible starts (G99 111-113, seed 2 one start below), 106-112 at actuator gain 0.7 (G99
+  # 90-107) and captures 1.70-2.02x the DP time, the median seed 1.81x (G99 1.79-1.91x, 1.85x). Not taken: G99
+  # with an entropy bonus of 0.003 (98, 99, 100, 100, 100 %: seed 0 below the median)
   n_envs: 512
   n_timesteps: !!float 3e6
   vec_env_wrapper:
@@ -101,7 +107,7 @@ LorentzPendulum-v0:
   clip_range: 0.2
   max_grad_norm: 0.5
   vf_coef: 0.5
-  policy_kwargs: "dict(log_std_init=-0.5, ortho_init=True, activation_fn=FastTanh, net_arch=dict(pi=[32, 32], vf=[32, 32]))"
+  policy_kwargs: "dict(log_std_init=0.0, ortho_init=True, activation_fn=FastTanh, net_arch=dict(pi=[32, 32], vf=[32, 32]))"
 
 LorentzPendulumDiscrete-v0:
   # study ppo-discrete, trial 8 of 10 (99% on the tuner's 100 held-out episodes at 1M steps, 105 s),
