@@ -26,9 +26,9 @@ the round-4 recipe gave up for seed robustness; *round-4* round 4's shipped cont
 cF: 256 envs, no curriculum), which round 6's c6bV (the shipped entry now: 512 envs and the
 ``vec_env_wrapper`` training curriculum, applied as ``agents.train`` applies it) replaced; *round-10*
 rounds 10-17's shipped continuous recipe (probe c10FF: minibatch 1 024 x 15 epochs on 64-64 networks,
-with its training curriculum and input features), which round 18's few-pass GW replaced (round 20's G99,
-the shipped entry now, is GW at gamma 0.99 and GAE lambda 0.95: the same compute per step). *Shipped* and
-*shipped-discrete* (and every ``--variant``) train as ``lorentz-gym train`` does:
+with its training curriculum and input features), which round 18's few-pass GW replaced (round 20's G99S0,
+the shipped entry now, is GW at gamma 0.99, GAE lambda 0.95 and log_std_init 0: the same compute per step).
+*Shipped* and *shipped-discrete* (and every ``--variant``) train as ``lorentz-gym train`` does:
 with :mod:`agents.sb3_speedups` (the torch-gathered rollout buffer, torch.distributions without
 argument checks and the done-only episode statistics, all bit-identical to plain SB3);
 *shipped-plain-sb3* is the shipped entry on plain SB3, as every earlier configuration ran (column "SB3").

@@ -73,7 +73,7 @@ LorentzPendulum-v0:
   # 86-108 of 119 but costs the nominal task (curve draw 98, 100, 98, 100, 100 %; one seed at 93.6 % on the fresh
   # 50M draw); half of them at U[0.6, 1] (GR) 87-99 %, a tenth (GR3) a seed at 95 % on the curve draw
   # (agents/README.md, "Round 19").
-  # Round 20's G99 (shipped): GW with a shorter discount, gamma 0.99 and GAE lambda 0.95 (a 100-step horizon
+  # Round 20's G99 (shipped, then replaced by G99S0 below): GW with a shorter discount, gamma 0.99 and GAE lambda 0.95 (a 100-step horizon
   # instead of 200): 5 seeds at 100 % on the curve draw (GW 100, 100, 100, 100, 99), 99.0-100 % on the fresh
   # 50M draw (GW 99.4-100), 111-113 of the standard suite's 119 (GW 112-114), captures 1.79-1.91x the DP time
   # (GW 1.87-2.37x) and, off the training distribution, 90-107 of 119 at actuator gain 0.7 (GW 73-101, the
