@@ -14,6 +14,7 @@ as an int or ``[n, "step"|"episode"]``; every other key goes to the algorithm's 
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -23,7 +24,9 @@ from lorentz_gym import DISCRETE_ENV_ID, ENV_ID
 __all__ = [
     "ENV_IDS",
     "HYPERPARAMS_DIR",
+    "MAX_TORCH_THREADS",
     "activation_name",
+    "check_torch_threads",
     "hyperparams_path",
     "load_hyperparams",
     "parse_override",
@@ -167,6 +170,20 @@ def activation_name(policy_kwargs: dict[str, Any] | None, algo: str) -> str:
     return name
 
 
+#: the largest torch thread count a recipe or ``lorentz-gym train --torch-threads`` may ask for
+MAX_TORCH_THREADS = 256
+
+
+def check_torch_threads(torch_threads: Any) -> int:
+    """``torch_threads`` checked: an integer in [1, :data:`MAX_TORCH_THREADS`] (``ValueError`` naming the parameter
+    and the range otherwise)."""
+    if isinstance(torch_threads, bool) or not isinstance(torch_threads, numbers.Integral):
+        raise ValueError(f"torch_threads must be an integer in [1, {MAX_TORCH_THREADS}], got {torch_threads!r}")
+    if not 1 <= torch_threads <= MAX_TORCH_THREADS:
+        raise ValueError(f"torch_threads must be in [1, {MAX_TORCH_THREADS}], got {torch_threads}")
+    return int(torch_threads)
+
+
 def prepare_hyperparams(
     raw: dict[str, Any], algo: str = "ppo", n_actions: int = 1
 ) -> tuple[dict[str, Any], dict[str, Any]]:
@@ -174,7 +191,9 @@ def prepare_hyperparams(
 
     Run settings: ``n_envs``, ``n_timesteps``, ``normalize`` (None or VecNormalize kwargs),
     ``policy``, ``vec_env_wrapper`` (None or a tuple of (class path, kwargs), innermost first: the Zoo's key, limited to
-    :data:`agents.curriculum.WRAPPERS`). ``n_actions`` sizes the action noise of TD3/SAC.
+    :data:`agents.curriculum.WRAPPERS`), ``torch_threads`` (None or the torch threads the recipe trains on, an
+    integer in [1, :data:`MAX_TORCH_THREADS`]; not a Zoo key: :func:`agents.train.training_torch_threads`).
+    ``n_actions`` sizes the action noise of TD3/SAC.
     """
     import numpy as np
 
@@ -207,6 +226,8 @@ def prepare_hyperparams(
 
         wrapper = wrapper_specs(wrapper)
     settings["vec_env_wrapper"] = wrapper
+    threads = hp.pop("torch_threads", None)
+    settings["torch_threads"] = None if threads is None else check_torch_threads(threads)
     check_ranges(hp)
     for key in ("learning_rate", "clip_range"):
         if key in hp:

@@ -5,6 +5,7 @@
     lorentz-gym train --algo ppo|a2c|sac|td3|dqn --action-type continuous|discrete [--timesteps N]
                       [--seed S] [--n-envs N] [--out DIR] [--log-dir DIR] [--eval-freq N]
                       [--hyperparams FILE] [--hp KEY=VALUE] [--vec-env auto|native|native-numpy|dummy]
+                      [--torch-threads N]
     python -m agents.train ...   (the same)
 
 SAC and TD3 take continuous actions only, DQN discrete only (``ValueError`` naming the supported
@@ -50,6 +51,7 @@ from agents.learned_eval import FINAL_EVAL_SEED, PERIODIC_EVAL_SEED, evaluate_po
 from agents.learned_hparams import (
     ENV_IDS,
     activation_name,
+    check_torch_threads,
     hyperparams_path,
     load_hyperparams,
     parse_override,
@@ -85,6 +87,31 @@ def _algo_class(algo: str) -> Any:
     import stable_baselines3 as sb3
 
     return {"ppo": sb3.PPO, "a2c": sb3.A2C, "sac": sb3.SAC, "td3": sb3.TD3, "dqn": sb3.DQN}[algo]
+
+
+def usable_cores() -> int:
+    """CPU cores this process may run on (its affinity mask on Linux, else ``os.cpu_count()``)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def training_torch_threads(torch_threads: int | None, recipe_threads: int | None) -> int:
+    """Torch threads of a training run: ``torch_threads`` when given (checked by :func:`check_torch_threads`),
+    else the recipe's ``torch_threads`` setting (``recipe_threads``) but no more than :func:`usable_cores`, else 1.
+
+    The thread count is a matter of speed: on one thread and on two, torch's matrix products and element-wise
+    kernels give the same float32 values for the shipped continuous PPO recipe (its YAML asks for 2;
+    ``tests/test_train_threads.py`` trains it both ways and compares the parameters bit for bit), but not for
+    every recipe: a reduction of 32 768 elements or more, or a matrix product that the math library splits
+    along its inner dimension, is summed in another order on two threads, so the other shipped recipes
+    (discrete PPO, A2C, DQN measured) train to different last bits on two threads, and they keep one."""
+    if torch_threads is not None:
+        return check_torch_threads(torch_threads)
+    if recipe_threads is not None:
+        return min(check_torch_threads(recipe_threads), usable_cores())
+    return 1
 
 
 # -- environments --------------------------------------------------------------------------------
@@ -424,6 +451,7 @@ def train(
     vec_env: str = "auto",
     algo: str = "ppo",
     on_eval: Callable[[dict[str, Any], Callable[[np.ndarray], np.ndarray]], None] | None = None,
+    torch_threads: int | None = None,
 ) -> dict[str, Any]:
     """Train ``algo`` for ``action_type`` and write the model, statistics and manifest; returns the manifest.
 
@@ -431,11 +459,14 @@ def train(
     are ``KEY=VALUE`` strings (YAML values) applied to the YAML entry; ``env_kwargs`` go to the
     env on top of ``action_type`` (e.g. ``reward_weights``); ``vec_env`` picks the training VecEnv
     (:func:`make_train_vec_env`); ``on_eval(row, predict)`` runs after every periodic
-    evaluation. Bad arguments raise ``ValueError`` before any work.
+    evaluation; ``torch_threads`` is torch's thread count (None: the recipe's, see :func:`training_torch_threads`),
+    recorded in the manifest. Bad arguments raise ``ValueError`` before any work.
     """
     check_algo_action_type(algo, action_type)
     counts = [("timesteps", timesteps), ("n_envs", n_envs), ("eval_freq", eval_freq)]
     require_integers([*counts, ("n_eval_episodes", n_eval_episodes), ("n_final_episodes", n_final_episodes)])
+    if torch_threads is not None:
+        check_torch_threads(torch_threads)
     if vec_env not in VEC_ENV_KINDS:
         raise ValueError(f"vec_env must be one of {VEC_ENV_KINDS}, got {vec_env!r}")
     hp_path = Path(hyperparams_path) if hyperparams_path is not None else hyperparams_path_default(algo)
@@ -465,7 +496,8 @@ def train(
     import torch
     from stable_baselines3.common.utils import set_random_seed
 
-    torch.set_num_threads(1)
+    threads = training_torch_threads(torch_threads, settings["torch_threads"])
+    torch.set_num_threads(threads)
     set_random_seed(seed)
     git_state = _git_state()  # of the code that trains
     venv, vec_normalize, venv_kind = make_training_venv(algo, settings, algo_kwargs, n_envs, seed, kwargs, vec_env)
@@ -532,7 +564,7 @@ def train(
         "periodic_eval": callback.history,
         "versions": _versions(),
         "git": git_state,
-        "machine": {"platform": platform.platform(), "cpu_count": os.cpu_count(), "torch_threads": 1},
+        "machine": {"platform": platform.platform(), "cpu_count": os.cpu_count(), "torch_threads": threads},
         "files": files,
     }
     paths["manifest"].write_text(json.dumps(_jsonable(manifest), indent=2) + "\n")
@@ -594,7 +626,7 @@ def _check_algo_kwargs(algo: str, kwargs: dict[str, Any], source: Path) -> None:
         raise ValueError(
             f"hyperparameters {unknown} (from {source} or --hp) are not {algo.upper()} arguments; "
             f"valid: {sorted(params)} plus n_envs, n_timesteps, policy, normalize, noise_type, noise_std, "
-            "vec_env_wrapper"
+            "vec_env_wrapper, torch_threads"
         )
 
 
@@ -663,6 +695,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="training VecEnv: lorentz_gym's batched adapter (native: numba if installed; native-numpy), "
         "SB3's DummyVecEnv (dummy), or auto (native-numpy; default)",
     )
+    p.add_argument(
+        "--torch-threads",
+        type=int,
+        default=None,
+        help="torch threads (default: the YAML entry's torch_threads, at most the usable CPU cores, else 1; "
+        "give 1 when several trainings share the cores)",
+    )
     p.add_argument("--no-progress-bar", action="store_true", help="no progress bar")
 
 
@@ -690,6 +729,7 @@ def run(args: argparse.Namespace, command: str | None = None, prog: str = "loren
             command=command,
             vec_env=args.vec_env,
             algo=args.algo,
+            torch_threads=args.torch_threads,
         )
     except (ValueError, json.JSONDecodeError) as exc:
         if getattr(args, "debug", False):

@@ -216,6 +216,7 @@ def _objective(
                 verbose=False,
                 algo=algo,
                 on_eval=on_eval,
+                torch_threads=1,  # trials often run side by side (--jobs), one thread each
             )
             per_seed.append(dict(last))
         if fixed is not None:

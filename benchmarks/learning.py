@@ -47,6 +47,7 @@ from agents.checks import require_integers  # noqa: E402
 from agents.commands._common import parse_env_kwargs  # noqa: E402
 from agents.learned import ALGOS, check_algo_action_type  # noqa: E402
 from agents.learned_eval import CURVE_EVAL_SEED, evaluate_policy_success  # noqa: E402
+from agents.learned_hparams import MAX_TORCH_THREADS  # noqa: E402
 
 RESULTS = ROOT / "benchmarks" / "results"
 #: bootstrap resamples of the intervals
@@ -139,11 +140,13 @@ def run_one(
     n_curve: int,
     overrides: list[str],
     env_kwargs: dict[str, Any] | None = None,
+    torch_threads: int | None = 1,
 ) -> dict[str, Any]:
     """Train one seed, scoring every periodic checkpoint on the curve draw; writes and returns its curve.json.
 
     ``env_kwargs`` go to the training env only (e.g. ``reward_weights``); the curve draw is always scored on
-    the registered env with its defaults."""
+    the registered env with its defaults. ``torch_threads`` (default 1, so that runs side by side on few cores
+    keep their wall-time axis; None: the recipe's, as ``lorentz-gym train``) goes to the trainer."""
     from agents.train import train
 
     run_dir = runs_dir / f"{algo}-{action_type}" / f"s{seed}"
@@ -176,6 +179,7 @@ def run_one(
         on_eval=on_eval,
         overrides=overrides,
         env_kwargs=env_kwargs,
+        torch_threads=torch_threads,
     )
     best_t = manifest["best_checkpoint"]["timesteps"]
     selected = next(p for p in points if p["timesteps"] == best_t)
@@ -447,6 +451,13 @@ def main(argv: list[str] | None = None) -> int:
         help='JSON object of training-env kwargs, e.g. \'{"reward_weights": {"charge": 0.0}}\' (the curve draw '
         "is scored on the default env)",
     )
+    p.add_argument(
+        "--torch-threads",
+        type=int,
+        default=1,
+        help="torch threads per run (default 1: runs side by side keep their wall-time axis; 0: the recipe's, "
+        "as lorentz-gym train)",
+    )
     p.add_argument("--runs-dir", default="runs/learning", help="where runs are kept (default runs/learning)")
     p.add_argument("--out", default=str(RESULTS), help="report folder (default benchmarks/results)")
     p.add_argument("--report-only", action="store_true", help="only rebuild the report from finished runs")
@@ -480,6 +491,11 @@ def main(argv: list[str] | None = None) -> int:
             # before any training (--curve-episodes 0 failed only at the first checkpoint)
             counts = [("--curve-episodes", args.curve_episodes), ("--eval-freq", args.eval_freq)]
             require_integers([*counts, ("--timesteps", args.timesteps)])
+            if not 0 <= args.torch_threads <= MAX_TORCH_THREADS:
+                raise ValueError(
+                    f"--torch-threads must be 0 (the recipe's) or in [1, {MAX_TORCH_THREADS}], got {args.torch_threads}"
+                )
+            threads = args.torch_threads or None
             env_kwargs = parse_env_kwargs(args.env_kwargs)
             if "action_type" in env_kwargs:
                 raise ValueError("--env-kwargs: give the action type with --action-types, not action_type")
@@ -497,7 +513,7 @@ def main(argv: list[str] | None = None) -> int:
                         continue
                     t0 = time.time()
                     budget = (args.timesteps, args.eval_freq, args.curve_episodes)
-                    r = run_one(algo, t, seed, runs_dir, *budget, args.hp, env_kwargs)
+                    r = run_one(algo, t, seed, runs_dir, *budget, args.hp, env_kwargs, threads)
                     print(
                         f"{algo} {t} seed {seed}: selected {100 * r['selected']['success_rate']:.0f}%, "
                         f"final {100 * r['final']['success_rate']:.0f}% ({time.time() - t0:.0f}s)",

@@ -138,16 +138,21 @@ ROUND_10 = {
 
 def _configs() -> dict[str, dict[str, Any]]:
     from agents.learned_hparams import load_hyperparams
+    from agents.train import training_torch_threads
 
     keys = ("n_envs", "n_steps", "batch_size", "n_epochs", "policy_kwargs", "vec_env_wrapper")
-    shipped = {k: v for k, v in load_hyperparams("ppo", "continuous").items() if k in keys}
-    discrete = {k: v for k, v in load_hyperparams("ppo", "discrete").items() if k in keys}
+    entries = {t: load_hyperparams("ppo", t) for t in ("continuous", "discrete")}
+    # torch threads as lorentz-gym train gives them: the entry's torch_threads (at most the usable cores), else 1
+    threads = {t: training_torch_threads(None, e.get("torch_threads")) for t, e in entries.items()}
+    shipped = {**{k: v for k, v in entries["continuous"].items() if k in keys}, "torch_threads": threads["continuous"]}
+    discrete = {**{k: v for k, v in entries["discrete"].items() if k in keys}, "torch_threads": threads["discrete"]}
     # previous and shipped first and next to each other: the headline ratio's two measurements of a round run
     # seconds apart, not minutes (the machine's speed drifts within minutes, up to 30 % within the hour)
     return {
         "previous": PREVIOUS,
         "shipped": {**shipped, "vec_env": "native-numpy", "trainer_speedups": True},
-        "shipped-plain-sb3": {**shipped, "vec_env": "native-numpy"},
+        "shipped-1-thread": {**shipped, "vec_env": "native-numpy", "trainer_speedups": True, "torch_threads": 1},
+        "shipped-plain-sb3": {**shipped, "vec_env": "native-numpy", "torch_threads": 1},
         "batched-64": BATCHED_64,
         "round-3": ROUND_3,
         "shipped-discrete": {
@@ -172,6 +177,7 @@ VARIANT_KEYS = (
     "vec_env_wrapper",
     "width",
     "action_type",
+    "torch_threads",
 )
 
 
@@ -222,8 +228,11 @@ def _net(policy_kwargs: str) -> str:
     return "-".join(x.strip() for x in m.group(1).split(",")) if m else "?"
 
 
-def measure(config: dict[str, Any], steps: int, seed: int = 0, threads: int = 1) -> tuple[float, float, float, float]:
-    """``PPO.learn`` for ``steps`` env steps with ``config`` and torch on ``threads`` threads: (env steps
+def measure(
+    config: dict[str, Any], steps: int, seed: int = 0, threads: int | None = None
+) -> tuple[float, float, float, float]:
+    """``PPO.learn`` for ``steps`` env steps with ``config`` and torch on ``threads`` threads (None: the
+    configuration's ``torch_threads``, else 1): (env steps
     per wall s, env steps per CPU s, CPU s per env step in rollout collection, CPU s per env step in the
     updates).
 
@@ -236,11 +245,13 @@ def measure(config: dict[str, Any], steps: int, seed: int = 0, threads: int = 1)
     from agents.sb3_speedups import learning_speedups
     from agents.train import make_model, make_training_venv
 
-    torch.set_num_threads(threads)
+    torch.set_num_threads(threads if threads is not None else config.get("torch_threads", 1))
     action_type = config.get("action_type", "continuous")
     raw = load_hyperparams("ppo", action_type)
     raw.pop("vec_env_wrapper", None)
-    raw.update({k: v for k, v in config.items() if k not in ("n_envs", "vec_env", "action_type", "trainer_speedups")})
+    raw.pop("torch_threads", None)
+    skip = ("n_envs", "vec_env", "action_type", "trainer_speedups", "torch_threads")
+    raw.update({k: v for k, v in config.items() if k not in skip})
     settings, kwargs = prepare_hyperparams(raw, "ppo")
     env_kwargs = {"action_type": action_type}  # the env stack as agents.train builds it
     venv, _, _ = make_training_venv("ppo", settings, kwargs, config["n_envs"], seed, env_kwargs, config["vec_env"])
@@ -292,15 +303,16 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument(
         "--torch-threads",
         type=int,
-        default=1,
-        help="torch threads of every configuration (default 1, as lorentz-gym train)",
+        default=None,
+        help="torch threads of every configuration (default: each its own, as it trained: the shipped entries "
+        "their torch_threads as lorentz-gym train gives them, the earlier configurations 1)",
     )
     args = p.parse_args(argv)
     rounds, steps = (1, 16_384) if args.quick else (args.rounds, args.steps)
     if rounds < 1 or steps < 16_384:
         print("training_throughput.py: error: --rounds must be >= 1 and --steps >= 16384", file=sys.stderr)
         return 2
-    if not 1 <= args.torch_threads <= 256:
+    if args.torch_threads is not None and not 1 <= args.torch_threads <= 256:
         print(
             f"training_throughput.py: error: --torch-threads must be in [1, 256], got {args.torch_threads}",
             file=sys.stderr,
@@ -349,6 +361,9 @@ def main(argv: list[str] | None = None) -> int:
         "rounds": rounds,
         "torch_threads": args.torch_threads,
         "configs": configs,
+        "torch_threads_per_config": {
+            name: args.torch_threads or cfg.get("torch_threads", 1) for name, cfg in configs.items()
+        },
         "steps_per_second": results,
         "median_steps_per_second": med,
         "steps_per_cpu_second": cpu_results,
@@ -369,6 +384,9 @@ def main(argv: list[str] | None = None) -> int:
         "ratio_round_10_over_previous": med["round-10"] / med["previous"],
         "cpu_ratio_round_10_over_previous": cpu_med["round-10"] / cpu_med["previous"],
         "ratio_shipped_plain_sb3_over_previous": med["shipped-plain-sb3"] / med["previous"],
+        "ratio_shipped_1_thread_over_previous": med["shipped-1-thread"] / med["previous"],
+        "cpu_ratio_shipped_1_thread_over_previous": cpu_med["shipped-1-thread"] / cpu_med["previous"],
+        "ratio_shipped_over_shipped_1_thread": med["shipped"] / med["shipped-1-thread"],
         "cpu_ratio_shipped_plain_sb3_over_previous": cpu_med["shipped-plain-sb3"] / cpu_med["previous"],
         "machine": {
             "platform": platform.platform(),
@@ -382,17 +400,23 @@ def main(argv: list[str] | None = None) -> int:
         "# PPO training throughput: earlier PPO configurations vs the shipped one",
         "",
         f"Written by `{doc['command']}`; {rounds} alternating rounds of {steps:,} env steps of `PPO.learn` each",
-        f"(rollouts + updates, no evaluations), continuous actions unless named, torch on "
-        f"{args.torch_threads} thread{'s' if args.torch_threads > 1 else ''}; "
-        f"{os.cpu_count()} CPU cores",
+        "(rollouts + updates, no evaluations), continuous actions unless named, torch on "
+        + (
+            f"{args.torch_threads} thread{'s' if args.torch_threads > 1 else ''} for every configuration"
+            if args.torch_threads
+            else "each configuration's own threads (column *threads*: the shipped entries as lorentz-gym train "
+            "gives them, the earlier ones 1, as they trained)"
+        )
+        + f"; {os.cpu_count()} CPU cores",
         f"shared with other jobs (1-minute load average {min(loads):.1f}-{max(loads):.1f} during the run, "
         f"{doc['machine']['load_average_1m_at_end']:.1f} at the end).",
         "Steps per CPU s: env steps / CPU seconds of the training process (`time.process_time`), which",
-        "depends much less on the other jobs than wall time does.",
+        "depends much less on the other jobs than wall time does; on two threads it counts both threads' CPU",
+        "time (the second one's waiting too), so there it is lower than the wall-time rate.",
         "",
-        "| configuration | VecEnv | SB3 | n_envs | n_steps | minibatch | epochs | network | steps/s per round "
-        "| median steps/s | steps per CPU s per round | median steps per CPU s |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| configuration | VecEnv | SB3 | threads | n_envs | n_steps | minibatch | epochs | network "
+        "| steps/s per round | median steps/s | steps per CPU s per round | median steps per CPU s |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for name, cfg in configs.items():
         venv = "DummyVecEnv (16 gym.make)" if cfg["vec_env"] == "dummy" else "lorentz_gym.make_sb3_vec_env"
@@ -400,13 +424,18 @@ def main(argv: list[str] | None = None) -> int:
         cpu_per = ", ".join(f"{v:,.0f}" for v in cpu_results[name])
         lines.append(
             f"| {name} | {venv} | {'as lorentz-gym train' if cfg.get('trainer_speedups') else 'plain'} "
-            f"| {cfg['n_envs']} | {cfg['n_steps']} | {cfg['batch_size']} | {cfg['n_epochs']} "
+            f"| {doc['torch_threads_per_config'][name]} | {cfg['n_envs']} | {cfg['n_steps']} | {cfg['batch_size']} "
+            f"| {cfg['n_epochs']} "
             f"| {_net(cfg['policy_kwargs'])} | {per} | **{med[name]:,.0f}** | {cpu_per} | **{cpu_med[name]:,.0f}** |"
         )
     lines += [
         "",
-        f"Ratio of the medians, shipped / previous: **{ratio:.1f}x** in wall time, **{cpu_ratio:.1f}x** in CPU "
-        f"time; shipped / batched-64: {doc['ratio_shipped_over_batched_64']:.1f}x wall, "
+        f"Ratio of the medians, shipped / previous: **{ratio:.1f}x** in wall time, {cpu_ratio:.1f}x in CPU "
+        f"time; shipped-1-thread (the shipped recipe on one torch thread, as previous) / previous: "
+        f"**{doc['ratio_shipped_1_thread_over_previous']:.1f}x** wall, "
+        f"{doc['cpu_ratio_shipped_1_thread_over_previous']:.1f}x CPU; shipped / shipped-1-thread: "
+        f"{doc['ratio_shipped_over_shipped_1_thread']:.2f}x wall; shipped / batched-64: "
+        f"{doc['ratio_shipped_over_batched_64']:.1f}x wall, "
         f"{doc['cpu_ratio_shipped_over_batched_64']:.1f}x CPU; shipped-discrete / previous: "
         f"{med['shipped-discrete'] / med['previous']:.1f}x wall, "
         f"{doc['cpu_ratio_shipped_discrete_over_previous']:.1f}x CPU; round-4 (shipped before round 6) / previous: "
@@ -447,12 +476,14 @@ def main(argv: list[str] | None = None) -> int:
             f"| {name} | {r:.1f} | {u:.1f} | {u / (r + u):.0%} | {bound:,.0f} | {bound / cpu_med['previous']:.1f}x |"
         )
     target_us = 1e6 / (10 * cpu_med["previous"])
+    one = "shipped-1-thread"  # the CPU budget on one thread, as previous ran
     lines += [
         "",
         f"Ten times previous's steps per CPU s is {10 * cpu_med['previous']:,.0f}: {target_us:.1f} CPU µs per env "
-        f"step for rollouts and updates together. The shipped recipe takes {roll_med['shipped']:.1f} µs in "
-        f"rollouts and {upd_med['shipped']:.1f} µs in updates per step "
-        f"({(roll_med['shipped'] + upd_med['shipped']) * 1e-6 * 10 * cpu_med['previous']:.2f}x that budget); "
+        f"step for rollouts and updates together. The shipped recipe on one thread takes {roll_med[one]:.1f} µs in "
+        f"rollouts and {upd_med[one]:.1f} µs in updates per step "
+        f"({(roll_med[one] + upd_med[one]) * 1e-6 * 10 * cpu_med['previous']:.2f}x that budget; its second "
+        "thread buys wall time, not CPU time); "
         f"round-10's updates alone took {upd_med['round-10']:.1f} µs "
         f"({upd_med['round-10'] * 1e-6 * 10 * cpu_med['previous']:.1f}x): a 10x recipe does a few passes over "
         "each sample (agents/README.md, rounds 11 and 18).",

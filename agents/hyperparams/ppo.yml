@@ -86,6 +86,13 @@ LorentzPendulum-v0:
   # >= 95 % of its 117 feasible starts (G99 111-113, seed 2 one start below), 106-112 at actuator gain 0.7 (G99
   # 90-107) and captures 1.70-2.02x the DP time, the median seed 1.81x (G99 1.79-1.91x, 1.85x). Not taken: G99
   # with an entropy bonus of 0.003 (98, 99, 100, 100, 100 %: seed 0 below the median)
+  # Round 21: G99S0 with 3 epochs (J3, for speed: 99, 99, 94, 99, 99 % on the curve draw, a seed below 97) and with
+  # log_std_init 0.7 (LS07: 99.8 %, captures 1.70-1.96x, the median seed 1.88x) not taken either; instead the
+  # recipe trains on two torch threads (torch_threads, not a Zoo key: agents.train; at most the usable
+  # cores), about a fifth faster on two cores and bit-identical to one thread for this recipe
+  # (tests/test_train_threads.py; the other entries and algorithms train to other last bits on two threads and
+  # keep one)
+  torch_threads: 2
   n_envs: 512
   n_timesteps: !!float 3e6
   vec_env_wrapper:

@@ -1,0 +1,96 @@
+"""Torch threads of a training run: the recipe's ``torch_threads`` (capped at the usable cores), an explicit
+``--torch-threads``, the checks, the manifest record, and the claim the continuous PPO recipe's two threads rest
+on: it trains bit-identically on one thread and on two."""
+
+from __future__ import annotations
+
+import json
+import zipfile
+
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+from agents import train as train_module  # noqa: E402
+from agents.learned import trained_paths  # noqa: E402
+from agents.learned_hparams import load_hyperparams, prepare_hyperparams  # noqa: E402
+
+
+def _short_run(tmp_path, threads: int, algo: str = "ppo", action_type: str = "continuous") -> dict:
+    """Two PPO updates of the shipped recipe (512 envs x 32 steps each, its curriculum and input features)."""
+    out = tmp_path / f"{algo}-{action_type}-t{threads}"
+    return train_module.train(
+        action_type,
+        timesteps=32_768,
+        seed=7,
+        out_dir=out,
+        log_dir=out / "logs",
+        eval_freq=32_768,
+        n_eval_episodes=4,
+        n_final_episodes=4,
+        progress_bar=False,
+        verbose=False,
+        algo=algo,
+        torch_threads=threads,
+    )
+
+
+def _members(out, algo: str, action_type: str) -> dict[str, bytes]:
+    with zipfile.ZipFile(trained_paths(algo, action_type, out)["model"]) as z:
+        return {name: z.read(name) for name in ("policy.pth", "policy.optimizer.pth")}
+
+
+def test_continuous_ppo_recipe_trains_bit_identically_on_one_and_two_threads(tmp_path):
+    one = _short_run(tmp_path, 1)
+    two = _short_run(tmp_path, 2)
+    assert one["machine"]["torch_threads"] == 1 and two["machine"]["torch_threads"] == 2
+    assert one["timesteps_trained"] == two["timesteps_trained"] == 32_768
+    a = _members(tmp_path / "ppo-continuous-t1", "ppo", "continuous")
+    b = _members(tmp_path / "ppo-continuous-t2", "ppo", "continuous")
+    assert a == b  # parameters and optimizer state, byte for byte
+    assert one["final_eval"]["success_rate"] == two["final_eval"]["success_rate"]
+
+
+def test_recipe_threads_are_capped_at_the_usable_cores(monkeypatch):
+    assert prepare_hyperparams(load_hyperparams("ppo", "continuous"), "ppo")[0]["torch_threads"] == 2
+    assert prepare_hyperparams(load_hyperparams("ppo", "discrete"), "ppo")[0]["torch_threads"] is None
+    monkeypatch.setattr(train_module, "usable_cores", lambda: 1)
+    assert train_module.training_torch_threads(None, 2) == 1  # the recipe's 2, on one core
+    assert train_module.training_torch_threads(3, 2) == 3  # asked for explicitly: as given
+    assert train_module.training_torch_threads(None, None) == 1  # no setting: one thread, as before
+    monkeypatch.setattr(train_module, "usable_cores", lambda: 8)
+    assert train_module.training_torch_threads(None, 2) == 2
+
+
+@pytest.mark.parametrize("value", [0, 257, 1.5, True, "2"])
+def test_bad_recipe_threads_name_the_setting_and_range(value):
+    raw = {"n_timesteps": 10, "policy": "MlpPolicy", "torch_threads": value}
+    with pytest.raises(ValueError, match=r"torch_threads must be (an integer )?in \[1, 256\]"):
+        prepare_hyperparams(raw, "ppo")
+
+
+def test_bad_torch_threads_fails_before_training(tmp_path):
+    with pytest.raises(ValueError, match=r"torch_threads must be in \[1, 256\], got 0"):
+        _short_run(tmp_path, 0)
+    assert not (tmp_path / "ppo-continuous-t0").exists()
+
+
+def test_cli_torch_threads_error_is_one_line_exit_2(tmp_path, capsys):
+    from agents.cli import main
+
+    argv = ["train", "--action-type", "continuous", "--torch-threads", "0", "--out", str(tmp_path / "o")]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "torch_threads must be in [1, 256], got 0" in err
+
+
+def test_cli_records_the_threads_it_trained_on(tmp_path):
+    from agents.cli import main
+
+    out = tmp_path / "o"
+    fast = ["--timesteps", "1024", "--n-envs", "4", "--eval-freq", "1024", "--eval-episodes", "2"]
+    argv = ["train", "--algo", "a2c", "--action-type", "discrete", "--out", str(out), "--log-dir", str(tmp_path / "l")]
+    argv.append("--no-progress-bar")
+    assert main([*argv, *fast, "--final-episodes", "2", "--torch-threads", "2"]) == 0
+    manifest = json.loads(trained_paths("a2c", "discrete", out)["manifest"].read_text())
+    assert manifest["machine"]["torch_threads"] == 2
