@@ -384,6 +384,8 @@ def _list(values: list[Any], fmt: str) -> str:
 
 def _markdown(rows: list[dict[str, Any]], groups: dict[tuple[str, str], list[dict[str, Any]]]) -> str:
     n_curve = next(iter(groups.values()))[0]["curve_eval"]["n_episodes"]
+    threads = sorted({int(r.get("machine", {}).get("torch_threads", 1)) for runs in groups.values() for r in runs})
+    thread_text = " or ".join(str(t) for t in threads) + (" thread" if threads == [1] else " threads")
     lines = [
         "# Learning curves of the SB3 baselines",
         "",
@@ -395,7 +397,8 @@ def _markdown(rows: list[dict[str, Any]], groups: dict[tuple[str, str], list[dic
         "intervals from `rliable` (20 000 resamples). Capture / optimal: per seed, the median over the",
         "successful episodes of capture time / the DP minimum time from the same start. Wall times exclude",
         "the trainer's model-selection evaluations (runs before commit b6e2ce6 include their learning-curve",
-        "evaluations, ~1-2 s per checkpoint); the machine had 2 cores shared with other jobs, torch on 1 thread.",
+        "evaluations, ~1-2 s per checkpoint); the machine had 2 cores shared with other jobs, torch on "
+        f"{thread_text} per run.",
         "",
         "| algo | actions | seeds | steps | selected success IQM [95% CI] | mean [95% CI] | final success IQM [95% CI] "
         "| per-seed selected success | per-seed capture / optimal | env steps to 95% | wall s to 95% | steps/s |",
