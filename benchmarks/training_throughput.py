@@ -32,8 +32,11 @@ the shipped entry now, is GW at gamma 0.99, GAE lambda 0.95 and log_std_init 0: 
 with :mod:`agents.sb3_speedups` (the torch-gathered rollout buffer, torch.distributions without
 argument checks and the done-only episode statistics, all bit-identical to plain SB3);
 *shipped-plain-sb3* is the shipped entry on plain SB3, as every earlier configuration ran (column "SB3").
-All: VecNormalize of observations and rewards,
-torch on one thread (``--torch-threads``), no evaluations; steps/s = env steps / wall time of ``model.learn`` (rollouts
+*Shipped-1-thread* is *shipped* on one torch thread. All: VecNormalize of observations and rewards, torch on
+the threads each configuration trains on (the shipped entries their ``torch_threads`` as ``lorentz-gym train``
+gives them, at most the usable cores: 2 for the continuous entry since round 21; the earlier configurations 1,
+as their trainer ran; ``--torch-threads N`` puts every configuration on N), no evaluations; steps/s = env
+steps / wall time of ``model.learn`` (rollouts
 and updates), and steps per CPU s = env steps / CPU seconds of the process over that call
 (``time.process_time``: on a shared machine the wall-time ratio swings with the other jobs' load,
 the CPU-time ratio much less). The rounds alternate (previous, shipped, shipped-plain-sb3, batched-64,
