@@ -174,13 +174,13 @@ def activation_name(policy_kwargs: dict[str, Any] | None, algo: str) -> str:
 MAX_TORCH_THREADS = 256
 
 
-def check_torch_threads(torch_threads: Any) -> int:
-    """``torch_threads`` checked: an integer in [1, :data:`MAX_TORCH_THREADS`] (``ValueError`` naming the parameter
-    and the range otherwise)."""
+def check_torch_threads(torch_threads: Any, name: str = "torch_threads") -> int:
+    """``torch_threads`` checked: an integer in [1, :data:`MAX_TORCH_THREADS`] (``ValueError`` naming ``name``, the
+    parameter as its user wrote it, and the range otherwise)."""
     if isinstance(torch_threads, bool) or not isinstance(torch_threads, numbers.Integral):
-        raise ValueError(f"torch_threads must be an integer in [1, {MAX_TORCH_THREADS}], got {torch_threads!r}")
+        raise ValueError(f"{name} must be an integer in [1, {MAX_TORCH_THREADS}], got {torch_threads!r}")
     if not 1 <= torch_threads <= MAX_TORCH_THREADS:
-        raise ValueError(f"torch_threads must be in [1, {MAX_TORCH_THREADS}], got {torch_threads}")
+        raise ValueError(f"{name} must be in [1, {MAX_TORCH_THREADS}], got {torch_threads}")
     return int(torch_threads)
 
 
@@ -227,7 +227,9 @@ def prepare_hyperparams(
         wrapper = wrapper_specs(wrapper)
     settings["vec_env_wrapper"] = wrapper
     threads = hp.pop("torch_threads", None)
-    settings["torch_threads"] = None if threads is None else check_torch_threads(threads)
+    if threads is not None:
+        threads = check_torch_threads(threads, "torch_threads (YAML or --hp)")
+    settings["torch_threads"] = threads
     check_ranges(hp)
     for key in ("learning_rate", "clip_range"):
         if key in hp:

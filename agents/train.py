@@ -712,6 +712,8 @@ def run(args: argparse.Namespace, command: str | None = None, prog: str = "loren
         if env_kwargs is not None and not isinstance(env_kwargs, dict):
             raise ValueError(f"--env-kwargs must be a JSON object, got {args.env_kwargs!r}")
         check_algo_action_type(args.algo, args.action_type)
+        if args.torch_threads is not None:
+            check_torch_threads(args.torch_threads, "--torch-threads")
         train(
             args.action_type,
             timesteps=args.timesteps,

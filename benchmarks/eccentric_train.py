@@ -11,7 +11,7 @@ eccentric env: SB3 PPO with the Zoo-format entry ``LorentzPendulumEccentric-v0``
 ``LorentzPendulumEccentricDiscrete-v0`` of ``agents/hyperparams/ppo.yml`` (the fast batched recipe,
 256 envs on :func:`lorentz_gym.make_sb3_eccentric_vec_env`), built and trained as ``agents.train``
 does (:func:`agents.train.make_model` and :func:`agents.sb3_speedups.learning_speedups`, bit-identical
-to plain SB3), torch on one thread, a periodic
+to plain SB3), torch on the entry's ``torch_threads`` (none set: one thread), a periodic
 deterministic evaluation on held-out seeded episodes of the eccentric env through the project's
 one success rule (:func:`agents.learned_eval.evaluate_policy_success`), the best checkpoint
 shipped. It writes, into ``--out`` (default ``agents/trained``), the files
@@ -114,9 +114,11 @@ def train_eccentric(
     from stable_baselines3.common.utils import set_random_seed
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
+    from agents.train import training_torch_threads
     from lorentz_gym import make_sb3_eccentric_vec_env
 
-    torch.set_num_threads(1)
+    threads = training_torch_threads(None, settings["torch_threads"])  # the entry's torch_threads, else 1
+    torch.set_num_threads(threads)
     set_random_seed(seed)
     git_state = _git_state()
     venv: Any = VecMonitor(make_sb3_eccentric_vec_env(n_envs, seed=seed, backend=backend, **env_kwargs))
@@ -175,6 +177,7 @@ def train_eccentric(
         "periodic_eval": callback.history,
         "versions": _versions(),
         "git": git_state,
+        "torch_threads": threads,
         "files": files,
     }
     paths["manifest"].write_text(json.dumps(_jsonable(manifest), indent=2) + "\n")

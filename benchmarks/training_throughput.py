@@ -9,7 +9,7 @@ Usage::
 ``--variant NAME=JSON`` (repeatable) measures one more configuration in the same alternating rounds:
 the shipped continuous entry (with ``"action_type": "discrete"`` the shipped discrete one) with the JSON
 object's keys replaced (any of ``n_envs``, ``n_steps``, ``batch_size``, ``n_epochs``, ``learning_rate``,
-``policy_kwargs``, ``vec_env_wrapper``; the learning rate does not change the cost, but the JSON then
+``policy_kwargs``, ``vec_env_wrapper``, ``torch_threads``; the learning rate does not change the cost, but the JSON then
 records a probe's whole recipe) and a ``width`` shortcut
 for the two-layer networks' hidden width (``"width": 16`` is a 16-16 network, everything else of the
 shipped ``policy_kwargs`` kept).
@@ -209,6 +209,10 @@ def parse_variant(
         raise ValueError(f"--variant {name}: a discrete variant needs the shipped discrete entry")
     base = shipped_discrete if action_type == "discrete" else shipped
     cfg = {**base, **{k: v for k, v in over.items() if k != "width"}}
+    if "torch_threads" in over:
+        from agents.learned_hparams import check_torch_threads
+
+        cfg["torch_threads"] = check_torch_threads(over["torch_threads"], f"--variant {name}: torch_threads")
     if "width" in over:
         width = over["width"]
         if not isinstance(width, int) or not 1 <= width <= 1024:
@@ -311,13 +315,16 @@ def main(argv: list[str] | None = None) -> int:
         "their torch_threads as lorentz-gym train gives them, the earlier configurations 1)",
     )
     args = p.parse_args(argv)
+    from agents.learned_hparams import MAX_TORCH_THREADS
+
     rounds, steps = (1, 16_384) if args.quick else (args.rounds, args.steps)
     if rounds < 1 or steps < 16_384:
         print("training_throughput.py: error: --rounds must be >= 1 and --steps >= 16384", file=sys.stderr)
         return 2
-    if args.torch_threads is not None and not 1 <= args.torch_threads <= 256:
+    if args.torch_threads is not None and not 1 <= args.torch_threads <= MAX_TORCH_THREADS:
         print(
-            f"training_throughput.py: error: --torch-threads must be in [1, 256], got {args.torch_threads}",
+            f"training_throughput.py: error: --torch-threads must be in [1, {MAX_TORCH_THREADS}], "
+            f"got {args.torch_threads}",
             file=sys.stderr,
         )
         return 2
@@ -434,7 +441,8 @@ def main(argv: list[str] | None = None) -> int:
     lines += [
         "",
         f"Ratio of the medians, shipped / previous: **{ratio:.1f}x** in wall time, {cpu_ratio:.1f}x in CPU "
-        f"time; shipped-1-thread (the shipped recipe on one torch thread, as previous) / previous: "
+        f"time; shipped-1-thread (the shipped recipe on {doc['torch_threads_per_config']['shipped-1-thread']} torch "
+        "thread(s), as previous) / previous: "
         f"**{doc['ratio_shipped_1_thread_over_previous']:.1f}x** wall, "
         f"{doc['cpu_ratio_shipped_1_thread_over_previous']:.1f}x CPU; shipped / shipped-1-thread: "
         f"{doc['ratio_shipped_over_shipped_1_thread']:.2f}x wall; shipped / batched-64: "
@@ -483,7 +491,8 @@ def main(argv: list[str] | None = None) -> int:
     lines += [
         "",
         f"Ten times previous's steps per CPU s is {10 * cpu_med['previous']:,.0f}: {target_us:.1f} CPU µs per env "
-        f"step for rollouts and updates together. The shipped recipe on one thread takes {roll_med[one]:.1f} µs in "
+        f"step for rollouts and updates together. The shipped recipe on {doc['torch_threads_per_config'][one]} "
+        f"thread(s) takes {roll_med[one]:.1f} µs in "
         f"rollouts and {upd_med[one]:.1f} µs in updates per step "
         f"({(roll_med[one] + upd_med[one]) * 1e-6 * 10 * cpu_med['previous']:.2f}x that budget; its second "
         "thread buys wall time, not CPU time); "

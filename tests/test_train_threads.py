@@ -16,6 +16,16 @@ from agents.learned import trained_paths  # noqa: E402
 from agents.learned_hparams import load_hyperparams, prepare_hyperparams  # noqa: E402
 
 
+@pytest.fixture(autouse=True)
+def _restore_torch_threads():
+    """train() sets torch's thread count for the process; give later tests the count they had."""
+    import torch
+
+    before = torch.get_num_threads()
+    yield
+    torch.set_num_threads(before)
+
+
 def _short_run(tmp_path, threads: int, algo: str = "ppo", action_type: str = "continuous") -> dict:
     """Two PPO updates of the shipped recipe (512 envs x 32 steps each, its curriculum and input features)."""
     out = tmp_path / f"{algo}-{action_type}-t{threads}"
@@ -65,7 +75,7 @@ def test_recipe_threads_are_capped_at_the_usable_cores(monkeypatch):
 @pytest.mark.parametrize("value", [0, 257, 1.5, True, "2"])
 def test_bad_recipe_threads_name_the_setting_and_range(value):
     raw = {"n_timesteps": 10, "policy": "MlpPolicy", "torch_threads": value}
-    with pytest.raises(ValueError, match=r"torch_threads must be (an integer )?in \[1, 256\]"):
+    with pytest.raises(ValueError, match=r"torch_threads \(YAML or --hp\) must be (an integer )?in \[1, 256\]"):
         prepare_hyperparams(raw, "ppo")
 
 
@@ -81,16 +91,27 @@ def test_cli_torch_threads_error_is_one_line_exit_2(tmp_path, capsys):
     argv = ["train", "--action-type", "continuous", "--torch-threads", "0", "--out", str(tmp_path / "o")]
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and "torch_threads must be in [1, 256], got 0" in err
+    assert len(err.splitlines()) == 1 and "--torch-threads must be in [1, 256], got 0" in err
 
 
-def test_cli_records_the_threads_it_trained_on(tmp_path):
+@pytest.mark.parametrize(
+    ("extra", "cores", "expected"),
+    [
+        (["--torch-threads", "2"], 1, 2),  # the flag, as given
+        (["--hp", "torch_threads=2"], 8, 2),  # the recipe's
+        (["--hp", "torch_threads=2"], 1, 1),  # the recipe's, capped at the usable cores
+        (["--hp", "torch_threads=2", "--torch-threads", "1"], 8, 1),  # the flag over the recipe
+        ([], 8, 1),  # neither: one thread
+    ],
+)
+def test_cli_trains_on_and_records_the_threads(tmp_path, monkeypatch, extra, cores, expected):
     from agents.cli import main
 
+    monkeypatch.setattr(train_module, "usable_cores", lambda: cores)
     out = tmp_path / "o"
     fast = ["--timesteps", "1024", "--n-envs", "4", "--eval-freq", "1024", "--eval-episodes", "2"]
     argv = ["train", "--algo", "a2c", "--action-type", "discrete", "--out", str(out), "--log-dir", str(tmp_path / "l")]
     argv.append("--no-progress-bar")
-    assert main([*argv, *fast, "--final-episodes", "2", "--torch-threads", "2"]) == 0
+    assert main([*argv, *fast, "--final-episodes", "2", *extra]) == 0
     manifest = json.loads(trained_paths("a2c", "discrete", out)["manifest"].read_text())
-    assert manifest["machine"]["torch_threads"] == 2
+    assert manifest["machine"]["torch_threads"] == expected

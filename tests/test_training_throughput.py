@@ -34,6 +34,16 @@ def test_variant_replaces_keys_of_the_shipped_entry():
     assert "vf=[16, 16]" in cfg["policy_kwargs"]
 
 
+def test_configurations_run_on_their_own_threads():
+    script = _script()
+    configs = script._configs()
+    assert configs["shipped"]["torch_threads"] >= 1  # the entry's 2, capped at the usable cores
+    assert configs["shipped-1-thread"]["torch_threads"] == 1
+    assert configs["previous"].get("torch_threads", 1) == 1  # as the old trainer ran
+    _, cfg = script.parse_variant('t1={"torch_threads": 1}', configs["shipped"])
+    assert cfg["torch_threads"] == 1
+
+
 def test_discrete_variant_starts_from_the_shipped_discrete_entry():
     script = _script()
     configs = script._configs()
@@ -56,6 +66,8 @@ def test_discrete_variant_starts_from_the_shipped_discrete_entry():
         ('fast={"width": 0}', "width must be an integer in [1, 1024]"),
         ('fast={"width": 32, "policy_kwargs": "dict(net_arch=[128, 128])"}', "width needs a policy_kwargs"),
         ('fast={"action_type": "multi"}', "action_type must be 'continuous' or 'discrete'"),
+        ('fast={"torch_threads": 0}', "--variant fast: torch_threads must be in [1, 256], got 0"),
+        ('fast={"torch_threads": null}', "--variant fast: torch_threads must be an integer in [1, 256]"),
     ],
 )
 def test_bad_variant_is_a_value_error(text, message):
