@@ -89,7 +89,7 @@ LorentzPendulum-v0:
   # Round 21: G99S0 with 3 epochs (J3, for speed: 99, 99, 94, 99, 99 % on the curve draw, a seed below 97) and with
   # log_std_init 0.7 (LS07: 99.8 %, captures 1.70-1.96x, the median seed 1.88x) not taken either; instead the
   # recipe trains on two torch threads (torch_threads, not a Zoo key: agents.train; at most the usable
-  # cores), about a fifth faster on two cores and bit-identical to one thread for this recipe
+  # cores), 0.84-1.49x the speed of one thread on this 2-vCPU host (about 1.1x overall) and bit-identical to one thread for this recipe
   # (tests/test_train_threads.py; the other entries and algorithms train to other last bits on two threads and
   # keep one)
   torch_threads: 2
