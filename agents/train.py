@@ -465,8 +465,6 @@ def train(
     check_algo_action_type(algo, action_type)
     counts = [("timesteps", timesteps), ("n_envs", n_envs), ("eval_freq", eval_freq)]
     require_integers([*counts, ("n_eval_episodes", n_eval_episodes), ("n_final_episodes", n_final_episodes)])
-    if torch_threads is not None:
-        check_torch_threads(torch_threads)
     if vec_env not in VEC_ENV_KINDS:
         raise ValueError(f"vec_env must be one of {VEC_ENV_KINDS}, got {vec_env!r}")
     hp_path = Path(hyperparams_path) if hyperparams_path is not None else hyperparams_path_default(algo)
@@ -482,6 +480,7 @@ def train(
     )
     n_actions = len(cfg.alpha_levels) if action_type == "discrete" else 1
     settings, algo_kwargs = prepare_hyperparams(raw, algo, n_actions=1)
+    threads = training_torch_threads(torch_threads, settings["torch_threads"])  # checked before any work
     activation = activation_name(algo_kwargs.get("policy_kwargs"), algo)
     _check_algo_kwargs(algo, algo_kwargs, hp_path)
     n_envs = int(n_envs if n_envs is not None else settings["n_envs"])
@@ -496,7 +495,6 @@ def train(
     import torch
     from stable_baselines3.common.utils import set_random_seed
 
-    threads = training_torch_threads(torch_threads, settings["torch_threads"])
     torch.set_num_threads(threads)
     set_random_seed(seed)
     git_state = _git_state()  # of the code that trains

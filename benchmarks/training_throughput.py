@@ -235,6 +235,12 @@ def _net(policy_kwargs: str) -> str:
     return "-".join(x.strip() for x in m.group(1).split(",")) if m else "?"
 
 
+def config_threads(config: dict[str, Any], forced: int | None = None) -> int:
+    """The torch threads ``config`` is measured on: ``forced`` (``--torch-threads``) when given, else the
+    configuration's own ``torch_threads``, else 1 (the earlier configurations, as their trainer ran)."""
+    return forced if forced is not None else config.get("torch_threads", 1)
+
+
 def measure(
     config: dict[str, Any], steps: int, seed: int = 0, threads: int | None = None
 ) -> tuple[float, float, float, float]:
@@ -252,7 +258,7 @@ def measure(
     from agents.sb3_speedups import learning_speedups
     from agents.train import make_model, make_training_venv
 
-    torch.set_num_threads(threads if threads is not None else config.get("torch_threads", 1))
+    torch.set_num_threads(config_threads(config, threads))
     action_type = config.get("action_type", "continuous")
     raw = load_hyperparams("ppo", action_type)
     raw.pop("vec_env_wrapper", None)
@@ -371,9 +377,7 @@ def main(argv: list[str] | None = None) -> int:
         "rounds": rounds,
         "torch_threads": args.torch_threads,
         "configs": configs,
-        "torch_threads_per_config": {
-            name: args.torch_threads or cfg.get("torch_threads", 1) for name, cfg in configs.items()
-        },
+        "torch_threads_per_config": {name: config_threads(cfg, args.torch_threads) for name, cfg in configs.items()},
         "steps_per_second": results,
         "median_steps_per_second": med,
         "steps_per_cpu_second": cpu_results,
