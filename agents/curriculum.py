@@ -63,15 +63,18 @@ import numpy as np
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvObs, VecEnvStepReturn
 
+from agents.actions import ActionScale, check_action_scale
 from agents.features import PolePhaseFeatures
 from agents.randomization import ActuatorGainRandomization
 from agents.shaping import EscapeShaping
+from agents.time_to_go import TimeToGoShaping
 from lorentz_gym.validate import finite_real
 
 __all__ = [
     "WRAPPERS",
     "WRAPPER_ARGUMENTS",
     "RestStartCurriculum",
+    "action_scale",
     "apply_wrapper",
     "observation_features",
     "wrapper_spec",
@@ -210,10 +213,12 @@ class RestStartCurriculum(VecEnvWrapper):
 
 #: the ``vec_env_wrapper`` classes a hyperparameter file may name (nothing else is imported)
 WRAPPERS: dict[str, type[VecEnvWrapper]] = {
+    "agents.actions.ActionScale": ActionScale,
     "agents.randomization.ActuatorGainRandomization": ActuatorGainRandomization,
     "agents.curriculum.RestStartCurriculum": RestStartCurriculum,
     "agents.shaping.EscapeShaping": EscapeShaping,
     "agents.features.PolePhaseFeatures": PolePhaseFeatures,
+    "agents.time_to_go.TimeToGoShaping": TimeToGoShaping,
 }
 #: constructor arguments a file may not give: the VecEnv, ``seed`` (the trainer's), ``gamma`` (the
 #: algorithm's) and ``omega0`` (the env's own)
@@ -252,7 +257,8 @@ def wrapper_specs(value: Any) -> tuple[WrapperSpec, ...]:
     """The Zoo ``vec_env_wrapper`` value as a tuple of (class path, kwargs), innermost first.
 
     A name, a ``{name: kwargs}`` or a list of them; each class at most once, and
-    ``agents.shaping.EscapeShaping`` last (it must see the observations a start curriculum re-reset),
+    a reward shaping (``agents.shaping.EscapeShaping``, ``agents.time_to_go.TimeToGoShaping``: at most one) last
+    (it must see the observations a start curriculum re-reset),
     ``agents.features.PolePhaseFeatures`` after ``agents.curriculum.RestStartCurriculum`` (whose
     re-reset observations it must extend).
     """
@@ -263,8 +269,9 @@ def wrapper_specs(value: Any) -> tuple[WrapperSpec, ...]:
     names = [name for name, _ in specs]
     if len(set(names)) != len(names):
         raise ValueError(f"vec_env_wrapper: each wrapper at most once, got {names}")
-    if "agents.shaping.EscapeShaping" in names[:-1]:
-        raise ValueError("vec_env_wrapper: agents.shaping.EscapeShaping must be the last wrapper")
+    for name in names[:-1]:
+        if getattr(WRAPPERS[name], "reward_shaping", False):
+            raise ValueError(f"vec_env_wrapper: {name} (a reward shaping) must be the last wrapper")
     curriculum, features = "agents.curriculum.RestStartCurriculum", "agents.features.PolePhaseFeatures"
     if curriculum in names and features in names and names.index(features) < names.index(curriculum):
         raise ValueError(f"vec_env_wrapper: {features} must come after {curriculum}")
@@ -280,6 +287,19 @@ def observation_features(spec: WrapperSpec | tuple[WrapperSpec, ...] | None) -> 
     found = [getattr(WRAPPERS[name], "feature_set", None) for name, _ in specs]
     found = [f for f in found if f is not None]
     return found[0] if found else None
+
+
+def action_scale(spec: WrapperSpec | tuple[WrapperSpec, ...] | None) -> float | None:
+    """The policy output scale (:mod:`agents.actions`) that an ``agents.actions.ActionScale`` entry of
+    ``spec`` gives, checked, or None: what every evaluation and the shipped policy must apply too."""
+    if spec is None:
+        return None
+    specs = (spec,) if isinstance(spec[0], str) else spec
+    found = [kwargs for name, kwargs in specs if WRAPPERS[name] is ActionScale]  # at most one (wrapper_specs)
+    if not found:
+        return None
+    default = inspect.signature(ActionScale.__init__).parameters["scale"].default
+    return check_action_scale(found[0].get("scale", default), "ActionScale scale")
 
 
 def apply_wrapper(

@@ -282,8 +282,11 @@ class LearnedPolicy:
         manifest: dict[str, Any] | None = None,
         log_std: np.ndarray | None = None,
         observation_features: str | None = None,
+        action_scale: float | None = None,
     ) -> None:
         from gymnasium import spaces
+
+        from agents.actions import check_action_scale
 
         self.algo = algo
         self._layers = layers
@@ -299,6 +302,9 @@ class LearnedPolicy:
         self._rng = np.random.default_rng()
         self.observation_features = observation_features
         check_network_inputs(layers, observation_space.shape[0], observation_features)
+        if action_scale is not None and self.action_type == "discrete":
+            raise ValueError("action_scale applies to continuous actions only; got a discrete policy")
+        self.action_scale = None if action_scale is None else check_action_scale(action_scale)
         n_out = next(w for kind, w, _ in reversed(layers) if kind == "linear").shape[0]
         want_out = int(action_space.n) if self.action_type == "discrete" else int(np.prod(action_space.shape))
         if n_out != want_out:
@@ -353,7 +359,8 @@ class LearnedPolicy:
         level (discrete); SAC/TD3 the squashed actor output scaled to the bounds; DQN the level of
         highest Q. ``deterministic=False`` samples (PPO/A2C: the Gaussian with the learned log σ,
         then clipped, or the categorical over the logits); SAC, TD3 and DQN are deterministic only
-        (``ValueError``).
+        (``ValueError``). A continuous agent trained with a policy output scale ``k`` (``action_scale``,
+        :mod:`agents.actions`) returns the env action ``clip(k a, -1, 1)`` of that action ``a``.
         """
         obs = np.asarray(observation)
         shape = self.observation_space.shape
@@ -380,6 +387,10 @@ class LearnedPolicy:
             std = np.exp(self._log_std) if self._log_std is not None else np.ones(out.shape[1])
             out = out + std * self._rng.standard_normal(out.shape)
         action = np.clip(out, low, high).astype(self.action_space.dtype)
+        if self.action_scale is not None:
+            from agents.actions import scaled_action
+
+            action = scaled_action(action, self.action_scale)
         return (action[0] if obs.ndim == 1 else action), None
 
     def __call__(self, observation: Any) -> np.ndarray:
@@ -440,6 +451,7 @@ def load_learned_policy_from_files(
     activation: str | None = None,
     obs_dim: int = 8,
     observation_features: str | None = None,
+    action_scale: float | None = None,
 ) -> LearnedPolicy:
     """Load an SB3 model zip (weights only) and, if given, its statistics and manifest.
 
@@ -448,7 +460,8 @@ def load_learned_policy_from_files(
     be given (``activation`` defaults to SB3's for the algorithm). ``vecnormalize_path`` is an
     ``.npz`` written by :func:`write_obs_stats`; when the manifest records normalization it is
     required. ``observation_features``: the policy input feature set (:mod:`agents.features`) the
-    agent was trained on; a manifest's ``observation_features`` entry decides it (absent: none).
+    agent was trained on; a manifest's ``observation_features`` entry decides it (absent: none); likewise
+    ``action_scale``, the policy output scale (:mod:`agents.actions`) and the manifest's ``action_scale``.
     """
     model_path = Path(model_path)
     if not model_path.is_file():
@@ -474,6 +487,10 @@ def load_learned_policy_from_files(
                 f"manifest {manifest_path}: observation_features is {recorded!r}, expected {observation_features!r}"
             )
         observation_features = recorded
+        recorded_scale = manifest.get("action_scale")
+        if action_scale is not None and recorded_scale != action_scale:
+            raise ValueError(f"manifest {manifest_path}: action_scale is {recorded_scale!r}, expected {action_scale!r}")
+        action_scale = recorded_scale
         n_levels = int(manifest.get("n_actions", n_levels)) if action_type == "discrete" else n_levels
         if manifest.get("normalize") is not None and vecnormalize_path is None:
             raise ValueError(
@@ -506,7 +523,18 @@ def load_learned_policy_from_files(
         mean, var, clip_obs, eps = read_obs_stats(vecnormalize_path, (obs_dim + n_features,))
     log_std = state.get("log_std") if algo in ("ppo", "a2c") else None
     return LearnedPolicy(
-        str(algo), layers, obs_space, act_space, mean, var, clip_obs, eps, manifest, log_std, observation_features
+        str(algo),
+        layers,
+        obs_space,
+        act_space,
+        mean,
+        var,
+        clip_obs,
+        eps,
+        manifest,
+        log_std,
+        observation_features,
+        action_scale,
     )
 
 

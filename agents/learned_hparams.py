@@ -192,7 +192,8 @@ def prepare_hyperparams(
     Run settings: ``n_envs``, ``n_timesteps``, ``normalize`` (None or VecNormalize kwargs),
     ``policy``, ``vec_env_wrapper`` (None or a tuple of (class path, kwargs), innermost first: the Zoo's key, limited to
     :data:`agents.curriculum.WRAPPERS`), ``torch_threads`` (None or the torch threads the recipe trains on, an
-    integer in [1, :data:`MAX_TORCH_THREADS`]; not a Zoo key: :func:`agents.train.training_torch_threads`).
+    integer in [1, :data:`MAX_TORCH_THREADS`]; not a Zoo key: :func:`agents.train.training_torch_threads`),
+    ``imitation`` (None or :class:`agents.imitation.ImitationSettings`: DP demonstrations; not a Zoo key).
     ``n_actions`` sizes the action noise of TD3/SAC.
     """
     import numpy as np
@@ -230,6 +231,12 @@ def prepare_hyperparams(
     if threads is not None:
         threads = check_torch_threads(threads, "torch_threads (YAML or --hp)")
     settings["torch_threads"] = threads
+    imitation = hp.pop("imitation", None)
+    if imitation is not None:
+        from agents.imitation import ImitationSettings
+
+        imitation = ImitationSettings.from_mapping(imitation)
+    settings["imitation"] = imitation
     check_ranges(hp)
     for key in ("learning_rate", "clip_range"):
         if key in hp:

@@ -36,9 +36,11 @@ def load_ppo_policy_from_files(
     manifest_path: str | Path | None = None,
     action_type: str | None = None,
     observation_features: str | None = None,
+    action_scale: float | None = None,
 ) -> LearnedPolicy:
     """Load a PPO zip (weights only) with its ``.npz`` statistics and manifest (see :mod:`agents.learned`;
-    ``observation_features``: the policy input features, needed without a manifest for an agent trained on them)."""
+    ``observation_features`` and ``action_scale``: the policy input features and output scale, needed without a
+    manifest for an agent trained with them)."""
     return load_learned_policy_from_files(
         model_path,
         vecnormalize_path,
@@ -46,4 +48,5 @@ def load_ppo_policy_from_files(
         algo="ppo",
         action_type=action_type,
         observation_features=observation_features,
+        action_scale=action_scale,
     )

@@ -53,7 +53,7 @@ from agents.features import swing_size_squared
 from lorentz_gym.task import OBS_NAMES
 from lorentz_gym.validate import finite_real
 
-__all__ = ["EscapeShaping", "escape_potential"]
+__all__ = ["EscapeShaping", "PotentialShaping", "escape_potential"]
 
 _COS, _SIN, _RATE, _COS_T = (OBS_NAMES.index(n) for n in ("cos_theta", "sin_theta", "rate", "cos_target"))
 
@@ -77,7 +77,57 @@ def escape_potential(
     return g * np.log((np.minimum(a, cap) + floor) / (cap + floor))
 
 
-class EscapeShaping(VecEnvWrapper):
+class PotentialShaping(VecEnvWrapper):
+    """The potential-based reward shaping of a training VecEnv: ``weight * (gamma * Phi(s') - Phi(s))`` added to
+    every reward, ``Phi`` a subclass's :meth:`potential` of the raw observation.
+
+    At an episode's end ``s'`` is its ``terminal_observation``; :meth:`end_potential` may replace the potential
+    of episodes that terminated (not truncated). ``weight`` >= 0 (reward units per unit of ``Phi``); ``gamma`` in
+    (0, 1]: the learner's discount. ``shaping_sum`` accumulates the added reward (diagnostics).
+    """
+
+    #: a reward shaping: the last of the ``vec_env_wrapper`` list (agents.curriculum.wrapper_specs)
+    reward_shaping = True
+
+    def __init__(self, venv: VecEnv, gamma: float, weight: float) -> None:
+        super().__init__(venv)
+        self.gamma = finite_real("gamma", gamma, low=0.0, high=1.0, low_open=True)
+        self.weight = finite_real("weight", weight, low=0.0)
+        self.shaping_sum = 0.0
+        self._phi = np.zeros(self.num_envs)
+
+    def potential(self, obs: np.ndarray) -> np.ndarray:
+        """``Phi`` of raw observations, shape ``(N, OBS_DIM)`` -> ``(N,)``."""
+        raise NotImplementedError
+
+    def end_potential(self, phi_next: np.ndarray, terminated: np.ndarray) -> None:
+        """Replace, in place, ``phi_next`` of the envs ``terminated`` (indices; the env ended them, no time limit)."""
+
+    def reset(self) -> VecEnvObs:
+        """Reset every env; remember the potential of the first states."""
+        obs = self.venv.reset()
+        self._phi = self.potential(np.asarray(obs))
+        return obs
+
+    def step_wait(self) -> VecEnvStepReturn:
+        """Step; add the shaping term (at an episode's end ``s'`` is its ``terminal_observation``)."""
+        obs, rewards, dones, infos = self.venv.step_wait()
+        obs_arr = np.asarray(obs)
+        nxt = np.array(obs_arr, dtype=np.float64, copy=True)
+        done = np.flatnonzero(np.asarray(dones, dtype=bool))
+        for i in done:
+            nxt[i] = infos[i]["terminal_observation"]
+        phi_next = self.potential(nxt)
+        terminated = np.array([i for i in done if not infos[i].get("TimeLimit.truncated", False)], dtype=np.int64)
+        if terminated.size:
+            self.end_potential(phi_next, terminated)
+        bonus = self.weight * (self.gamma * phi_next - self._phi)
+        self.shaping_sum += float(bonus.sum())
+        self._phi = self.potential(obs_arr)  # new episodes start from their reset observation
+        return obs, np.asarray(rewards) + bonus.astype(np.asarray(rewards).dtype), dones, infos
+
+
+class EscapeShaping(PotentialShaping):
     """Add ``weight * (gamma * Phi(s') - Phi(s))`` (:func:`escape_potential`) to the training rewards.
 
     ``weight`` >= 0 (reward units per unit of ``Phi``); ``gamma`` in (0, 1]: the learner's discount;
@@ -97,35 +147,12 @@ class EscapeShaping(VecEnvWrapper):
         far: float = 0.3,
         seed: int | None = None,
     ) -> None:
-        super().__init__(venv)
-        self.gamma = finite_real("gamma", gamma, low=0.0, high=1.0, low_open=True)
-        self.weight = finite_real("weight", weight, low=0.0)
+        super().__init__(venv, gamma, weight)
         self.cap = finite_real("cap", cap, low=0.0, high=1.0, low_open=True, high_open=True)
         self.floor = finite_real("floor", floor, low=0.0, high=self.cap, low_open=True, high_open=True)
         self.far = finite_real("far", far, low=0.0, high=math.pi / 2, low_open=True, unit="rad")
         self.near = finite_real("near", near, low=0.0, high=self.far, high_open=True, unit="rad")
-        self.shaping_sum = 0.0
-        self._phi = np.zeros(self.num_envs)
 
     def potential(self, obs: np.ndarray) -> np.ndarray:
         """:func:`escape_potential` with this wrapper's settings."""
         return escape_potential(obs, self.cap, self.floor, self.near, self.far)
-
-    def reset(self) -> VecEnvObs:
-        """Reset every env; remember the potential of the first states."""
-        obs = self.venv.reset()
-        self._phi = self.potential(np.asarray(obs))
-        return obs
-
-    def step_wait(self) -> VecEnvStepReturn:
-        """Step; add the shaping term (at an episode's end ``s'`` is its ``terminal_observation``)."""
-        obs, rewards, dones, infos = self.venv.step_wait()
-        obs_arr = np.asarray(obs)
-        nxt = np.array(obs_arr, dtype=np.float64, copy=True)
-        for i in np.flatnonzero(np.asarray(dones, dtype=bool)):
-            nxt[i] = infos[i]["terminal_observation"]
-        phi_next = self.potential(nxt)
-        bonus = self.weight * (self.gamma * phi_next - self._phi)
-        self.shaping_sum += float(bonus.sum())
-        self._phi = self.potential(obs_arr)  # new episodes start from their reset observation
-        return obs, np.asarray(rewards) + bonus.astype(np.asarray(rewards).dtype), dones, infos

@@ -199,18 +199,20 @@ def make_model(
 
 # -- evaluation during training ------------------------------------------------------------------
 def model_predictor(
-    model: Any, vec_normalize: Any, observation_features: str | None = None
+    model: Any, vec_normalize: Any, observation_features: str | None = None, action_scale: float | None = None
 ) -> Callable[[np.ndarray], np.ndarray]:
-    """Deterministic actions of an SB3 ``model`` for a batch of the env's raw observations, as in training:
+    """Deterministic env actions of an SB3 ``model`` for a batch of the env's raw observations, as in training:
     the policy input features appended (:func:`agents.features.with_features`), then ``vec_normalize``'s
-    observation transform (None: none)."""
+    observation transform (None: none); continuous actions through the policy output scale
+    (:func:`agents.actions.scaled_action`; None: none)."""
+    from agents.actions import scaled_action
     from agents.features import with_features
 
     def predict(obs: np.ndarray) -> np.ndarray:
         o = with_features(obs, observation_features) if observation_features is not None else obs
         o = vec_normalize.normalize_obs(o) if vec_normalize is not None else o
         action, _ = model.predict(o, deterministic=True)
-        return action
+        return action if action_scale is None else scaled_action(action, action_scale)
 
     return predict
 
@@ -234,11 +236,13 @@ def _make_eval_callback(
     on_eval: Callable[[dict[str, Any], Callable[[np.ndarray], np.ndarray]], None] | None = None,
     env_id: str = "LorentzPendulum-v0",
     observation_features: str | None = None,
+    action_scale: float | None = None,
 ) -> Any:
     """The periodic evaluation callback of every trainer (``lorentz-gym train`` and the eccentric one):
     ``n_eval_episodes`` episodes of ``env_id`` with ``env_kwargs`` every ``eval_freq`` env steps, the best
-    checkpoint (zip and observation statistics) in ``best_dir``; ``observation_features``: the policy
-    input features the model was trained on (:mod:`agents.features`)."""
+    checkpoint (zip and observation statistics) in ``best_dir``; ``observation_features`` and ``action_scale``:
+    the policy input features and output scale the model was trained with (:mod:`agents.features`,
+    :mod:`agents.actions`)."""
     from stable_baselines3.common.callbacks import BaseCallback
 
     class SuccessEvalCallback(BaseCallback):
@@ -272,7 +276,7 @@ def _make_eval_callback(
         def run_eval(self) -> None:
             t_eval = time.perf_counter()
             vn = self.model.get_vec_normalize_env()
-            predict = model_predictor(self.model, vn, observation_features)
+            predict = model_predictor(self.model, vn, observation_features, action_scale)
             ev = evaluate_policy_success(predict, env_kwargs, n_eval_episodes, PERIODIC_EVAL_SEED, env_id=env_id)
             self.eval_wall_s += time.perf_counter() - t_eval
             row = {
@@ -412,6 +416,7 @@ def _self_check(
     action_type: str,
     obs_space: Any = None,
     observation_features: str | None = None,
+    action_scale: float | None = None,
     n: int = 256,
 ) -> float:
     """SB3's deterministic actions vs the numpy policy's on random observations of the env's ``obs_space``
@@ -425,7 +430,8 @@ def _self_check(
     low, high = np.maximum(obs_space.low, -3), np.minimum(obs_space.high, 3)
     obs = rng.uniform(low, high, size=(n, *obs_space.shape)).astype(np.float32)
     ours = np.asarray(policy.predict(obs)[0], dtype=np.float64)
-    theirs = np.asarray(model_predictor(model, vec_normalize, observation_features)(obs), dtype=np.float64)
+    theirs = model_predictor(model, vec_normalize, observation_features, action_scale)(obs)
+    theirs = np.asarray(theirs, dtype=np.float64)
     if action_type == "discrete":
         return float(np.mean(ours != theirs))
     return float(np.max(np.abs(ours - theirs)))
@@ -481,6 +487,10 @@ def train(
     n_actions = len(cfg.alpha_levels) if action_type == "discrete" else 1
     settings, algo_kwargs = prepare_hyperparams(raw, algo, n_actions=1)
     threads = training_torch_threads(torch_threads, settings["torch_threads"])  # checked before any work
+    if settings["imitation"] is not None:
+        from agents.imitation import check_imitation
+
+        check_imitation(algo, action_type)
     activation = activation_name(algo_kwargs.get("policy_kwargs"), algo)
     _check_algo_kwargs(algo, algo_kwargs, hp_path)
     n_envs = int(n_envs if n_envs is not None else settings["n_envs"])
@@ -499,20 +509,42 @@ def train(
     set_random_seed(seed)
     git_state = _git_state()  # of the code that trains
     venv, vec_normalize, venv_kind = make_training_venv(algo, settings, algo_kwargs, n_envs, seed, kwargs, vec_env)
-    from agents.curriculum import observation_features
+    from agents.curriculum import action_scale, observation_features
 
     features = observation_features(settings["vec_env_wrapper"])
+    scale = action_scale(settings["vec_env_wrapper"])
     try:
         import tensorboard  # noqa: F401
 
         tb_log: str | None = str(logs / "tb")
     except ImportError:
         tb_log = None
+    from stable_baselines3.common.callbacks import CallbackList
+
     from agents.sb3_speedups import learning_speedups
 
     model = make_model(algo, settings["policy"], venv, seed, algo_kwargs, tensorboard_log=tb_log)
+    imitation, cloning = None, None
+    if settings["imitation"] is not None:  # the DP's demonstrations: a warm start, then cloning beside PPO
+        from agents.imitation import warm_start
+
+        if verbose:
+            print("collecting the DP's demonstrations and fitting the warm start (agents.imitation)", flush=True)
+        imitation, cloning = warm_start(model, venv, settings["imitation"], seed)
+        if verbose:
+            print(
+                f"warm start: {imitation['env_steps']} env steps of demonstrations, {imitation['wall_time_s']:.0f} s",
+                flush=True,
+            )
     callback = _make_eval_callback(
-        eval_freq, n_eval_episodes, kwargs, logs / "best", verbose, on_eval, observation_features=features
+        eval_freq,
+        n_eval_episodes,
+        kwargs,
+        logs / "best",
+        verbose,
+        on_eval,
+        observation_features=features,
+        action_scale=scale,
     )
     if verbose:
         print(
@@ -521,7 +553,8 @@ def train(
         )
     t0 = time.time()
     with learning_speedups(model):  # the same values, fewer checks and lookups per step (agents.sb3_speedups)
-        model.learn(total_timesteps=total, callback=callback, progress_bar=progress_bar, tb_log_name=algo)
+        callbacks = callback if cloning is None else CallbackList([callback, cloning])
+        model.learn(total_timesteps=total, callback=callbacks, progress_bar=progress_bar, tb_log_name=algo)
     train_wall = time.time() - t0 - callback.eval_wall_s
     if not callback.history or callback.history[-1]["timesteps"] != model.num_timesteps:
         callback.run_eval()  # the last model competes for "best" too
@@ -542,6 +575,7 @@ def train(
         "action_type": action_type,
         "observation_shape": list(cfg.observation_space().shape),
         "observation_features": features,
+        "action_scale": scale,
         "n_actions": n_actions,
         "activation": activation,
         "env_kwargs": kwargs,
@@ -558,6 +592,9 @@ def train(
         "hyperparams_overrides": list(overrides),
         "normalize": settings["normalize"],
         "replay_ratio": _replay_ratio(algo, algo_kwargs, n_envs),
+        "imitation": (
+            None if imitation is None else {**imitation, "cloning_steps": cloning.steps_taken if cloning else 0}
+        ),
         "best_checkpoint": _best_checkpoint(callback, n_eval_episodes),
         "periodic_eval": callback.history,
         "versions": _versions(),
@@ -575,7 +612,7 @@ def train(
     custom = {"learning_rate": 0.0, "lr_schedule": _zero, "clip_range": _zero, "exploration_schedule": _zero}
     best = _algo_class(algo).load(logs / "best" / "best_model.zip", device="cpu", custom_objects=custom)
     stats = _StatsOnly(shipped) if vec_normalize is not None else None
-    gap = _self_check(best, stats, shipped, action_type, cfg.observation_space(), features)
+    gap = _self_check(best, stats, shipped, action_type, cfg.observation_space(), features, scale)
     if gap > (1e-4 if action_type == "continuous" else 0.02):
         raise RuntimeError(f"the numpy policy differs from SB3's on random observations ({gap})")
     t1 = time.time()
@@ -624,7 +661,7 @@ def _check_algo_kwargs(algo: str, kwargs: dict[str, Any], source: Path) -> None:
         raise ValueError(
             f"hyperparameters {unknown} (from {source} or --hp) are not {algo.upper()} arguments; "
             f"valid: {sorted(params)} plus n_envs, n_timesteps, policy, normalize, noise_type, noise_std, "
-            "vec_env_wrapper, torch_threads"
+            "vec_env_wrapper, torch_threads, imitation"
         )
 
 

@@ -201,6 +201,7 @@ def run_one(
         "trainer_final_eval": manifest["final_eval"],
         "command": command,
         "machine": manifest["machine"],
+        "imitation": manifest.get("imitation"),
     }
     (run_dir / "curve.json").write_text(json.dumps(result, indent=1) + "\n")
     return result
@@ -415,7 +416,18 @@ def _markdown(rows: list[dict[str, Any]], groups: dict[tuple[str, str], list[dic
             f"| {_list(row['steps_to_95'], ',')} | {_list(row['wall_to_95_s'], '.0f')} "
             f"| {_list(row['steps_per_second'], '.0f')} |"
         )
-    lines += ["", "![learning curves](learning-curves.png)", ""]
+    demos = [
+        f"* **{algo} {action_type}** is PPO with the DP's demonstrations (`agents.imitation`: a cloned warm start and "
+        "a cloning loss beside PPO that fades out), not pure RL: per run "
+        f"{_list(sorted({r['imitation']['env_steps'] for r in runs}), ',')} env steps of the DP teacher's "
+        f"demonstrations and {_list([r['imitation']['wall_time_s'] for r in runs], '.0f')} s of warm start come "
+        "before the steps and wall times above"
+        + ("" if len(runs) == len(everyone) else f" ({len(runs)} of the {len(everyone)} runs)")
+        + "."
+        for (algo, action_type), everyone in groups.items()
+        if (runs := [r for r in everyone if r.get("imitation")])
+    ]
+    lines += ["", *demos, *([""] if demos else []), "![learning curves](learning-curves.png)", ""]
     lines += [
         "## Which episodes fail",
         "",

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -43,6 +44,11 @@ def test_discounted_return():
 def test_quick_suite_writes_the_table(tmp_path, monkeypatch):
     script = _script()
     monkeypatch.setattr(script, "compute_optimal_times", lambda scenarios, *a, **k: [600.0] * len(scenarios))
+    # a DP stand-in whose time to go is 0 everywhere: every approach command then loses one period
+    real = script.make_policy
+    zero = SimpleNamespace(interpolate=lambda theta, v: np.zeros(np.shape(theta)))
+    fake_dp = SimpleNamespace(solution=lambda target: zero)
+    monkeypatch.setattr(script, "make_policy", lambda name, env, **k: fake_dp if name == "optimal" else real(name, env))
     assert script.main(["--policies", "energy-switching", "--action-types", "continuous", "--scenarios", "quick",
                         "--out-dir", str(tmp_path), "--no-progress"]) == 0  # fmt: skip
     doc = json.loads((tmp_path / "capture-split.json").read_text())
@@ -55,6 +61,10 @@ def test_quick_suite_writes_the_table(tmp_path, monkeypatch):
             assert 0.0 <= row["approach_charge"]["full_charge_share"] <= 1.0
             assert 0.0 <= row["approach_charge"]["mean_abs_alpha_fraction"] <= 1.0
     assert 0.0 < group["median_approach_abs_alpha_fraction"] <= 1.0
+    for row in group["rows"]:
+        if row["dp_periods_lost"] is not None:
+            assert sum(row["dp_periods_lost"].values()) == pytest.approx(row["first_entry_s"] / 30.0)
+    assert set(group["mean_dp_periods_lost"]) == {"full", "partial", "low"}
     capture = np.median([r["capture_s"] / 600.0 for r in group["rows"]])
     assert group["median_capture_over_optimal"] == pytest.approx(capture)
     assert "| energy-switching | continuous |" in (tmp_path / "capture-split.md").read_text()
@@ -97,3 +107,20 @@ def test_bad_input_one_line_exit_2(tmp_path, capsys, argv, message):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("capture_split.py: error:") and message in err[0]
     assert not (tmp_path / "out" / "capture-split.md").exists()
+
+
+def test_time_lost_is_zero_on_the_dp_path_and_split_by_charge():
+    lost = _script().time_lost
+    # the DP's own path: one period less to go per command
+    assert lost(np.array([4.0, 3.0, 2.0, 1.0, 0.0]), np.array([0.0, 3.0, 3.0, -3.0, 3.0]), 4, 3.0) == {
+        "full": 0.0,
+        "partial": 0.0,
+        "low": 0.0,
+    }
+    # a partial command that keeps T (loses 1), a low one that raises it by 2 (loses 3), then the DP's path
+    to_go = np.array([5.0, 5.0, 7.0, 6.0, 5.0, 4.0])
+    alphas = np.array([0.0, 1.5, 0.2, -3.0, 3.0, 2.9])
+    assert lost(to_go, alphas, 5, 3.0) == pytest.approx({"full": 0.0, "partial": 1.0, "low": 3.0})
+    # the sum is the lateness of the first entry plus the DP time left there
+    assert sum(lost(to_go, alphas, 5, 3.0).values()) == pytest.approx(5 + to_go[5] - to_go[0])
+    assert lost(to_go, alphas, 0, 3.0) is None

@@ -97,15 +97,7 @@ def test_study_clis_refuse_bad_arguments(capsys):
     assert "--columns" in err and "success_tolerance" in err and "--targets" in err
 
 
-@pytest.fixture(scope="module")
-def _tmp_cache(tmp_path_factory):
-    mp = pytest.MonkeyPatch()
-    mp.setenv("LORENTZ_GYM_CACHE", str(tmp_path_factory.mktemp("lorentz_cache")))
-    yield
-    mp.undo()
-
-
-@pytest.mark.usefixtures("_tmp_cache")
+@pytest.mark.usefixtures("module_dp_cache")
 @pytest.mark.parametrize("target", [2.8])  # the sliding-mode hold of before: capture at 95 for a value of 71
 def test_optimal_captures_and_holds_a_holdable_target_at_001(target):
     """Was 80 % 'success' at 0.01, mostly last steps inside: now held from capture to the end, near the DP's time."""

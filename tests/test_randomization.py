@@ -8,18 +8,11 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
+from _vec_rollout import rollout_observations  # noqa: E402
+
 import lorentz_gym  # noqa: E402
 from agents.curriculum import apply_wrapper, wrapper_specs  # noqa: E402
 from agents.randomization import ActuatorGainRandomization  # noqa: E402
-
-
-def _rollout(venv, actions: np.ndarray) -> np.ndarray:
-    venv.seed(5)
-    obs = [venv.reset()]
-    for a in actions:
-        o, _, _, _ = venv.step(a)
-        obs.append(o)
-    return np.asarray(obs)
 
 
 def test_gain_episode_is_the_env_at_that_alpha_gain():
@@ -28,7 +21,11 @@ def test_gain_episode_is_the_env_at_that_alpha_gain():
     wrapped = ActuatorGainRandomization(lorentz_gym.make_sb3_vec_env(4), fraction=1.0, low=0.7, high=0.7, seed=1)
     plant = lorentz_gym.make_sb3_vec_env(4, alpha_gain=0.7)
     nominal = lorentz_gym.make_sb3_vec_env(4)
-    a, b, c = _rollout(wrapped, actions), _rollout(plant, actions), _rollout(nominal, actions)
+    a, b, c = (
+        rollout_observations(wrapped, actions),
+        rollout_observations(plant, actions),
+        rollout_observations(nominal, actions),
+    )
     np.testing.assert_allclose(a, b, rtol=0, atol=1e-5)  # float32 observations of the same trajectory
     assert np.abs(a - c).max() > 1e-2  # and not the nominal plant's
 
@@ -37,7 +34,9 @@ def test_fraction_zero_is_the_nominal_env():
     rng = np.random.default_rng(1)
     actions = rng.uniform(-1, 1, size=(30, 3, 1)).astype(np.float32)
     wrapped = ActuatorGainRandomization(lorentz_gym.make_sb3_vec_env(3), fraction=0.0, seed=1)
-    np.testing.assert_array_equal(_rollout(wrapped, actions), _rollout(lorentz_gym.make_sb3_vec_env(3), actions))
+    np.testing.assert_array_equal(
+        rollout_observations(wrapped, actions), rollout_observations(lorentz_gym.make_sb3_vec_env(3), actions)
+    )
     assert wrapped.n_randomized == 0 and np.all(wrapped.gains == 1.0)
 
 

@@ -63,6 +63,7 @@ import os
 import tempfile
 import time
 import warnings
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -77,8 +78,10 @@ from lorentz_gym.physics import TAYLOR_MAX_OFFSET, distance, rk4_step, wrap_angl
 from lorentz_gym.task import equilibrium_alpha
 
 __all__ = [
+    "BankOptimalPolicy",
     "DPSolution",
     "OptimalPolicy",
+    "TimeToGoTable",
     "bang_bang_check",
     "cache_dir",
     "dp_alphas",
@@ -1007,11 +1010,20 @@ class OptimalPolicy(Policy):
         for key in np.unique(keys):
             m = keys == key
             sol = self.solution(float(key))
-            th1, td1 = self.predict_next(theta[m, None], theta_dot[m, None], sol.alphas[None, :])
-            q = sol.interpolate(th1, td1 / self.omega0)
-            q = np.where(np.abs(td1 / self.omega0) > self.config.max_rate, np.inf, q)
-            out[m] = sol.alphas[np.argmin(q, axis=1)]
+            out[m] = self.lookahead(theta[m], theta_dot[m], sol.alphas[None, :], sol.interpolate)
         return out
+
+    def lookahead(
+        self, theta: np.ndarray, theta_dot: np.ndarray, alphas: np.ndarray, to_go: Callable[..., np.ndarray]
+    ) -> np.ndarray:
+        """For states (theta [rad], theta_dot [rad/s], shape (N,)) the alpha among ``alphas`` (shape (1, A) or
+        (N, A)) whose one-period successor ``(theta', v')`` (the nominal model, v in omega0) has the least time to go
+        ``to_go(theta', v')`` (periods, shape (N, A)); successors past ``max_rate`` (tumbling) are never chosen."""
+        th1, td1 = self.predict_next(theta[:, None], theta_dot[:, None], alphas)
+        v1 = td1 / self.omega0
+        q = np.where(np.abs(v1) > self.config.max_rate, np.inf, to_go(th1, v1))
+        best = np.argmin(q, axis=1)
+        return alphas[0, best] if alphas.shape[0] == 1 else alphas[np.arange(theta.size), best]
 
     def alpha(self, theta: np.ndarray, theta_dot: np.ndarray, target: np.ndarray) -> np.ndarray:
         """Memoryless alpha (hold with bias 0 once captured) for states (rad, rad/s) and targets (rad); batched."""
@@ -1054,3 +1066,70 @@ class OptimalPolicy(Policy):
                 level[back] = self.dp_alpha(theta[rows], theta_dot[rows], target[rows])
             out[hold] = level
         return out, np.where(hold, new_bias, bias), hold.astype(np.float64)
+
+
+class TimeToGoTable:
+    """The DP's minimum time to go (control periods) for any target, from a bank of solved targets.
+
+    ``config``: the env configuration the DP models; ``n_targets`` (an integer in [4, 720]): the bank targets
+    ``2 pi k / n_targets``, each solved by :func:`solve` (and cached on disk like every solution); ``n_theta``,
+    ``n_v``: the DP grid. For a target between two bank targets the time to go is linear in the target between
+    theirs. Every bank target must get the same uniform grid (the default tolerance and ``max_rate`` do), else
+    ``ValueError``. With ``n_targets`` >= 2 pi / ``success_tolerance`` (128 at the default 0.05) every target lies
+    within the tolerance of both bank targets next to it, so where both bank times are 0 the state is inside the
+    target's own tolerance (the distance is convex).
+    """
+
+    def __init__(self, config: EnvConfig, n_targets: int = 128, n_theta: int = 600, n_v: int = 400) -> None:
+        if isinstance(n_targets, bool) or not isinstance(n_targets, (int, np.integer)) or not 4 <= n_targets <= 720:
+            raise ValueError(f"n_targets must be an integer in [4, 720], got {n_targets!r}")
+        self.n_targets = int(n_targets)
+        self.targets = TWO_PI * np.arange(self.n_targets) / self.n_targets
+        solutions = [solve(config, float(t), n_theta, n_v) for t in self.targets]
+        grids = {repr(s.grid.cache_spec()) for s in solutions}
+        if len(grids) != 1 or not isinstance(solutions[0].grid, Grid):
+            raise ValueError(
+                "a target bank needs one uniform DP grid for every target; the env's success_tolerance "
+                f"{config.success_tolerance:g} and max_rate {config.max_rate:g} refine it per target"
+            )
+        self.grid: Grid = solutions[0].grid
+        self.horizon = solutions[0].horizon
+        self.steps = np.stack([s.steps.reshape(-1) for s in solutions]).astype(np.float64)  # (K, nodes)
+
+    def __call__(self, theta: np.ndarray, v: np.ndarray, target: np.ndarray) -> np.ndarray:
+        """Minimum periods to go from (theta [rad], v = theta_dot / omega0) to ``target`` [rad], arrays of one
+        shape; values ``>= horizon - 1`` mean "not reachable within the horizon"."""
+        idx, w = self.grid.stencil(np.asarray(theta, dtype=np.float64), np.asarray(v, dtype=np.float64))
+        x = (np.asarray(target, dtype=np.float64) % TWO_PI) * (self.n_targets / TWO_PI)
+        k0 = np.floor(x).astype(np.int64) % self.n_targets
+        frac = x - np.floor(x)
+        t0 = (self.steps[k0[..., None], idx] * w).sum(axis=-1)
+        t1 = (self.steps[(k0[..., None] + 1) % self.n_targets, idx] * w).sum(axis=-1)
+        return (1.0 - frac) * t0 + frac * t1
+
+
+class BankOptimalPolicy(OptimalPolicy):
+    """:class:`OptimalPolicy` for any target without a DP per target: its lookahead reads a :class:`TimeToGoTable`.
+
+    The same one-step lookahead (:meth:`OptimalPolicy.lookahead`) and hold, on the bank's time to go for the
+    episode's target, over ``{-alpha_max, alpha*(target), +alpha_max}`` (continuous; alpha* clipped to the bound)
+    or the env's levels (discrete). For training data on many targets (:mod:`agents.imitation`): on the standard
+    suite it holds 116 of the 119 starts (the per-target DP 117), its median capture 1.01x the DP time
+    (agents/README.md, "Round 22"). ``min_time`` and the other per-target queries stay :class:`OptimalPolicy`'s.
+    ``n_targets``: the bank (:class:`TimeToGoTable`).
+    """
+
+    def __init__(self, config: EnvConfig, n_targets: int = 128, n_theta: int = 600, n_v: int = 400) -> None:
+        super().__init__(config, n_theta, n_v)
+        self.table = TimeToGoTable(config, n_targets, n_theta, n_v)
+
+    def dp_alpha(self, theta: np.ndarray, theta_dot: np.ndarray, target: np.ndarray) -> np.ndarray:
+        """The bank's one-step-lookahead alpha for states (rad, rad/s) and targets (rad); batched."""
+        target = np.asarray(target, dtype=np.float64)
+        if self.config.action_type == "discrete":
+            alphas = np.asarray(self.config.alpha_levels, dtype=np.float64)[None, :]
+        else:
+            am = self.config.alpha_max
+            a_star = np.clip(equilibrium_alpha(target), -am, am)
+            alphas = np.stack([np.full(target.shape, -am), a_star, np.full(target.shape, am)], axis=1)
+        return self.lookahead(theta, theta_dot, alphas, lambda th, v: self.table(th, v, target[:, None]))

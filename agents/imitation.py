@@ -1,0 +1,338 @@
+"""Demonstrations from the DP for on-policy training: a cloned warm start and a cloning loss that fades out.
+
+Why (agents/README.md, "Round 22"): pure-RL PPO holds the target as often as the DP but captures 1.7-2x later.
+Along its approaches it falls behind the DP's time to go in the commands it gives at partial charge
+(``benchmarks/capture_split.py``, *DP periods lost*), and no change of the discount, reward, exploration,
+rollout, network or trust region moved that in rounds 16-22: PPO settles on a soft, slow swing-up. Started
+from a clone of the DP, PPO drifts back to one (round 22's probe bc1); with a cloning loss beside its own that
+fades out over the run (in the spirit of DAPG, Rajeswaran et al. 2018), it keeps the DP's approach and learns
+the hold.
+
+What the trainer does when a YAML entry has an ``imitation`` key (:class:`ImitationSettings`; not a Zoo key):
+
+1. **Demonstrations.** The teacher (:class:`agents.policies.optimal.BankOptimalPolicy`: the DP's lookahead for
+   any target from a bank of solved targets, then its hold) acts in the training VecEnv itself, with its start
+   curriculum, for ``steps`` steps per env; the states (raw observations, with any policy input features), the
+   teacher's actions and the env's (normalized) rewards are kept. These env steps come on top of the PPO
+   budget; the manifest counts them (``imitation.env_steps``).
+2. **Warm start.** The policy mean is fitted to the teacher's actions for ``epochs`` passes (minibatches of
+   ``batch_size``, Adam at ``learning_rate``): squared error where the teacher's charge is partial, and where it
+   is full (``|a| >= 0.99``) a hinge ``relu(1 + margin - sign(a) mu)^2`` that puts the mean past the bound by
+   ``margin``, since a mean at the bound leaves half the samples short of full charge. The value function is
+   fitted to the discounted returns of the first half of each env's demonstration (the rest is truncated).
+   Then log sigma is set to ``log_std``.
+3. **Cloning beside PPO.** After every PPO update, ``aux_steps`` minibatch steps of the same cloning loss on the
+   teacher's approach states (those where its hold does not act, at least ``aux_min_distance`` from the target:
+   the hold keeps an integrator that a memoryless policy cannot copy, and PPO learns a hold of its own),
+   normalized with the current statistics, by an Adam of its own whose learning rate falls linearly from
+   ``learning_rate`` to 0 over the run, so the last updates are PPO's alone.
+
+The teacher is the DP, so an agent trained this way is PPO with DP demonstrations, not pure RL; the project
+says so wherever it reports one (its manifest's ``imitation`` entry, the learning report). No shipped recipe
+uses it: ``lorentz-gym train --algo ppo --action-type continuous --hp 'imitation={}'`` trains the continuous
+PPO entry with the defaults here (agents/README.md, "Round 22": what it buys in capture time and costs in
+success and at a weaker actuator). PPO and A2C on continuous actions only.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
+
+__all__ = [
+    "IMITATION_ALGOS",
+    "CloningCallback",
+    "Demonstrations",
+    "ImitationSettings",
+    "check_imitation",
+    "cloning_loss",
+    "collect_demonstrations",
+    "discounted_returns",
+    "warm_start",
+]
+
+#: the algorithms whose policies the cloning knows (SB3 ActorCriticPolicy with a Gaussian head)
+IMITATION_ALGOS = ("ppo", "a2c")
+#: a teacher action at or beyond this fraction of the bound is "full charge" (the hinge, not the squared error)
+FULL_CHARGE = 0.99
+
+
+@dataclass(frozen=True)
+class ImitationSettings:
+    """The ``imitation`` entry of a YAML recipe (see the module docstring). Units: env steps, passes, samples.
+
+    Attributes:
+        steps: demonstration steps per training env (an integer in [2, 10 000]).
+        epochs: warm-start passes over the demonstrations (an integer in [0, 1 000]; 0: none).
+        batch_size: samples per cloning minibatch (an integer in [1, 1 000 000]).
+        learning_rate: Adam's learning rate of the warm start and the start of the cloning beside PPO (in (0, 1]).
+        margin: how far past the bound the hinge puts the mean where the teacher is at full charge (in [0, 10]).
+        log_std: log sigma of the policy after the warm start (in [-20, 2]; None: the policy's own).
+        aux_steps: cloning minibatch steps after every PPO update (an integer in [0, 1 000]; 0: none).
+        aux_min_distance: the cloning beside PPO uses the approach states at least this far from the target (the
+            env's distance: rad and omega0; in [0, pi]; 0: every approach state).
+        n_targets: the teacher's bank of solved targets (an integer in [4, 720]; see
+            :class:`agents.policies.optimal.TimeToGoTable`).
+    """
+
+    steps: int = 400
+    epochs: int = 20
+    batch_size: int = 2048
+    learning_rate: float = 1e-3
+    margin: float = 0.3
+    log_std: float | None = -1.0
+    aux_steps: int = 4
+    aux_min_distance: float = 0.3
+    n_targets: int = 128
+
+    def __post_init__(self) -> None:
+        from lorentz_gym.validate import finite_real
+
+        for name, low, high in (
+            ("steps", 2, 10_000),
+            ("epochs", 0, 1_000),
+            ("batch_size", 1, 1_000_000),
+            ("aux_steps", 0, 1_000),
+            ("n_targets", 4, 720),
+        ):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not low <= value <= high:
+                raise ValueError(f"imitation.{name} must be an integer in [{low}, {high}], got {value!r}")
+            object.__setattr__(self, name, int(value))
+        lr = finite_real("imitation.learning_rate", self.learning_rate, low=0.0, high=1.0, low_open=True)
+        object.__setattr__(self, "learning_rate", lr)
+        object.__setattr__(self, "margin", finite_real("imitation.margin", self.margin, low=0.0, high=10.0))
+        near = finite_real("imitation.aux_min_distance", self.aux_min_distance, low=0.0, high=math.pi)
+        object.__setattr__(self, "aux_min_distance", near)
+        if self.log_std is not None:
+            object.__setattr__(self, "log_std", finite_real("imitation.log_std", self.log_std, low=-20.0, high=2.0))
+
+    @classmethod
+    def from_mapping(cls, value: Any) -> ImitationSettings:
+        """Settings from a YAML mapping (unknown keys raise ``ValueError`` listing the known ones)."""
+        if not isinstance(value, Mapping):
+            raise ValueError(f"imitation must be a mapping of settings or null, got {value!r}")
+        known = [f.name for f in dataclasses.fields(cls)]
+        unknown = sorted(set(value) - set(known))
+        if unknown:
+            raise ValueError(f"imitation: unknown setting(s) {unknown}; known: {known}")
+        return cls(**dict(value))
+
+    def to_json(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+
+def check_imitation(algo: str, action_type: str) -> None:
+    """``ValueError`` unless demonstrations can train ``algo`` on ``action_type`` actions."""
+    if algo not in IMITATION_ALGOS or action_type != "continuous":
+        raise ValueError(
+            f"imitation trains {'/'.join(IMITATION_ALGOS)} on continuous actions only, got {algo} ({action_type}); "
+            "leave the key out (or --hp imitation=null)"
+        )
+
+
+@dataclass
+class Demonstrations:
+    """The teacher's rollout in the training VecEnv: per step ``t`` and env ``i``, the raw network input
+    ``obs[t, i]`` (the env's observation with any policy input features, before normalization), the teacher's
+    action ``actions[t, i]`` (alpha / alpha_max), the training reward ``rewards[t, i]`` (normalized when the
+    VecEnv normalizes it), ``dones[t, i]`` and ``holding[t, i]`` (the teacher's hold acted)."""
+
+    obs: np.ndarray
+    actions: np.ndarray
+    rewards: np.ndarray
+    dones: np.ndarray
+    holding: np.ndarray
+
+
+def _raw_obs(venv: Any, obs: np.ndarray) -> np.ndarray:
+    """The network input before VecNormalize's transform (the VecEnv's own observation when it has none)."""
+    get = getattr(venv, "get_original_obs", None)
+    return np.asarray(get() if callable(get) else obs, dtype=np.float64)
+
+
+def collect_demonstrations(venv: Any, teacher: Any, steps: int) -> Demonstrations:
+    """Roll ``teacher`` (an :class:`agents.policies.optimal.OptimalPolicy`, e.g. the bank one) out in ``venv``
+    (the training VecEnv, VecNormalize outermost or none; continuous actions) for ``steps`` steps per env.
+
+    The teacher reads the state from the observation (:func:`lorentz_gym.task.decode_observation`; the rate is
+    exact below the env's ``max_rate``) and keeps its memory (the hold's integrator and engaged flag) per env,
+    reset where an episode ends.
+    """
+    from lorentz_gym.task import OBS_DIM, decode_observation
+
+    cfg = teacher.config
+    n = venv.num_envs
+    raw = _raw_obs(venv, venv.reset())
+    memory = teacher.initial_memory(n)
+    obs, actions, rewards, dones, holding = [], [], [], [], []
+    for _ in range(steps):
+        theta, theta_dot, target = decode_observation(raw[:, :OBS_DIM], cfg.omega0)
+        alpha, memory[:, 0], memory[:, 1] = teacher.step(theta, theta_dot, target, memory[:, 0], memory[:, 1])
+        action = (alpha / cfg.alpha_max).astype(np.float32)[:, None]
+        obs.append(raw)
+        actions.append(action)
+        holding.append(memory[:, 1] > 0.5)
+        next_obs, reward, done, _ = venv.step(action)
+        rewards.append(np.asarray(reward, dtype=np.float64))
+        dones.append(np.asarray(done, dtype=bool))
+        raw = _raw_obs(venv, next_obs)
+        if dones[-1].any():
+            memory[dones[-1]] = teacher.initial_memory(int(dones[-1].sum()))
+    return Demonstrations(*(np.stack(x) for x in (obs, actions, rewards, dones, holding)))
+
+
+def discounted_returns(rewards: np.ndarray, dones: np.ndarray, gamma: float) -> np.ndarray:
+    """``G[t] = r[t] + gamma G[t + 1]`` within each env's episodes (``dones[t]``: the episode ended at step t);
+    arrays of shape (T, N); the last step's return is its reward (the rollout is cut there)."""
+    out = np.zeros_like(rewards, dtype=np.float64)
+    g = np.zeros(rewards.shape[1])
+    for t in range(rewards.shape[0] - 1, -1, -1):
+        g = rewards[t] + gamma * g * ~dones[t]
+        out[t] = g
+    return out
+
+
+def cloning_loss(policy: Any, obs: Any, actions: Any, margin: float) -> tuple[Any, Any]:
+    """(cloning loss, the value branch's latent) of an SB3 ActorCriticPolicy on normalized network inputs ``obs``
+    and teacher actions ``actions`` (torch tensors, (B, D) and (B, 1)): the squared error of the policy mean where
+    the teacher's charge is partial, the hinge ``relu(1 + margin - sign(a) mu)^2`` where it is full."""
+    import torch
+
+    latent_pi, latent_vf = policy.mlp_extractor(policy.extract_features(obs))
+    mean = policy.action_net(latent_pi)
+    full = actions.abs() >= FULL_CHARGE
+    hinge = torch.relu(1.0 + margin - torch.sign(actions) * mean) ** 2
+    return torch.where(full, hinge, (mean - actions) ** 2).mean(), latent_vf
+
+
+def _target_distance(obs: np.ndarray) -> np.ndarray:
+    """The env's distance to the target (:func:`lorentz_gym.physics.distance`) of raw observations (the rate
+    clipped at ``max_rate``, as observed)."""
+    from lorentz_gym.task import OBS_NAMES
+
+    sin_e, cos_e, rate = (obs[:, OBS_NAMES.index(n)] for n in ("sin_error", "cos_error", "rate"))
+    return np.hypot(np.arctan2(sin_e, cos_e), rate)
+
+
+def _normalized(venv: Any, obs: np.ndarray) -> np.ndarray:
+    norm = getattr(venv, "normalize_obs", None)
+    return np.asarray(norm(obs) if callable(norm) else obs, dtype=np.float32)
+
+
+def warm_start(model: Any, venv: Any, settings: ImitationSettings, seed: int) -> tuple[dict[str, Any], Any]:
+    """Collect the DP's demonstrations in ``venv`` and fit ``model``'s policy and value to them (module
+    docstring, steps 1-2). Returns (the manifest's ``imitation`` record, the :class:`CloningCallback` of step 3,
+    or None when ``aux_steps`` is 0). ``seed`` seeds the minibatch order."""
+    import torch
+
+    from agents.learned import env_config
+    from agents.policies.optimal import BankOptimalPolicy
+
+    t0 = time.perf_counter()
+    teacher = BankOptimalPolicy(env_config(venv), settings.n_targets)
+    t_teacher = time.perf_counter() - t0
+    demos = collect_demonstrations(venv, teacher, settings.steps)
+    t_collect = time.perf_counter() - t0 - t_teacher
+    keep = settings.steps // 2  # the second half's returns are cut short by the rollout's end
+    returns = discounted_returns(demos.rewards, demos.dones, float(model.gamma))[:keep]
+    dim = demos.obs.shape[-1]
+    x = torch.as_tensor(_normalized(venv, demos.obs[:keep].reshape(-1, dim)))
+    a = torch.as_tensor(demos.actions[:keep].reshape(-1, 1))
+    g = torch.as_tensor(returns.reshape(-1, 1).astype(np.float32))
+    policy = model.policy
+    generator = torch.Generator().manual_seed(int(seed))
+    optimizer = torch.optim.Adam(policy.parameters(), lr=settings.learning_rate)
+    losses: list[float] = []
+    for _ in range(settings.epochs):
+        order = torch.randperm(x.shape[0], generator=generator)
+        total, batches = 0.0, 0
+        for start in range(0, x.shape[0], settings.batch_size):
+            idx = order[start : start + settings.batch_size]
+            clone, latent_vf = cloning_loss(policy, x[idx], a[idx], settings.margin)
+            value = ((policy.value_net(latent_vf) - g[idx]) ** 2).mean()
+            loss = clone + 0.5 * value
+            optimizer.zero_grad()
+            loss.backward()
+            optimizer.step()
+            total, batches = total + float(clone.detach()), batches + 1
+        losses.append(round(total / max(batches, 1), 6))
+    if settings.log_std is not None:
+        with torch.no_grad():
+            policy.log_std.fill_(settings.log_std)
+    record = {
+        "teacher": f"agents.policies.optimal.BankOptimalPolicy(n_targets={settings.n_targets})",
+        "settings": settings.to_json(),
+        "env_steps": int(demos.actions.size),
+        "warm_start_samples": int(x.shape[0]),
+        "full_charge_share": float(np.mean(np.abs(demos.actions) >= FULL_CHARGE)),
+        "holding_share": float(np.mean(demos.holding)),
+        "warm_start_cloning_loss": losses,
+        "teacher_setup_s": round(t_teacher, 1),
+        "collect_s": round(t_collect, 1),
+        "wall_time_s": round(time.perf_counter() - t0, 1),
+    }
+    approach = ~demos.holding.reshape(-1) & (_target_distance(demos.obs.reshape(-1, dim)) >= settings.aux_min_distance)
+    record["cloning_samples"] = int(approach.sum()) if settings.aux_steps else 0
+    if settings.aux_steps == 0:
+        return record, None
+    flat = demos.obs.reshape(-1, dim)[approach]
+    return record, CloningCallback(venv, flat, demos.actions.reshape(-1, 1)[approach], settings, seed)
+
+
+class CloningCallback(BaseCallback):
+    """Cloning steps beside PPO (module docstring, step 3): after every update, ``settings.aux_steps`` minibatches
+    of :func:`cloning_loss` on the demonstrations (raw inputs ``obs``, normalized with the VecEnv's current
+    statistics; teacher ``actions``), by an Adam of its own at ``settings.learning_rate`` times the share of the
+    run still to go. ``steps_taken`` counts them."""
+
+    def __init__(self, venv: Any, obs: np.ndarray, actions: np.ndarray, settings: ImitationSettings, seed: int):
+        import torch
+
+        super().__init__()
+        self.venv, self.obs, self.settings = venv, obs, settings
+        self.actions = torch.as_tensor(np.asarray(actions, dtype=np.float32))
+        self.generator = torch.Generator().manual_seed(int(seed) + 1)
+        self.optimizer: Any = None
+        self.total = 0
+        self.steps_taken = 0
+        self._updates_seen = -1
+
+    def _on_training_start(self) -> None:
+        self.total = int(self.locals.get("total_timesteps", 0)) or int(self.model._total_timesteps)
+
+    def _on_step(self) -> bool:
+        return True
+
+    def _on_rollout_start(self) -> None:
+        # called before every rollout: from the second on, right after a PPO update
+        self._updates_seen += 1
+        if self._updates_seen == 0:
+            return
+        import torch
+
+        remaining = 1.0 - self.model.num_timesteps / max(self.total, 1)
+        if remaining <= 0.0:
+            return
+        policy = self.model.policy
+        if self.optimizer is None:
+            self.optimizer = torch.optim.Adam(policy.parameters(), lr=self.settings.learning_rate)
+        for group in self.optimizer.param_groups:
+            group["lr"] = self.settings.learning_rate * remaining
+        n = self.actions.shape[0]
+        batch = min(self.settings.batch_size, n)
+        for _ in range(self.settings.aux_steps):
+            idx = torch.randint(0, n, (batch,), generator=self.generator)
+            x = torch.as_tensor(_normalized(self.venv, self.obs[idx.numpy()]))
+            loss, _ = cloning_loss(policy, x, self.actions[idx], self.settings.margin)
+            self.optimizer.zero_grad()
+            loss.backward()
+            self.optimizer.step()
+            self.steps_taken += 1
