@@ -14,7 +14,8 @@ What the trainer does when a YAML entry has an ``imitation`` key (:class:`Imitat
    any target from a bank of solved targets, then its hold) acts in the training VecEnv itself, with its start
    curriculum, for ``steps`` steps per env; the states (raw observations, with any policy input features), the
    teacher's actions and the env's (normalized) rewards are kept. These env steps come on top of the PPO
-   budget; the manifest counts them (``imitation.env_steps``).
+   budget; the manifest counts them (``imitation.env_steps``). VecNormalize's running statistics (observations
+   and returns) start from them, as they would from any first rollout.
 2. **Warm start.** The policy mean is fitted to the teacher's actions for ``epochs`` passes (minibatches of
    ``batch_size``, Adam at ``learning_rate``): squared error where the teacher's charge is partial, and where it
    is full (``|a| >= 0.99``) a hinge ``relu(1 + margin - sign(a) mu)^2`` that puts the mean past the bound by
