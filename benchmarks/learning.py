@@ -383,6 +383,22 @@ def _list(values: list[Any], fmt: str) -> str:
     return ", ".join("–" if v is None else format(v, fmt) for v in values)
 
 
+def demonstration_notes(groups: dict[tuple[str, str], list[dict[str, Any]]]) -> list[str]:
+    """One report line per algorithm x action type whose runs were trained with the DP's demonstrations
+    (their curve.json's ``imitation`` entry, :mod:`agents.imitation`): what they cost on top of the table's numbers."""
+    return [
+        f"* **{algo} {action_type}** is PPO with the DP's demonstrations (`agents.imitation`: a cloned warm start and "
+        "a cloning loss beside PPO that fades out), not pure RL: per run "
+        f"{_list(sorted({r['imitation']['env_steps'] for r in runs}), ',')} env steps of the DP teacher's "
+        f"demonstrations and {_list([r['imitation']['wall_time_s'] for r in runs], '.0f')} s of warm start come "
+        "before the steps and wall times above"
+        + ("" if len(runs) == len(everyone) else f" ({len(runs)} of the {len(everyone)} runs)")
+        + "."
+        for (algo, action_type), everyone in groups.items()
+        if (runs := [r for r in everyone if r.get("imitation")])
+    ]
+
+
 def _markdown(rows: list[dict[str, Any]], groups: dict[tuple[str, str], list[dict[str, Any]]]) -> str:
     n_curve = next(iter(groups.values()))[0]["curve_eval"]["n_episodes"]
     threads = sorted({int(r.get("machine", {}).get("torch_threads", 1)) for runs in groups.values() for r in runs})
@@ -416,17 +432,7 @@ def _markdown(rows: list[dict[str, Any]], groups: dict[tuple[str, str], list[dic
             f"| {_list(row['steps_to_95'], ',')} | {_list(row['wall_to_95_s'], '.0f')} "
             f"| {_list(row['steps_per_second'], '.0f')} |"
         )
-    demos = [
-        f"* **{algo} {action_type}** is PPO with the DP's demonstrations (`agents.imitation`: a cloned warm start and "
-        "a cloning loss beside PPO that fades out), not pure RL: per run "
-        f"{_list(sorted({r['imitation']['env_steps'] for r in runs}), ',')} env steps of the DP teacher's "
-        f"demonstrations and {_list([r['imitation']['wall_time_s'] for r in runs], '.0f')} s of warm start come "
-        "before the steps and wall times above"
-        + ("" if len(runs) == len(everyone) else f" ({len(runs)} of the {len(everyone)} runs)")
-        + "."
-        for (algo, action_type), everyone in groups.items()
-        if (runs := [r for r in everyone if r.get("imitation")])
-    ]
+    demos = demonstration_notes(groups)
     lines += ["", *demos, *([""] if demos else []), "![learning curves](learning-curves.png)", ""]
     lines += [
         "## Which episodes fail",

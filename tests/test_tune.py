@@ -377,3 +377,16 @@ def test_learning_env_kwargs_reach_the_training_env_only(tmp_path, monkeypatch):
     assert seen["env_kwargs"] == weights and seen["curve"] == {"action_type": "continuous"}
     assert r["train_env_kwargs"] == weights
     assert json.loads((tmp_path / "ppo-continuous" / "s0" / "curve.json").read_text())["train_env_kwargs"] == weights
+
+
+def test_learning_report_says_which_runs_had_the_dps_demonstrations():
+    learning = _learning()
+    demo = {"imitation": {"env_steps": 204_800, "wall_time_s": 5.2}}
+    groups = {
+        ("ppo", "continuous"): [demo, {**demo, "imitation": {"env_steps": 204_800, "wall_time_s": 6.0}}, {}],
+        ("ppo", "discrete"): [{}, {"imitation": None}],
+    }
+    (line,) = learning.demonstration_notes(groups)
+    assert line.startswith("* **ppo continuous** is PPO with the DP's demonstrations")
+    assert "204,800 env steps" in line and "5, 6 s of warm start" in line and "(2 of the 3 runs)" in line
+    assert learning.demonstration_notes({("ppo", "discrete"): [{}]}) == []
