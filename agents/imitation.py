@@ -4,7 +4,7 @@ Why (agents/README.md, "Round 22"): pure-RL PPO holds the target as often as the
 Along its approaches it falls behind the DP's time to go in the commands it gives at partial charge
 (``benchmarks/capture_split.py``, *DP periods lost*), and no change of the discount, reward, exploration,
 rollout, network or trust region moved that in rounds 16-22: PPO settles on a soft, slow swing-up. Started
-from a clone of the DP, PPO drifts back to one (round 22's probe bc1); with a cloning loss beside its own that
+from a clone of the DP, PPO drifts back to one (round 22's probe IM0); with a cloning loss beside its own that
 fades out over the run (in the spirit of DAPG, Rajeswaran et al. 2018), it keeps the DP's approach and learns
 the hold.
 
@@ -16,23 +16,24 @@ What the trainer does when a YAML entry has an ``imitation`` key (:class:`Imitat
    teacher's actions and the env's (normalized) rewards are kept. These env steps come on top of the PPO
    budget; the manifest counts them (``imitation.env_steps``). VecNormalize's running statistics (observations
    and returns) start from them, as they would from any first rollout.
-2. **Warm start.** The policy mean is fitted to the teacher's actions for ``epochs`` passes (minibatches of
+2. **Warm start.** The policy mean is fitted to the teacher's actions (on its approach states only, unless
+   ``clone_hold``: the hold keeps an integrator that a memoryless policy cannot copy, and PPO learns a hold of
+   its own) for ``epochs`` passes (minibatches of
    ``batch_size``, Adam at ``learning_rate``): squared error where the teacher's charge is partial, and where it
    is full (``|a| >= 0.99``) a hinge ``relu(1 + margin - sign(a) mu)^2`` that puts the mean past the bound by
    ``margin``, since a mean at the bound leaves half the samples short of full charge. The value function is
    fitted to the discounted returns of the first half of each env's demonstration (the rest is truncated).
    Then log sigma is set to ``log_std``.
 3. **Cloning beside PPO.** After every PPO update, ``aux_steps`` minibatch steps of the same cloning loss on the
-   teacher's approach states (those where its hold does not act, at least ``aux_min_distance`` from the target:
-   the hold keeps an integrator that a memoryless policy cannot copy, and PPO learns a hold of its own),
-   normalized with the current statistics, by an Adam of its own whose learning rate falls linearly from
+   teacher's approach states (those where its hold does not act, at least ``aux_min_distance`` from the
+   target), normalized with the current statistics, by an Adam of its own whose learning rate falls linearly from
    ``learning_rate`` to 0 over the run, so the last updates are PPO's alone.
 
 The teacher is the DP, so an agent trained this way is PPO with DP demonstrations, not pure RL; the project
 says so wherever it reports one (its manifest's ``imitation`` entry, the learning report). No shipped recipe
 uses it: ``lorentz-gym train --algo ppo --action-type continuous --hp 'imitation={}'`` trains the continuous
-PPO entry with the defaults here (agents/README.md, "Round 22": what it buys in capture time and costs in
-success and at a weaker actuator). PPO and A2C on continuous actions only.
+PPO entry with the defaults here, round 22's probe IM5 (agents/README.md, "Round 22": what it buys in capture
+time and what it costs). PPO and A2C on continuous actions only.
 """
 
 from __future__ import annotations
@@ -79,6 +80,7 @@ class ImitationSettings:
         aux_steps: cloning minibatch steps after every PPO update (an integer in [0, 1 000]; 0: none).
         aux_min_distance: the cloning beside PPO uses the approach states at least this far from the target (the
             env's distance: rad and omega0; in [0, pi]; 0: every approach state).
+        clone_hold: whether the warm start clones the teacher's hold too (False: its approach states only).
         n_targets: the teacher's bank of solved targets (an integer in [4, 720]; see
             :class:`agents.policies.optimal.TimeToGoTable`).
     """
@@ -90,7 +92,8 @@ class ImitationSettings:
     margin: float = 0.3
     log_std: float | None = -1.0
     aux_steps: int = 4
-    aux_min_distance: float = 0.3
+    aux_min_distance: float = 0.0
+    clone_hold: bool = False
     n_targets: int = 128
 
     def __post_init__(self) -> None:
@@ -112,6 +115,8 @@ class ImitationSettings:
         object.__setattr__(self, "margin", finite_real("imitation.margin", self.margin, low=0.0, high=10.0))
         near = finite_real("imitation.aux_min_distance", self.aux_min_distance, low=0.0, high=math.pi)
         object.__setattr__(self, "aux_min_distance", near)
+        if not isinstance(self.clone_hold, bool):
+            raise ValueError(f"imitation.clone_hold must be true or false, got {self.clone_hold!r}")
         if self.log_std is not None:
             object.__setattr__(self, "log_std", finite_real("imitation.log_std", self.log_std, low=-20.0, high=2.0))
 
@@ -248,6 +253,7 @@ def warm_start(model: Any, venv: Any, settings: ImitationSettings, seed: int) ->
     x = torch.as_tensor(_normalized(venv, demos.obs[:keep].reshape(-1, dim)))
     a = torch.as_tensor(demos.actions[:keep].reshape(-1, 1))
     g = torch.as_tensor(returns.reshape(-1, 1).astype(np.float32))
+    approach_kept = torch.as_tensor(~demos.holding[:keep].reshape(-1))
     policy = model.policy
     generator = torch.Generator().manual_seed(int(seed))
     optimizer = torch.optim.Adam(policy.parameters(), lr=settings.learning_rate)
@@ -257,7 +263,12 @@ def warm_start(model: Any, venv: Any, settings: ImitationSettings, seed: int) ->
         total, batches = 0.0, 0
         for start in range(0, x.shape[0], settings.batch_size):
             idx = order[start : start + settings.batch_size]
-            clone, latent_vf = cloning_loss(policy, x[idx], a[idx], settings.margin)
+            if settings.clone_hold:  # one forward pass for both losses
+                clone, latent_vf = cloning_loss(policy, x[idx], a[idx], settings.margin)
+            else:  # the policy on the approach states, the value on all
+                clone_idx = idx[approach_kept[idx]]
+                clone = cloning_loss(policy, x[clone_idx], a[clone_idx], settings.margin)[0]
+                latent_vf = policy.mlp_extractor(policy.extract_features(x[idx]))[1]
             value = ((policy.value_net(latent_vf) - g[idx]) ** 2).mean()
             loss = clone + 0.5 * value
             optimizer.zero_grad()

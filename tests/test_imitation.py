@@ -50,6 +50,7 @@ def test_settings_defaults_and_errors_name_the_setting():
         ("learning_rate", float("nan")),
         ("margin", -0.1),
         ("log_std", 5.0),
+        ("clone_hold", "yes"),
     ):
         with pytest.raises(ValueError, match=f"imitation.{key}"):
             ImitationSettings.from_mapping({key: bad})
@@ -163,3 +164,27 @@ def test_discrete_imitation_is_refused_on_the_cli(tmp_path, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "continuous actions only" in err[0]
+
+
+@pytest.mark.parametrize("clone_hold", [True, False])
+def test_the_warm_start_fits_the_policy_toward_the_teacher(teacher, clone_hold):
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    import lorentz_gym
+    from agents.imitation import warm_start
+
+    venv = VecNormalize(lorentz_gym.make_sb3_vec_env(8, seed=2), gamma=0.99)
+    model = PPO("MlpPolicy", venv, n_steps=16, batch_size=64, seed=0, device="cpu")
+    settings = ImitationSettings(
+        steps=24, epochs=30, batch_size=64, aux_steps=2, n_targets=N_TARGETS, clone_hold=clone_hold
+    )
+    record, callback = warm_start(model, venv, settings, seed=0)
+    assert record["env_steps"] == 24 * 8 and record["warm_start_samples"] == 12 * 8
+    assert record["settings"]["clone_hold"] is clone_hold and callback is not None
+    losses = record["warm_start_cloning_loss"]
+    assert len(losses) == 30 and losses[-1] < losses[0]  # the clone gets closer to the teacher
+    assert float(model.policy.log_std.detach()[0]) == -1.0
+    with torch.no_grad():
+        assert torch.isfinite(model.policy.action_net.weight).all()

@@ -95,9 +95,9 @@ LorentzPendulum-v0:
   # Round 22 (agents/README.md, "Round 22"): not taken, each over 5 seeds: a policy output scale of 2
   # (agents.actions.ActionScale; captures 1.72-1.94x), the DP time-to-go shaping (agents.time_to_go; 2.09-2.38x), a
   # closeness weight of 0.3 or an energy shaping weight of 3 in the training reward (1.81-2.04x, 1.64-2.15x); and
-  # PPO with the DP's demonstrations (--hp 'imitation={}', agents.imitation: the median seed at 1.37x the DP time,
-  # 97-100 % per seed, 98.6 % mean), which meets the 1.5x capture goal but not the shipping rule (mean < 99.4 %;
-  # at actuator gain 0.7 63-99 of the suite's 119 against 106-112) and is not pure RL
+  # PPO with the DP's demonstrations (--hp 'imitation={}', agents.imitation, probe IM5: the median seed at 1.44x the
+  # DP time, 1.29-1.52x, 99.2 % mean with one seed at 96 %), which meets the 1.5x capture goal but not the shipping
+  # rule (every seed >= 97 %, mean >= 99.4 %) and is not pure RL
   torch_threads: 2
   n_envs: 512
   n_timesteps: !!float 3e6
