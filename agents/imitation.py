@@ -219,15 +219,6 @@ def cloning_loss(policy: Any, obs: Any, actions: Any, margin: float) -> tuple[An
     return torch.where(full, hinge, (mean - actions) ** 2).mean(), latent_vf
 
 
-def _target_distance(obs: np.ndarray) -> np.ndarray:
-    """The env's distance to the target (:func:`lorentz_gym.physics.distance`) of raw observations (the rate
-    clipped at ``max_rate``, as observed)."""
-    from lorentz_gym.task import OBS_NAMES
-
-    sin_e, cos_e, rate = (obs[:, OBS_NAMES.index(n)] for n in ("sin_error", "cos_error", "rate"))
-    return np.hypot(np.arctan2(sin_e, cos_e), rate)
-
-
 def _normalized(venv: Any, obs: np.ndarray) -> np.ndarray:
     norm = getattr(venv, "normalize_obs", None)
     return np.asarray(norm(obs) if callable(norm) else obs, dtype=np.float32)
@@ -291,7 +282,12 @@ def warm_start(model: Any, venv: Any, settings: ImitationSettings, seed: int) ->
         "collect_s": round(t_collect, 1),
         "wall_time_s": round(time.perf_counter() - t0, 1),
     }
-    approach = ~demos.holding.reshape(-1) & (_target_distance(demos.obs.reshape(-1, dim)) >= settings.aux_min_distance)
+    from lorentz_gym.physics import distance
+    from lorentz_gym.task import OBS_DIM, decode_observation
+
+    # the env's distance to the target, from the observation (the rate as observed, clipped at max_rate)
+    theta, rate, target = decode_observation(demos.obs.reshape(-1, dim)[:, :OBS_DIM], 1.0)
+    approach = ~demos.holding.reshape(-1) & (distance(theta, rate, target, 1.0) >= settings.aux_min_distance)
     record["cloning_samples"] = int(approach.sum()) if settings.aux_steps else 0
     if settings.aux_steps == 0:
         return record, None

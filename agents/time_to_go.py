@@ -48,14 +48,10 @@ import numpy as np
 from stable_baselines3.common.vec_env import VecEnv
 
 from agents.shaping import PotentialShaping
-from lorentz_gym.task import OBS_NAMES
+from lorentz_gym.task import OBS_DIM, decode_observation
 from lorentz_gym.validate import finite_real
 
 __all__ = ["TimeToGoShaping"]
-
-_COS, _SIN, _RATE, _COS_T, _SIN_T = (
-    OBS_NAMES.index(n) for n in ("cos_theta", "sin_theta", "rate", "cos_target", "sin_target")
-)
 
 
 class TimeToGoShaping(PotentialShaping):
@@ -86,10 +82,8 @@ class TimeToGoShaping(PotentialShaping):
 
     def potential(self, obs: np.ndarray) -> np.ndarray:
         """``Phi = -min(T, cap)`` (control periods, <= 0) of raw observations, shape ``(N, OBS_DIM)`` -> ``(N,)``."""
-        o = np.asarray(obs, dtype=np.float64)
-        theta = np.arctan2(o[:, _SIN], o[:, _COS])
-        target = np.arctan2(o[:, _SIN_T], o[:, _COS_T])
-        return -np.minimum(self.table(theta, o[:, _RATE], target), self.cap)
+        theta, rate, target = decode_observation(np.asarray(obs)[:, :OBS_DIM], 1.0)  # rate: theta_dot / omega0
+        return -np.minimum(self.table(theta, rate, target), self.cap)
 
     def end_potential(self, phi_next: np.ndarray, terminated: np.ndarray) -> None:
         """A terminated episode tumbled (the env ends only so): its last potential is ``-cap``, the worst."""
