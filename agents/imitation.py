@@ -27,7 +27,7 @@ What the trainer does when a YAML entry has an ``imitation`` key (:class:`Imitat
 3. **Cloning beside PPO.** After every PPO update, ``aux_steps`` minibatch steps of the same cloning loss on the
    teacher's approach states (those where its hold does not act, at least ``aux_min_distance`` from the
    target), normalized with the current statistics, by an Adam of its own whose learning rate falls linearly from
-   ``learning_rate`` to 0 over the run, so the last updates are PPO's alone.
+   ``learning_rate`` to 0 over the first ``aux_fraction`` of the run, so the last updates are PPO's alone.
 
 The teacher is the DP, so an agent trained this way is PPO with DP demonstrations, not pure RL; the project
 says so wherever it reports one (its manifest's ``imitation`` entry, the learning report). No shipped recipe
@@ -54,6 +54,7 @@ __all__ = [
     "Demonstrations",
     "ImitationSettings",
     "check_imitation",
+    "cloning_learning_rate",
     "cloning_loss",
     "collect_demonstrations",
     "discounted_returns",
@@ -80,6 +81,8 @@ class ImitationSettings:
         aux_steps: cloning minibatch steps after every PPO update (an integer in [0, 1 000]; 0: none).
         aux_min_distance: the cloning beside PPO uses the approach states at least this far from the target (the
             env's distance: rad and omega0; in [0, pi]; 0: every approach state).
+        aux_fraction: the share of the run over which the cloning's learning rate falls to 0 (in (0, 1]; 1: the
+            whole run; 0.8: the last fifth of the run is PPO's alone).
         clone_hold: whether the warm start clones the teacher's hold too (False: its approach states only).
         n_targets: the teacher's bank of solved targets (an integer in [4, 720]; see
             :class:`agents.policies.optimal.TimeToGoTable`).
@@ -93,6 +96,7 @@ class ImitationSettings:
     log_std: float | None = -1.0
     aux_steps: int = 4
     aux_min_distance: float = 0.0
+    aux_fraction: float = 1.0
     clone_hold: bool = False
     n_targets: int = 128
 
@@ -115,6 +119,8 @@ class ImitationSettings:
         object.__setattr__(self, "margin", finite_real("imitation.margin", self.margin, low=0.0, high=10.0))
         near = finite_real("imitation.aux_min_distance", self.aux_min_distance, low=0.0, high=math.pi)
         object.__setattr__(self, "aux_min_distance", near)
+        share = finite_real("imitation.aux_fraction", self.aux_fraction, low=0.0, high=1.0, low_open=True)
+        object.__setattr__(self, "aux_fraction", share)
         if not isinstance(self.clone_hold, bool):
             raise ValueError(f"imitation.clone_hold must be true or false, got {self.clone_hold!r}")
         if self.log_std is not None:
@@ -295,11 +301,18 @@ def warm_start(model: Any, venv: Any, settings: ImitationSettings, seed: int) ->
     return record, CloningCallback(venv, flat, demos.actions.reshape(-1, 1)[approach], settings, seed)
 
 
+def cloning_learning_rate(settings: ImitationSettings, num_timesteps: int, total_timesteps: int) -> float:
+    """The cloning's learning rate after ``num_timesteps`` of a ``total_timesteps`` run: ``settings.learning_rate``
+    falling linearly to 0 at ``settings.aux_fraction`` of the run, 0 from there on."""
+    horizon = max(settings.aux_fraction * total_timesteps, 1.0)
+    return settings.learning_rate * max(0.0, 1.0 - num_timesteps / horizon)
+
+
 class CloningCallback(BaseCallback):
     """Cloning steps beside PPO (module docstring, step 3): after every update, ``settings.aux_steps`` minibatches
     of :func:`cloning_loss` on the demonstrations (raw inputs ``obs``, normalized with the VecEnv's current
-    statistics; teacher ``actions``), by an Adam of its own at ``settings.learning_rate`` times the share of the
-    run still to go. ``steps_taken`` counts them."""
+    statistics; teacher ``actions``), by an Adam of its own at ``settings.learning_rate`` times the share still to
+    go of the run's first ``settings.aux_fraction``. ``steps_taken`` counts them."""
 
     def __init__(self, venv: Any, obs: np.ndarray, actions: np.ndarray, settings: ImitationSettings, seed: int):
         import torch
@@ -326,14 +339,14 @@ class CloningCallback(BaseCallback):
             return
         import torch
 
-        remaining = 1.0 - self.model.num_timesteps / max(self.total, 1)
-        if remaining <= 0.0:
+        rate = cloning_learning_rate(self.settings, self.model.num_timesteps, self.total)
+        if rate <= 0.0:
             return
         policy = self.model.policy
         if self.optimizer is None:
             self.optimizer = torch.optim.Adam(policy.parameters(), lr=self.settings.learning_rate)
         for group in self.optimizer.param_groups:
-            group["lr"] = self.settings.learning_rate * remaining
+            group["lr"] = rate
         n = self.actions.shape[0]
         batch = min(self.settings.batch_size, n)
         for _ in range(self.settings.aux_steps):

@@ -15,6 +15,7 @@ from _cli_smoke import tiny_train_argv  # noqa: E402
 from agents.imitation import (  # noqa: E402
     ImitationSettings,
     check_imitation,
+    cloning_learning_rate,
     cloning_loss,
     collect_demonstrations,
     discounted_returns,
@@ -51,6 +52,8 @@ def test_settings_defaults_and_errors_name_the_setting():
         ("margin", -0.1),
         ("log_std", 5.0),
         ("clone_hold", "yes"),
+        ("aux_fraction", 0.0),
+        ("aux_fraction", 1.5),
     ):
         with pytest.raises(ValueError, match=f"imitation.{key}"):
             ImitationSettings.from_mapping({key: bad})
@@ -66,6 +69,16 @@ def test_only_ppo_and_a2c_on_continuous_actions():
     for algo, action_type in (("ppo", "discrete"), ("sac", "continuous"), ("dqn", "discrete")):
         with pytest.raises(ValueError, match="continuous actions only"):
             check_imitation(algo, action_type)
+
+
+def test_the_cloning_fades_out_over_its_share_of_the_run():
+    whole = ImitationSettings(learning_rate=1e-3)
+    assert cloning_learning_rate(whole, 0, 1000) == pytest.approx(1e-3)
+    assert cloning_learning_rate(whole, 500, 1000) == pytest.approx(5e-4)
+    assert cloning_learning_rate(whole, 1000, 1000) == 0.0
+    early = ImitationSettings(learning_rate=1e-3, aux_fraction=0.5)
+    assert cloning_learning_rate(early, 250, 1000) == pytest.approx(5e-4)
+    assert cloning_learning_rate(early, 500, 1000) == 0.0 and cloning_learning_rate(early, 900, 1000) == 0.0
 
 
 def test_discounted_returns_stop_at_episode_ends():
