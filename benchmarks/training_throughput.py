@@ -143,7 +143,7 @@ def _configs() -> dict[str, dict[str, Any]]:
     from agents.learned_hparams import load_hyperparams
     from agents.train import training_torch_threads
 
-    keys = ("n_envs", "n_steps", "batch_size", "n_epochs", "policy_kwargs", "vec_env_wrapper")
+    keys = ("n_envs", "n_steps", "batch_size", "n_epochs", "policy_kwargs", "vec_env_wrapper", "imitation")
     entries = {t: load_hyperparams("ppo", t) for t in ("continuous", "discrete")}
     # torch threads as lorentz-gym train gives them: the entry's torch_threads (at most the usable cores), else 1
     threads = {t: training_torch_threads(None, e.get("torch_threads")) for t, e in entries.items()}
@@ -181,6 +181,7 @@ VARIANT_KEYS = (
     "width",
     "action_type",
     "torch_threads",
+    "imitation",
 )
 
 
@@ -243,14 +244,17 @@ def config_threads(config: dict[str, Any], forced: int | None = None) -> int:
 
 def measure(
     config: dict[str, Any], steps: int, seed: int = 0, threads: int | None = None
-) -> tuple[float, float, float, float]:
+) -> tuple[float, float, float, float, float]:
     """``PPO.learn`` for ``steps`` env steps with ``config`` and torch on ``threads`` threads (None: the
     configuration's ``torch_threads``, else 1): (env steps
     per wall s, env steps per CPU s, CPU s per env step in rollout collection, CPU s per env step in the
-    updates).
+    updates, wall s of the DP demonstrations' warm start before ``learn``, 0 without one).
 
     The split times ``collect_rollouts`` and ``train`` of the model instance (``time.process_time``);
-    what is left of the CPU time (logging, the learn loop) is small."""
+    what is left of the CPU time (logging, the learn loop) is small. A configuration with an ``imitation``
+    entry trains as ``agents.train`` does: the warm start first (timed apart: a fixed cost per run, like the
+    first reset), then ``learn`` with the cloning beside PPO, whose steps run in ``collect_rollouts`` (SB3
+    calls ``on_rollout_start`` there) and count in the steps/s."""
     import torch
     from stable_baselines3 import PPO
 
@@ -263,6 +267,7 @@ def measure(
     raw = load_hyperparams("ppo", action_type)
     raw.pop("vec_env_wrapper", None)
     raw.pop("torch_threads", None)
+    raw.pop("imitation", None)  # only a configuration that names it has demonstrations
     skip = ("n_envs", "vec_env", "action_type", "trainer_speedups", "torch_threads")
     raw.update({k: v for k, v in config.items() if k not in skip})
     settings, kwargs = prepare_hyperparams(raw, "ppo")
@@ -287,15 +292,22 @@ def measure(
 
         return call
 
+    cloning, warm_s = None, 0.0
+    if settings["imitation"] is not None:
+        from agents.imitation import warm_start
+
+        w0 = time.perf_counter()
+        _, cloning = warm_start(model, venv, settings["imitation"], seed)
+        warm_s = time.perf_counter() - w0
     model.collect_rollouts = timed("collect_rollouts")  # instance attributes: PPO itself is untouched
     model.train = timed("train")
     t0, c0 = time.perf_counter(), time.process_time()
     with learning_speedups(model) if speedups else contextlib.nullcontext():
-        model.learn(total_timesteps=steps)
+        model.learn(total_timesteps=steps, callback=cloning)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     n = model.num_timesteps
     venv.close()
-    return n / wall, n / cpu, split["collect_rollouts"] / n, split["train"] / n
+    return n / wall, n / cpu, split["collect_rollouts"] / n, split["train"] / n, warm_s
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -350,14 +362,16 @@ def main(argv: list[str] | None = None) -> int:
     cpu_results: dict[str, list[float]] = {name: [] for name in configs}
     rollout_us: dict[str, list[float]] = {name: [] for name in configs}
     update_us: dict[str, list[float]] = {name: [] for name in configs}
+    warm_starts: dict[str, list[float]] = {name: [] for name in configs}
     loads: list[float] = [os.getloadavg()[0]]
     for r in range(rounds):
         for name, cfg in configs.items():
-            sps, cps, roll, upd = measure(cfg, steps, threads=args.torch_threads)
+            sps, cps, roll, upd, warm_s = measure(cfg, steps, threads=args.torch_threads)
             results[name].append(sps)
             cpu_results[name].append(cps)
             rollout_us[name].append(1e6 * roll)
             update_us[name].append(1e6 * upd)
+            warm_starts[name].append(warm_s)
             loads.append(os.getloadavg()[0])
             print(f"round {r + 1}/{rounds} {name:>8}: {sps:,.0f} steps/s, {cps:,.0f} steps/CPU s", flush=True)
     med = {name: statistics.median(v) for name, v in results.items()}
@@ -386,6 +400,7 @@ def main(argv: list[str] | None = None) -> int:
         "update_cpu_us_per_step": update_us,
         "median_rollout_cpu_us_per_step": roll_med,
         "median_update_cpu_us_per_step": upd_med,
+        "warm_start_wall_s": warm_starts,
         "ratio_shipped_over_previous": ratio,
         "ratio_shipped_over_previous_per_round": round_ratios,
         "cpu_ratio_shipped_over_previous_per_round": cpu_round_ratios,
@@ -429,8 +444,9 @@ def main(argv: list[str] | None = None) -> int:
         "time (the second one's waiting too), so there it is lower than the wall-time rate.",
         "",
         "| configuration | VecEnv | SB3 | threads | n_envs | n_steps | minibatch | epochs | network "
-        "| steps/s per round | median steps/s | steps per CPU s per round | median steps per CPU s |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| DP demonstrations | steps/s per round | median steps/s | steps per CPU s per round "
+        "| median steps per CPU s |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for name, cfg in configs.items():
         venv = "DummyVecEnv (16 gym.make)" if cfg["vec_env"] == "dummy" else "lorentz_gym.make_sb3_vec_env"
@@ -440,8 +456,25 @@ def main(argv: list[str] | None = None) -> int:
             f"| {name} | {venv} | {'as lorentz-gym train' if cfg.get('trainer_speedups') else 'plain'} "
             f"| {doc['torch_threads_per_config'][name]} | {cfg['n_envs']} | {cfg['n_steps']} | {cfg['batch_size']} "
             f"| {cfg['n_epochs']} "
-            f"| {_net(cfg['policy_kwargs'])} | {per} | **{med[name]:,.0f}** | {cpu_per} | **{cpu_med[name]:,.0f}** |"
+            f"| {_net(cfg['policy_kwargs'])} | {'yes' if cfg.get('imitation') is not None else 'no'} "
+            f"| {per} | **{med[name]:,.0f}** | {cpu_per} | **{cpu_med[name]:,.0f}** |"
         )
+    demos = [name for name, cfg in configs.items() if cfg.get("imitation") is not None]
+    if demos:
+        lines += [
+            "",
+            "*DP demonstrations* (`agents.imitation`): the configuration trains as `lorentz-gym train` does with its "
+            "`imitation` entry, the cloning beside PPO inside the timed `learn` (in the rollout column below) and the "
+            "warm start before it, timed apart as a fixed cost per run (the teacher's demonstration steps and the "
+            "clone's fit; the DP bank from the disk cache): "
+            + "; ".join(
+                f"{name} {statistics.median(warm_starts[name]):.1f} s (rounds: "
+                + ", ".join(f"{v:.1f}" for v in warm_starts[name])
+                + ")"
+                for name in demos
+            )
+            + ".",
+        ]
     lines += [
         "",
         f"Ratio of the medians, shipped / previous: **{ratio:.1f}x** in wall time, {cpu_ratio:.1f}x in CPU "

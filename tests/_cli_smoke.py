@@ -4,8 +4,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-#: a tiny PPO: 128-step rollouts of 4 envs, one epoch, a 16-unit network
-TINY_PPO_HP = ("n_steps=128", "batch_size=256", "n_epochs=1", "policy_kwargs=dict(net_arch=[16])")
+#: a tiny PPO: 128-step rollouts of 4 envs, one epoch, a 16-unit network, no DP demonstrations (the continuous
+#: entry's ``imitation``; a test that wants them passes its own ``imitation=...`` after these)
+TINY_PPO_HP = ("n_steps=128", "batch_size=256", "n_epochs=1", "policy_kwargs=dict(net_arch=[16])", "imitation=null")
 
 
 def tiny_train_argv(out: Path, action_type: str, wrapper: str, extra_hp: tuple[str, ...] = ()) -> list[str]:

@@ -26,8 +26,14 @@ def _restore_torch_threads():
     torch.set_num_threads(before)
 
 
+#: the continuous recipe's DP demonstrations at the cost of a test: a bank of 4 solved targets (in the module's
+#: own DP cache) and 16 demonstration steps per env instead of 128 and 400, the recipe's other settings kept
+SMALL_DEMOS = "imitation={aux_fraction: 0.8, n_targets: 4, steps: 16}"
+
+
 def _short_run(tmp_path, threads: int, algo: str = "ppo", action_type: str = "continuous") -> dict:
-    """Two PPO updates of the shipped recipe (512 envs x 32 steps each, its curriculum and input features)."""
+    """Two PPO updates of the shipped recipe (512 envs x 32 steps each, its wrappers; for continuous PPO its
+    demonstrations as :data:`SMALL_DEMOS`)."""
     out = tmp_path / f"{algo}-{action_type}-t{threads}"
     return train_module.train(
         action_type,
@@ -42,6 +48,7 @@ def _short_run(tmp_path, threads: int, algo: str = "ppo", action_type: str = "co
         verbose=False,
         algo=algo,
         torch_threads=threads,
+        overrides=(SMALL_DEMOS,) if (algo, action_type) == ("ppo", "continuous") else (),
     )
 
 
@@ -50,9 +57,11 @@ def _members(out, algo: str, action_type: str) -> dict[str, bytes]:
         return {name: z.read(name) for name in ("policy.pth", "policy.optimizer.pth")}
 
 
+@pytest.mark.usefixtures("module_dp_cache")
 def test_continuous_ppo_recipe_trains_bit_identically_on_one_and_two_threads(tmp_path):
     one = _short_run(tmp_path, 1)
     two = _short_run(tmp_path, 2)
+    assert one["imitation"]["settings"]["n_targets"] == 4 and one["imitation"]["cloning_steps"] > 0
     assert one["machine"]["torch_threads"] == 1 and two["machine"]["torch_threads"] == 2
     assert one["timesteps_trained"] == two["timesteps_trained"] == 32_768
     a = _members(tmp_path / "ppo-continuous-t1", "ppo", "continuous")

@@ -19,7 +19,7 @@ pytest.importorskip("stable_baselines3")
 
 ROOT = Path(__file__).resolve().parent.parent
 TINY = ["--eval-episodes", "2", "--hp", "n_envs=4", "--hp", "n_steps=64", "--hp", "batch_size=128"]
-TINY += ["--hp", "n_epochs=1"]
+TINY += ["--hp", "n_epochs=1", "--hp", "imitation=null"]  # no DP demonstrations (the continuous entry's imitation)
 
 
 def _cli(args: list[str], cwd: Path, **kw) -> subprocess.Popen:
@@ -223,7 +223,7 @@ def test_sweep_points_feed_the_learning_curve_report(tmp_path, monkeypatch):
     url = f"sqlite:///{tmp_path / 'sweep.db'}"
     argv = ["sweep", "--algo", "ppo", "--action-type", "continuous", "--seeds", "3,5", "--timesteps", "512"]
     argv += ["--eval-freq", "256", "--eval-episodes", "3", "--storage", url, "--study", "sw"]
-    argv += ["--hp", "n_envs=4", "--hp", "n_steps=64"]
+    argv += ["--hp", "n_envs=4", "--hp", "n_steps=64", "--hp", "imitation=null"]
     assert main(argv) == 0
     learning = _learning()
     runs = learning.import_sweep("sw", url, tmp_path / "runs")

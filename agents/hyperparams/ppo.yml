@@ -98,10 +98,24 @@ LorentzPendulum-v0:
   # PPO with the DP's demonstrations (--hp 'imitation={}', agents.imitation, probe IM5: the median seed at 1.44x the
   # DP time, 1.29-1.52x, 99.2 % mean with one seed at 96 %), which meets the 1.5x capture goal but not the shipping
   # rule (every seed >= 97 %, mean >= 99.4 %) and is not pure RL
+  # Round 23's IM8 (shipped): PPO with the DP's demonstrations (the imitation key below, agents.imitation; not a
+  # Zoo key, and not pure RL: the teacher is the DP), IM5 with the cloning beside PPO fading out over the first
+  # 80 % of the run (aux_fraction 0.8: the last 600k steps are PPO's alone) and round 19's actuator-gain
+  # randomization (GR2i: a quarter of the training episodes at gain U[0.7, 1]) first in the wrapper list: 5 seeds
+  # at 100 % on the curve draw, captures 1.33-1.50x the DP time (the median seed 1.35x; G99S0 1.70-2.02x), 115-117
+  # of the standard suite's 119 (G99S0 112-115), 103-114 at actuator gain 0.7 (G99S0 106-112) and 99.6-100 % on
+  # the fresh 50M draw (agents/README.md, "Round 23": the probes IM6-IM9 and every command). Pure RL, G99S0, is
+  # this entry with --hp imitation=null and without the gain randomization (the same README, "Round 20").
   torch_threads: 2
   n_envs: 512
   n_timesteps: !!float 3e6
+  imitation:
+    aux_fraction: 0.8
   vec_env_wrapper:
+    - agents.randomization.ActuatorGainRandomization:
+        fraction: 0.25
+        low: 0.7
+        high: 1.0
     - agents.curriculum.RestStartCurriculum:
         fraction: 0.25
         target_fraction: 0.4
