@@ -58,6 +58,7 @@ def test_recipe_scope_and_manifest_activation(tmp_path):
     argv += ["--timesteps", "1024", "--n-envs", "4", "--eval-freq", "1024", "--eval-episodes", "2"]
     argv += ["--final-episodes", "3", "--no-progress-bar", "--log-dir", str(out / "logs")]
     argv += ["--hp", "n_steps=128", "--hp", "batch_size=256", "--hp", "n_epochs=1", "--hp", f"policy_kwargs={text}"]
+    argv += ["--hp", "imitation=null"]  # no DP demonstrations: this test is about the activation
     assert main(argv) == 0
     manifest = json.loads(trained_paths("ppo", "continuous", out)["manifest"].read_text())
     assert manifest["activation"] == "tanh"
