@@ -21,7 +21,8 @@ What the trainer does when a YAML entry has an ``imitation`` key (:class:`Imitat
    its own) for ``epochs`` passes (minibatches of
    ``batch_size``, Adam at ``learning_rate``): squared error where the teacher's charge is partial, and where it
    is full (``|a| >= 0.99``) a hinge ``relu(1 + margin - sign(a) mu)^2`` that puts the mean past the bound by
-   ``margin``, since a mean at the bound leaves half the samples short of full charge. The value function is
+   ``margin``, since a mean at the bound leaves half the samples short of full charge; on discrete actions the
+   cross-entropy of the teacher's level. The value function is
    fitted to the discounted returns of the first half of each env's demonstration (the rest is truncated).
    Then log sigma is set to ``log_std``.
 3. **Cloning beside PPO.** After every PPO update, ``aux_steps`` minibatch steps of the same cloning loss on the
@@ -30,10 +31,11 @@ What the trainer does when a YAML entry has an ``imitation`` key (:class:`Imitat
    ``learning_rate`` to 0 over the first ``aux_fraction`` of the run, so the last updates are PPO's alone.
 
 The teacher is the DP, so an agent trained this way is PPO with DP demonstrations, not pure RL; the project
-says so wherever it reports one (its manifest's ``imitation`` entry, the learning report). No shipped recipe
-uses it: ``lorentz-gym train --algo ppo --action-type continuous --hp 'imitation={}'`` trains the continuous
-PPO entry with the defaults here, round 22's probe IM5 (agents/README.md, "Round 22": what it buys in capture
-time and what it costs). PPO and A2C on continuous actions only.
+says so wherever it reports one (its manifest's ``imitation`` entry, the learning report). The continuous PPO
+entry of ``agents/hyperparams/ppo.yml`` uses it since round 23 (probe IM8: ``aux_fraction: 0.8``, with actuator-gain
+randomization; agents/README.md, "Round 23"); ``--hp imitation=null`` trains that entry without it, ``--hp
+'imitation={}'`` with the defaults here, round 22's probe IM5 ("Round 22": what it buys in capture time and what it
+costs). PPO and A2C, on either action type (round 23's probe DI on the discrete entry: agents/README.md).
 """
 
 from __future__ import annotations
@@ -77,7 +79,8 @@ class ImitationSettings:
         batch_size: samples per cloning minibatch (an integer in [1, 1 000 000]).
         learning_rate: Adam's learning rate of the warm start and the start of the cloning beside PPO (in (0, 1]).
         margin: how far past the bound the hinge puts the mean where the teacher is at full charge (in [0, 10]).
-        log_std: log sigma of the policy after the warm start (in [-20, 2]; None: the policy's own).
+        log_std: log sigma of the policy after the warm start (in [-20, 2]; None: the policy's own; continuous
+            actions only, a categorical policy has none).
         aux_steps: cloning minibatch steps after every PPO update (an integer in [0, 1 000]; 0: none).
         aux_min_distance: the cloning beside PPO uses the approach states at least this far from the target (the
             env's distance: rad and omega0; in [0, pi]; 0: every approach state).
@@ -142,10 +145,11 @@ class ImitationSettings:
 
 
 def check_imitation(algo: str, action_type: str) -> None:
-    """``ValueError`` unless demonstrations can train ``algo`` on ``action_type`` actions."""
-    if algo not in IMITATION_ALGOS or action_type != "continuous":
+    """``ValueError`` unless demonstrations can train ``algo`` on ``action_type`` actions (PPO and A2C, either
+    action type)."""
+    if algo not in IMITATION_ALGOS or action_type not in ("continuous", "discrete"):
         raise ValueError(
-            f"imitation trains {'/'.join(IMITATION_ALGOS)} on continuous actions only, got {algo} ({action_type}); "
+            f"imitation trains {'/'.join(IMITATION_ALGOS)} only, got {algo} ({action_type}); "
             "leave the key out (or --hp imitation=null)"
         )
 
@@ -154,7 +158,8 @@ def check_imitation(algo: str, action_type: str) -> None:
 class Demonstrations:
     """The teacher's rollout in the training VecEnv: per step ``t`` and env ``i``, the raw network input
     ``obs[t, i]`` (the env's observation with any policy input features, before normalization), the teacher's
-    action ``actions[t, i]`` (alpha / alpha_max), the training reward ``rewards[t, i]`` (normalized when the
+    action ``actions[t, i]`` (continuous: alpha / alpha_max; discrete: the level index, as a float), the training
+    reward ``rewards[t, i]`` (normalized when the
     VecEnv normalizes it), ``dones[t, i]`` and ``holding[t, i]`` (the teacher's hold acted)."""
 
     obs: np.ndarray
@@ -172,7 +177,7 @@ def _raw_obs(venv: Any, obs: np.ndarray) -> np.ndarray:
 
 def collect_demonstrations(venv: Any, teacher: Any, steps: int) -> Demonstrations:
     """Roll ``teacher`` (an :class:`agents.policies.optimal.OptimalPolicy`, e.g. the bank one) out in ``venv``
-    (the training VecEnv, VecNormalize outermost or none; continuous actions) for ``steps`` steps per env.
+    (the training VecEnv, VecNormalize outermost or none; either action type) for ``steps`` steps per env.
 
     The teacher reads the state from the observation (:func:`lorentz_gym.task.decode_observation`; the rate is
     exact below the env's ``max_rate``) and keeps its memory (the hold's integrator and engaged flag) per env,
@@ -188,9 +193,9 @@ def collect_demonstrations(venv: Any, teacher: Any, steps: int) -> Demonstration
     for _ in range(steps):
         theta, theta_dot, target = decode_observation(raw[:, :OBS_DIM], cfg.omega0)
         alpha, memory[:, 0], memory[:, 1] = teacher.step(theta, theta_dot, target, memory[:, 0], memory[:, 1])
-        action = (alpha / cfg.alpha_max).astype(np.float32)[:, None]
+        action = teacher.encode_action(alpha)  # continuous (n, 1) float32, discrete (n,) level indices
         obs.append(raw)
-        actions.append(action)
+        actions.append(np.asarray(action, dtype=np.float32).reshape(n, 1))
         holding.append(memory[:, 1] > 0.5)
         next_obs, reward, done, _ = venv.step(action)
         rewards.append(np.asarray(reward, dtype=np.float64))
@@ -214,20 +219,38 @@ def discounted_returns(rewards: np.ndarray, dones: np.ndarray, gamma: float) -> 
 
 def cloning_loss(policy: Any, obs: Any, actions: Any, margin: float) -> tuple[Any, Any]:
     """(cloning loss, the value branch's latent) of an SB3 ActorCriticPolicy on normalized network inputs ``obs``
-    and teacher actions ``actions`` (torch tensors, (B, D) and (B, 1)): the squared error of the policy mean where
-    the teacher's charge is partial, the hinge ``relu(1 + margin - sign(a) mu)^2`` where it is full."""
+    and teacher actions ``actions`` (torch tensors, (B, D) and (B, 1)). Continuous (a Gaussian head): the squared
+    error of the policy mean where the teacher's charge is partial, the hinge ``relu(1 + margin - sign(a) mu)^2``
+    where it is full. Discrete (a categorical head): the cross-entropy of the teacher's level index."""
     import torch
 
     latent_pi, latent_vf = policy.mlp_extractor(policy.extract_features(obs))
+    if _categorical(policy):  # the actions are level indices
+        logits = policy.action_net(latent_pi)
+        return torch.nn.functional.cross_entropy(logits, actions.reshape(-1).long()), latent_vf
     mean = policy.action_net(latent_pi)
     full = actions.abs() >= FULL_CHARGE
     hinge = torch.relu(1.0 + margin - torch.sign(actions) * mean) ** 2
     return torch.where(full, hinge, (mean - actions) ** 2).mean(), latent_vf
 
 
+def _categorical(policy: Any) -> bool:
+    """Whether an SB3 policy has a categorical head (discrete actions), else a Gaussian one."""
+    from stable_baselines3.common.distributions import CategoricalDistribution
+
+    return isinstance(policy.action_dist, CategoricalDistribution)
+
+
 def _normalized(venv: Any, obs: np.ndarray) -> np.ndarray:
     norm = getattr(venv, "normalize_obs", None)
     return np.asarray(norm(obs) if callable(norm) else obs, dtype=np.float32)
+
+
+def _charge(teacher: Any, actions: np.ndarray) -> np.ndarray:
+    """|alpha| / alpha_max of the teacher's recorded actions (continuous: the actions; discrete: their levels)."""
+    if teacher.levels is None:
+        return np.abs(actions)
+    return np.abs(teacher.levels[actions.astype(np.int64)]) / teacher.config.alpha_max
 
 
 def warm_start(model: Any, venv: Any, settings: ImitationSettings, seed: int) -> tuple[dict[str, Any], Any]:
@@ -273,7 +296,7 @@ def warm_start(model: Any, venv: Any, settings: ImitationSettings, seed: int) ->
             optimizer.step()
             total, batches = total + float(clone.detach()), batches + 1
         losses.append(round(total / max(batches, 1), 6))
-    if settings.log_std is not None:
+    if settings.log_std is not None and not _categorical(policy):  # a Gaussian head's sigma
         with torch.no_grad():
             policy.log_std.fill_(settings.log_std)
     record = {
@@ -281,7 +304,7 @@ def warm_start(model: Any, venv: Any, settings: ImitationSettings, seed: int) ->
         "settings": settings.to_json(),
         "env_steps": int(demos.actions.size),
         "warm_start_samples": int(x.shape[0]),
-        "full_charge_share": float(np.mean(np.abs(demos.actions) >= FULL_CHARGE)),
+        "full_charge_share": float(np.mean(_charge(teacher, demos.actions) >= FULL_CHARGE)),
         "holding_share": float(np.mean(demos.holding)),
         "warm_start_cloning_loss": losses,
         "teacher_setup_s": round(t_teacher, 1),

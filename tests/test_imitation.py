@@ -63,11 +63,12 @@ def test_settings_defaults_and_errors_name_the_setting():
         ImitationSettings.from_mapping([1, 2])
 
 
-def test_only_ppo_and_a2c_on_continuous_actions():
-    check_imitation("ppo", "continuous")
-    check_imitation("a2c", "continuous")
-    for algo, action_type in (("ppo", "discrete"), ("sac", "continuous"), ("dqn", "discrete")):
-        with pytest.raises(ValueError, match="continuous actions only"):
+def test_only_ppo_and_a2c():
+    for algo in ("ppo", "a2c"):
+        check_imitation(algo, "continuous")
+        check_imitation(algo, "discrete")
+    for algo, action_type in (("sac", "continuous"), ("td3", "continuous"), ("dqn", "discrete")):
+        with pytest.raises(ValueError, match="imitation trains ppo/a2c only"):
             check_imitation(algo, action_type)
 
 
@@ -146,6 +147,40 @@ def test_demonstrations_record_the_teacher_in_the_training_venv(teacher):
     np.testing.assert_allclose(demos.actions[0, :, 0], first, atol=1e-6)
 
 
+def test_discrete_demonstrations_are_the_teachers_level_indices():
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    import lorentz_gym
+    from lorentz_gym.task import decode_observation
+
+    discrete = BankOptimalPolicy(EnvConfig.from_kwargs(action_type="discrete"), N_TARGETS)
+    venv = VecNormalize(lorentz_gym.make_sb3_vec_env(3, seed=1, action_type="discrete"), gamma=0.99)
+    demos = collect_demonstrations(venv, discrete, 12)
+    assert demos.actions.shape == (12, 3, 1)
+    levels = demos.actions.astype(np.int64)
+    assert np.array_equal(levels, demos.actions) and levels.min() >= 0 and levels.max() < len(discrete.levels)
+    theta, theta_dot, target = decode_observation(demos.obs[0], discrete.config.omega0)
+    alpha = discrete.step(theta, theta_dot, target, np.zeros(3), np.zeros(3))[0]
+    np.testing.assert_array_equal(levels[0, :, 0], np.abs(alpha[:, None] - discrete.levels).argmin(axis=1))
+
+
+def test_the_discrete_cloning_loss_is_the_cross_entropy_of_the_teachers_level():
+    import torch
+    from stable_baselines3 import PPO
+
+    import lorentz_gym
+
+    venv = lorentz_gym.make_sb3_vec_env(2, action_type="discrete")
+    model = PPO("MlpPolicy", venv, n_steps=8, batch_size=16, seed=0, device="cpu")
+    obs = torch.zeros((5, 8))
+    levels = torch.tensor([[0.0], [6.0], [3.0], [3.0], [1.0]])
+    with torch.no_grad():
+        loss, _ = cloning_loss(model.policy, obs, levels, margin=0.3)
+        logits = model.policy.action_net(model.policy.mlp_extractor(model.policy.extract_features(obs))[0])
+    expected = torch.nn.functional.cross_entropy(logits, levels.reshape(-1).long())
+    assert float(loss) == pytest.approx(float(expected)) and float(loss) > 0.0
+
+
 def test_a_cli_run_with_demonstrations_records_them(tmp_path):
     import gymnasium as gym
 
@@ -170,13 +205,31 @@ def test_a_cli_run_with_demonstrations_records_them(tmp_path):
     assert json.loads((off / "ppo-continuous.manifest.json").read_text())["imitation"] is None
 
 
-def test_discrete_imitation_is_refused_on_the_cli(tmp_path, capsys):
+def test_discrete_demonstrations_train_through_the_cli(tmp_path):
+    import gymnasium as gym
+
+    import lorentz_gym  # noqa: F401
+    from agents import make_policy
     from agents.cli import main
 
-    argv = tiny_train_argv(tmp_path / "d", "discrete", "[agents.features.PolePhaseFeatures]", (f"imitation={TINY}",))
-    assert main(argv) == 2
+    out = tmp_path / "d"
+    argv = tiny_train_argv(out, "discrete", "[agents.features.PolePhaseFeatures]", (f"imitation={TINY}",))
+    assert main(argv) == 0
+    record = json.loads((out / "ppo-discrete.manifest.json").read_text())["imitation"]
+    assert record["env_steps"] == 8 * 4 and record["cloning_steps"] > 0
+    assert 0.0 <= record["full_charge_share"] <= 1.0
+    env = gym.make("LorentzPendulum-v0", action_type="discrete")
+    action = make_policy("ppo", env, directory=out)(env.reset(seed=0)[0])
+    assert env.action_space.contains(int(np.asarray(action)))
+
+
+def test_imitation_is_refused_for_off_policy_algorithms_on_the_cli(tmp_path, capsys):
+    from agents.cli import main
+
+    argv = ["train", "--algo", "dqn", "--action-type", "discrete", "--out", str(tmp_path / "q"), "--timesteps", "64"]
+    assert main([*argv, "--hp", f"imitation={TINY}"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "continuous actions only" in err[0]
+    assert len(err) == 1 and "imitation trains ppo/a2c only" in err[0]
 
 
 @pytest.mark.parametrize("clone_hold", [True, False])

@@ -92,3 +92,19 @@ def test_cli_errors_are_one_line_and_exit_2(tmp_path, capsys, argv, message):
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and message in err
     assert not (tmp_path / "out").exists()  # nothing written before the arguments are checked
+
+
+@pytest.mark.usefixtures("module_dp_cache")
+def test_a_configuration_with_demonstrations_is_timed_with_its_warm_start_apart():
+    """The shipped continuous entry's ``imitation`` trains as the trainer does (warm start timed apart, the cloning
+    inside ``learn``); a configuration without one, or with ``"imitation": null``, has no warm start."""
+    script = _script()
+    configs = script._configs()
+    assert configs["shipped"]["imitation"] is not None and configs["previous"].get("imitation") is None
+    small = '{"imitation": {"aux_fraction": 0.8, "n_targets": 4, "steps": 8}, "n_envs": 64, "torch_threads": 1}'
+    _, demos = script.parse_variant(f"demos={small}", configs["shipped"])
+    _, plain = script.parse_variant('plain={"imitation": null, "n_envs": 64, "torch_threads": 1}', configs["shipped"])
+    sps, _, _, _, warm_s = script.measure(demos, 16_384)
+    assert sps > 0 and warm_s > 0
+    sps, _, _, _, warm_s = script.measure(plain, 16_384)
+    assert sps > 0 and warm_s == 0.0

@@ -127,7 +127,7 @@ class Policy:
         memory = self._memory_in(state, episode_start, n)
         theta, theta_dot, target = decode_observation(batch, self.omega0)
         alpha, memory = self._alpha(theta, theta_dot, target, batch, memory)
-        action = self._encode(np.asarray(alpha, dtype=np.float64).reshape(n))
+        action = self.encode_action(np.asarray(alpha, dtype=np.float64).reshape(n))
         if single:
             action = action[0]
         return action, (memory if self.memory_size else None)
@@ -155,7 +155,9 @@ class Policy:
         """Fresh memory rows (for policies with ``memory_size > 0``)."""
         return np.full((n, self.memory_size), np.nan)
 
-    def _encode(self, alpha: np.ndarray) -> np.ndarray:
+    def encode_action(self, alpha: np.ndarray) -> np.ndarray:
+        """The env actions of charge ratios ``alpha`` (N,): continuous float32 (N, 1) ``alpha / alpha_max`` (clipped
+        to the bound), discrete int64 (N,) indices of the nearest levels."""
         if self.levels is None:
             return (np.clip(alpha, self.alpha_min, self.alpha_max) / self.config.alpha_max).astype(np.float32)[:, None]
         return np.abs(alpha[:, None] - self.levels).argmin(axis=1).astype(np.int64)
