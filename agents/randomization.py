@@ -6,13 +6,17 @@ suite at ``alpha_gain`` 0.7 (the plant applies 0.7 x the commanded charge ratio)
 of 119 starts, where the earlier recipe c10FF's shipped seed holds 107. Nothing in training ever showed the
 agent a plant that answers less than commanded.
 
-:class:`ActuatorGainRandomization` is an SB3 ``VecEnvWrapper`` over the continuous-action env: at the start of
+:class:`ActuatorGainRandomization` is an SB3 ``VecEnvWrapper`` over the training env: at the start of
 every training episode, with probability ``fraction``, it draws that env's actuator gain ``g`` uniform in
-[``low``, ``high``] (else ``g`` = 1) and keeps it for the episode; each step it sends the env the action
-``g * clip(a, -1, 1)``. The env maps an action ``a`` to the commanded charge ratio ``alpha_max * clip(a, -1,
-1)`` and applies ``alpha_gain`` times that, so a training episode with gain ``g`` is an episode of the env with
-``alpha_gain = g``, up to the rounding of one float64 product, for ``g`` <= 1 (which keeps the scaled
-action in [-1, 1]; hence ``high`` <= 1).
+[``low``, ``high``] (else ``g`` = 1) and keeps it for the episode. On continuous actions, each step it sends
+the env the action ``g * clip(a, -1, 1)``. The env maps an action ``a`` to the commanded charge ratio
+``alpha_max * clip(a, -1, 1)`` and applies ``alpha_gain`` times that, so a training episode with gain ``g`` is
+an episode of the env with ``alpha_gain = g``, up to the rounding of one float64 product, for ``g`` <= 1 (which
+keeps the scaled action in [-1, 1]; hence ``high`` <= 1). On discrete actions (a level index cannot be
+scaled) it sets the gains in the env itself,
+:meth:`lorentz_gym.vector.LorentzPendulumVectorEnv.set_alpha_gains` (so the VecEnv underneath must be
+:func:`lorentz_gym.make_sb3_vec_env`'s), and the episode is exactly the env's at ``alpha_gain = g``; ``high``
+<= 1 there too, one range for both action types.
 The agent is not told ``g``: it sees the env's observation only. The env, its defaults and every evaluation
 (model selection, held-out, learning curves, benchmarks) are unchanged; only the training episodes' plants
 vary. Gains above 1 are not drawn (the shipped agents lose little there: ``benchmarks/robustness.py``).
@@ -33,7 +37,9 @@ from gymnasium import spaces
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvObs, VecEnvStepReturn
 
+from lorentz_gym.sb3 import LorentzSB3VecEnv
 from lorentz_gym.validate import finite_real
+from lorentz_gym.vector import LorentzPendulumVectorEnv
 
 __all__ = ["ActuatorGainRandomization"]
 
@@ -60,11 +66,21 @@ class ActuatorGainRandomization(VecEnvWrapper):
         seed: int | None = None,
     ) -> None:
         space = venv.action_space
-        if not isinstance(space, spaces.Box):
+        self._plant: LorentzPendulumVectorEnv | None = None
+        if isinstance(space, spaces.Discrete):
+            base = venv.unwrapped
+            if not isinstance(base, LorentzSB3VecEnv):
+                raise ValueError(
+                    "ActuatorGainRandomization on discrete actions needs lorentz_gym.make_sb3_vec_env's VecEnv "
+                    f"underneath (it sets the env's per-env gains), got {type(base).__name__}"
+                )
+            self._plant = base.venv
+        elif not isinstance(space, spaces.Box):
             raise ValueError(
-                f"ActuatorGainRandomization needs continuous actions (a Box action space), got {type(space).__name__}"
+                "ActuatorGainRandomization needs a Box (continuous) or Discrete action space, "
+                f"got {type(space).__name__}"
             )
-        if not (np.all(space.low == -1.0) and np.all(space.high == 1.0)):
+        elif not (np.all(space.low == -1.0) and np.all(space.high == 1.0)):
             raise ValueError(
                 f"ActuatorGainRandomization needs the env's action bounds [-1, 1], got [{space.low}, {space.high}]"
             )
@@ -86,6 +102,8 @@ class ActuatorGainRandomization(VecEnvWrapper):
         drawn = self.rng.random(idx.size) < self.fraction
         self.gains[idx] = np.where(drawn, self.rng.uniform(self.low, self.high, idx.size), 1.0)
         self.n_randomized += int(drawn.sum())
+        if self._plant is not None:
+            self._plant.set_alpha_gains(self.gains)
 
     def reset(self) -> VecEnvObs:
         """Reset every env; every env starts an episode, with a new gain."""
@@ -94,7 +112,13 @@ class ActuatorGainRandomization(VecEnvWrapper):
         return obs
 
     def step_async(self, actions: np.ndarray) -> None:
-        """Send ``gain * clip(action, -1, 1)`` per env (float64: no rounding to the action's float32)."""
+        """Continuous: send ``gain * clip(action, -1, 1)`` per env (float64: no rounding to the action's float32).
+
+        Discrete: send the level indices as they are (the env applies each env's gain, set at its episode's start).
+        """
+        if self._plant is not None:
+            self.venv.step_async(actions)
+            return
         a = np.clip(np.asarray(actions, dtype=np.float64), -1.0, 1.0)
         self.venv.step_async(a * self.gains.reshape((-1,) + (1,) * (a.ndim - 1)))
 

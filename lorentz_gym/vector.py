@@ -97,6 +97,13 @@ class LorentzPendulumVectorEnv(VectorEnv):
     (rad), each a scalar (all envs) or an array of length N, plus optionally Gymnasium's
     ``reset_mask`` (bool array of length N: reset only those envs); or a list of N dicts (or
     None) with scalar values, one per env.
+
+    ## Per-env actuator gains
+
+    :meth:`set_alpha_gains` gives each env its own actuator gain (applied alpha = gain *
+    commanded, in place of the shared ``alpha_gain``) until it is called again (``None``: back
+    to ``alpha_gain``). The training wrapper
+    ``agents.randomization.ActuatorGainRandomization`` sets them per episode on discrete actions.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 15, "autoreset_mode": AutoresetMode.NEXT_STEP}
@@ -148,6 +155,7 @@ class LorentzPendulumVectorEnv(VectorEnv):
         self._no_reset = np.zeros(0, dtype=np.int64)
         self._sub_rngs: list[np.random.Generator | None] = [None] * n
         self._sub_seeds: list[int | None] = [None] * n
+        self._alpha_gains: np.ndarray | None = None
         self._reset_called = False
         self._renderer: Any = None
         self._kernels: dict[bool, Any] = {}
@@ -305,13 +313,45 @@ class LorentzPendulumVectorEnv(VectorEnv):
             info["_" + key] = mask.copy()
         return obs, info
 
+    # -- actuator gains ----------------------------------------------------------------
+    @property
+    def alpha_gains(self) -> np.ndarray:
+        """Each env's actuator gain (float64 (N,), a copy): :meth:`set_alpha_gains`' or the shared ``alpha_gain``."""
+        if self._alpha_gains is None:
+            return np.full(self.num_envs, self.config.alpha_gain)
+        return self._alpha_gains.copy()
+
+    def set_alpha_gains(self, gains: Any) -> None:
+        """Give env ``i`` the actuator gain ``gains[i]`` (applied alpha = gain * commanded) from the next step on.
+
+        ``gains``: a scalar or an array of N finite reals (dimensionless), or None (every env back to the
+        config's ``alpha_gain``). The values are copied.
+        """
+        if gains is None:
+            self._alpha_gains = None
+            return
+        if isinstance(gains, (bool, np.bool_)) or np.asarray(gains).dtype == np.bool_:
+            raise ValueError(f"gains must be real numbers, got {gains!r}")
+        try:
+            arr = np.array(gains, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError(f"gains must be a real number or an array of {self.num_envs}, got {gains!r}") from None
+        if arr.ndim == 0:
+            arr = np.full(self.num_envs, float(arr))
+        if arr.shape != (self.num_envs,):
+            raise ValueError(f"gains must be a scalar or have shape ({self.num_envs},), got {arr.shape}")
+        if not np.all(np.isfinite(arr)):
+            raise ValueError(f"gains must be finite, got {gains!r}")
+        self._alpha_gains = arr
+
     # -- step --------------------------------------------------------------------------
     def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         """Step every env (NEXT_STEP autoreset: envs that ended on the previous step are reset instead)."""
         if not self._reset_called:
             raise gym.error.ResetNeeded("Cannot call step() before reset() on LorentzPendulumVectorEnv")
         cfg = self.config
-        alpha = cfg.alpha_gain * cfg.commanded_alpha_batch(actions, self.num_envs)
+        gain = cfg.alpha_gain if self._alpha_gains is None else self._alpha_gains
+        alpha = gain * cfg.commanded_alpha_batch(actions, self.num_envs)
         resetting = self._autoreset
         if resetting.any():
             reset_idx = np.flatnonzero(resetting)

@@ -1,5 +1,5 @@
 """agents.randomization.ActuatorGainRandomization: a training episode with gain g is the env at alpha_gain = g;
-gains are drawn per episode; bad settings and discrete actions raise ValueError."""
+gains are drawn per episode (on discrete actions, into the env itself); bad settings raise ValueError."""
 
 from __future__ import annotations
 
@@ -28,6 +28,61 @@ def test_gain_episode_is_the_env_at_that_alpha_gain():
     )
     np.testing.assert_allclose(a, b, rtol=0, atol=1e-5)  # float32 observations of the same trajectory
     assert np.abs(a - c).max() > 1e-2  # and not the nominal plant's
+
+
+def _multi_discrete_env():
+    import gymnasium as gym
+
+    class MultiDiscreteEnv(gym.Env):
+        observation_space = gym.spaces.Box(-1.0, 1.0, (1,), dtype=np.float32)
+        action_space = gym.spaces.MultiDiscrete([2, 2])
+
+        def reset(self, *, seed=None, options=None):
+            return np.zeros(1, dtype=np.float32), {}
+
+        def step(self, action):
+            return np.zeros(1, dtype=np.float32), 0.0, True, False, {}
+
+    return MultiDiscreteEnv()
+
+
+def test_discrete_gain_episode_is_the_env_at_that_alpha_gain():
+    """Discrete actions: the wrapper sets the env's own per-env gains, so the episode is the env's at alpha_gain
+    = g exactly (the same float64 product), and the level indices pass through unchanged."""
+    rng = np.random.default_rng(2)
+    actions = rng.integers(0, 7, size=(60, 4))
+    wrapped = ActuatorGainRandomization(
+        lorentz_gym.make_sb3_vec_env(4, action_type="discrete"), fraction=1.0, low=0.7, high=0.7, seed=1
+    )
+    plant = lorentz_gym.make_sb3_vec_env(4, action_type="discrete", alpha_gain=0.7)
+    nominal = lorentz_gym.make_sb3_vec_env(4, action_type="discrete")
+    a, b, c = (
+        rollout_observations(wrapped, actions),
+        rollout_observations(plant, actions),
+        rollout_observations(nominal, actions),
+    )
+    np.testing.assert_array_equal(a, b)
+    assert np.abs(a - c).max() > 1e-2
+    np.testing.assert_array_equal(wrapped.unwrapped.venv.alpha_gains, np.full(4, 0.7))
+
+
+def test_discrete_gains_follow_the_episodes():
+    venv = ActuatorGainRandomization(
+        lorentz_gym.make_sb3_vec_env(64, max_episode_steps=3, action_type="discrete"),
+        fraction=0.5,
+        low=0.6,
+        high=0.9,
+        seed=4,
+    )
+    venv.reset()
+    plant = venv.unwrapped.venv
+    first = venv.gains.copy()
+    np.testing.assert_array_equal(plant.alpha_gains, first)
+    assert 10 < (first != 1.0).sum() < 54
+    for _ in range(3):
+        venv.step(np.full(64, 6))
+    assert not np.array_equal(venv.gains, first)
+    np.testing.assert_array_equal(plant.alpha_gains, venv.gains)  # the next episodes' gains are in the env
 
 
 def test_fraction_zero_is_the_nominal_env():
@@ -81,10 +136,13 @@ def test_yaml_spec_and_errors():
             ActuatorGainRandomization(lorentz_gym.make_sb3_vec_env(2), **kwargs)
     with pytest.raises(ValueError, match="fraction"):
         ActuatorGainRandomization(lorentz_gym.make_sb3_vec_env(2), fraction=1.5)
-    with pytest.raises(ValueError, match="continuous actions"):
-        ActuatorGainRandomization(lorentz_gym.make_sb3_vec_env(2, action_type="discrete"))
     import gymnasium as gym
-    from stable_baselines3.common.vec_env import VecEnvWrapper
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecEnvWrapper
+
+    with pytest.raises(ValueError, match="make_sb3_vec_env"):  # discrete: the gains go into the env itself
+        ActuatorGainRandomization(DummyVecEnv([lambda: gym.make("LorentzPendulumDiscrete-v0")]))
+    with pytest.raises(ValueError, match="Box .* or Discrete"):
+        ActuatorGainRandomization(DummyVecEnv([_multi_discrete_env]))
 
     class Wide(VecEnvWrapper):
         def __init__(self, venv):

@@ -270,6 +270,39 @@ def test_unknown_kwarg_and_bad_actions():
         d.step(np.array([0, 7]))
 
 
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_per_env_alpha_gains_are_each_env_at_its_alpha_gain(backend):
+    """set_alpha_gains: env i steps as the env with alpha_gain = gains[i] (bit for bit), and None goes back."""
+    gains = np.array([0.7, 1.0, 1.3])
+    rng = np.random.default_rng(7)
+    actions = rng.integers(0, 7, size=(40, 3))
+    venv = LorentzPendulumVectorEnv(3, backend=backend, action_type="discrete")
+    venv.reset(seed=11)
+    venv.set_alpha_gains(gains)
+    np.testing.assert_array_equal(venv.alpha_gains, gains)
+    for i, g in enumerate(gains):
+        ref = LorentzPendulumVectorEnv(3, backend=backend, action_type="discrete", alpha_gain=float(g))
+        ref.reset(seed=11)
+        if i == 0:
+            got = [venv.step(a)[0] for a in actions]
+        want = [ref.step(a)[0] for a in actions]
+        np.testing.assert_array_equal(np.asarray(got)[:, i], np.asarray(want)[:, i])
+    venv.set_alpha_gains(None)
+    np.testing.assert_array_equal(venv.alpha_gains, np.ones(3))
+    venv.set_alpha_gains(0.8)
+    np.testing.assert_array_equal(venv.alpha_gains, np.full(3, 0.8))
+
+
+@pytest.mark.parametrize(
+    "gains, match",
+    [(np.ones(2), r"shape \(3,\)"), ([1.0, np.nan, 1.0], "finite"), ("high", "real number"), (True, "real numbers")],
+)
+def test_bad_alpha_gains(gains, match):
+    venv = LorentzPendulumVectorEnv(3)
+    with pytest.raises(ValueError, match=match):
+        venv.set_alpha_gains(gains)
+
+
 def test_vector_wrappers_pickle_and_render():
     venv = gym.make_vec("LorentzPendulum-v0", num_envs=3, max_episode_steps=5)
     wrapped = gym.wrappers.vector.RecordEpisodeStatistics(venv)
