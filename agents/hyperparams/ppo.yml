@@ -160,9 +160,24 @@ LorentzPendulumDiscrete-v0:
   # robustness benchmark's discrete PPO row 75 % against 95 %). DGF, the continuous entry's few passes on discrete
   # actions (512 envs, minibatch 2 048 x 4 epochs, lin_4e-3, 32-32 FastTanh networks) at gamma 0.99: 100, 100,
   # 100, 98, 99 % and captures 1.99-2.22x (agents/README.md, "Round 20")
+  # Round 23's DI (d11 with the DP's demonstrations, imitation {aux_fraction: 0.8}) not taken: captures 1.44-1.61x
+  # (the median seed 1.44x) but 80-104 of 119 at actuator gain 0.7 (mean 92.8).
+  # Round 24's DIG (shipped): DI with the continuous entry's actuator-gain randomization first in the wrapper list
+  # (a quarter of the training episodes at gain U[0.7, 1]; on discrete actions the wrapper sets the env's per-env
+  # gains): 5 seeds at 100 % on the curve draw, captures 1.45-1.61x the DP time (the median seed 1.51x; d11
+  # 1.61-1.87x, 1.66x), 112-115 of the standard suite's 119 (d11 112-114), 109-114 at actuator gain 0.7 (mean
+  # 111.6; DI 92.8, d11's shipped seed 113) and 99.2-99.6 % on the fresh 50M draw (agents/README.md, "Round 24").
+  # Not pure RL (the teacher is the DP): pure-RL d11 is this entry with --hp imitation=null and without the gain
+  # randomization.
   n_envs: 256
   n_timesteps: !!float 3e6
+  imitation:
+    aux_fraction: 0.8
   vec_env_wrapper:
+    - agents.randomization.ActuatorGainRandomization:
+        fraction: 0.25
+        low: 0.7
+        high: 1.0
     - agents.curriculum.RestStartCurriculum:
         fraction: 0.25
         target_fraction: 0.4
