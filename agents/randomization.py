@@ -13,10 +13,10 @@ the env the action ``g * clip(a, -1, 1)``. The env maps an action ``a`` to the c
 ``alpha_max * clip(a, -1, 1)`` and applies ``alpha_gain`` times that, so a training episode with gain ``g`` is
 an episode of the env with ``alpha_gain = g``, up to the rounding of one float64 product, for ``g`` <= 1 (which
 keeps the scaled action in [-1, 1]; hence ``high`` <= 1). On discrete actions (a level index cannot be
-scaled) it sets the gains in the env itself,
-:meth:`lorentz_gym.vector.LorentzPendulumVectorEnv.set_alpha_gains` (so the VecEnv underneath must be
-:func:`lorentz_gym.make_sb3_vec_env`'s), and the episode is exactly the env's at ``alpha_gain = g``; ``high``
-<= 1 there too, one range for both action types.
+scaled) it sets the gains in the env itself: :meth:`lorentz_gym.vector.LorentzPendulumVectorEnv.set_alpha_gains`
+under :func:`lorentz_gym.make_sb3_vec_env`'s VecEnv, ``LorentzPendulumEnv.set_alpha_gain`` per env under a VecEnv
+of single envs (``--vec-env dummy``); the episode is exactly the env's at ``alpha_gain = g``. ``high`` <= 1
+there too, one range for both action types.
 The agent is not told ``g``: it sees the env's observation only. The env, its defaults and every evaluation
 (model selection, held-out, learning curves, benchmarks) are unchanged; only the training episodes' plants
 vary. Gains above 1 are not drawn (the shipped agents lose little there: ``benchmarks/robustness.py``).
@@ -66,15 +66,24 @@ class ActuatorGainRandomization(VecEnvWrapper):
         seed: int | None = None,
     ) -> None:
         space = venv.action_space
-        self._plant: LorentzPendulumVectorEnv | None = None
+        self._plant: LorentzPendulumVectorEnv | None = None  # discrete actions on the batched adapter
+        self._single_envs: VecEnv | None = None  # discrete actions on a VecEnv of single envs (DummyVecEnv, ...)
         if isinstance(space, spaces.Discrete):
             base = venv.unwrapped
-            if not isinstance(base, LorentzSB3VecEnv):
-                raise ValueError(
-                    "ActuatorGainRandomization on discrete actions needs lorentz_gym.make_sb3_vec_env's VecEnv "
-                    f"underneath (it sets the env's per-env gains), got {type(base).__name__}"
-                )
-            self._plant = base.venv
+            if isinstance(base, LorentzSB3VecEnv):
+                self._plant = base.venv
+            else:
+                try:
+                    gains = base.env_method("set_alpha_gain", 1.0)
+                except AttributeError:
+                    gains = None
+                if gains is None or len(gains) != venv.num_envs:
+                    raise ValueError(
+                        "ActuatorGainRandomization on discrete actions sets the env's own gain: it needs "
+                        "lorentz_gym.make_sb3_vec_env's VecEnv or a VecEnv of LorentzPendulum-v0 envs "
+                        f"(with set_alpha_gain) underneath, got {type(base).__name__}"
+                    ) from None
+                self._single_envs = base
         elif not isinstance(space, spaces.Box):
             raise ValueError(
                 "ActuatorGainRandomization needs a Box (continuous) or Discrete action space, "
@@ -104,6 +113,9 @@ class ActuatorGainRandomization(VecEnvWrapper):
         self.n_randomized += int(drawn.sum())
         if self._plant is not None:
             self._plant.set_alpha_gains(self.gains)
+        elif self._single_envs is not None:
+            for i in idx.tolist():
+                self._single_envs.env_method("set_alpha_gain", float(self.gains[i]), indices=i)
 
     def reset(self) -> VecEnvObs:
         """Reset every env; every env starts an episode, with a new gain."""
@@ -116,7 +128,7 @@ class ActuatorGainRandomization(VecEnvWrapper):
 
         Discrete: send the level indices as they are (the env applies each env's gain, set at its episode's start).
         """
-        if self._plant is not None:
+        if self._plant is not None or self._single_envs is not None:
             self.venv.step_async(actions)
             return
         a = np.clip(np.asarray(actions, dtype=np.float64), -1.0, 1.0)

@@ -211,6 +211,20 @@ class LorentzPendulumEnv(gym.Env[np.ndarray, Any]):
         """Control period, s."""
         return self.config.dt
 
+    # -- the actuator gain ---------------------------------------------------------------
+    @property
+    def alpha_gain(self) -> float:
+        """The actuator gain the plant applies now (applied alpha = gain * commanded; dimensionless)."""
+        return self._alpha_gain
+
+    def set_alpha_gain(self, gain: float) -> None:
+        """Set the actuator gain (a finite real) from the next step on; the env starts at ``config.alpha_gain``.
+
+        For training-time randomization (``agents.randomization.ActuatorGainRandomization`` on discrete
+        actions over single envs); the vector env's counterpart is ``set_alpha_gains``.
+        """
+        self._alpha_gain = finite_real("gain", gain)
+
     # -- gymnasium API -------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import lorentz_gym
-from lorentz_gym import LorentzPendulumEnv, SatelliteParams
+from lorentz_gym import LorentzPendulumEnv, SatelliteParams, fast
 from lorentz_gym.physics import distance, energy, rk4_step
 from lorentz_gym.render import FRAME_SHAPE
 
@@ -356,6 +356,25 @@ def test_model_error_kwargs():
     assert pert.unwrapped.params == base.unwrapped.params
     assert ip["energy"] == pytest.approx(float(energy(th, w, 0.9 * 1.5, 1.1 * P.R)))
     assert ip["distance"] == pytest.approx(float(distance(th, w, 1.0, W0)))
+
+
+@pytest.mark.parametrize("backend", ["reference", "numba"] if fast.AVAILABLE else ["reference"])
+def test_set_alpha_gain_is_the_env_at_that_alpha_gain(backend):
+    """set_alpha_gain(g) mid-run: the next steps are the env's at alpha_gain = g (the compiled step too)."""
+    a = np.array([0.7], dtype=np.float32)
+    opts = {"theta": 2.0, "theta_dot": 0.0}
+    env, ref = make(target=1.0, backend=backend), make(target=1.0, backend=backend, alpha_gain=0.6)
+    env.reset(seed=0, options=opts)
+    ref.reset(seed=0, options=opts)
+    assert env.unwrapped.alpha_gain == 1.0
+    env.unwrapped.set_alpha_gain(0.6)
+    assert env.unwrapped.alpha_gain == 0.6
+    for _ in range(5):
+        o1, *_ = env.step(a)
+        o2, *_ = ref.step(a)
+        np.testing.assert_array_equal(o1, o2)
+    with pytest.raises(ValueError, match="gain"):
+        env.unwrapped.set_alpha_gain(float("nan"))
 
 
 def test_obs_noise_is_seeded():

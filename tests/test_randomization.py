@@ -66,6 +66,24 @@ def test_discrete_gain_episode_is_the_env_at_that_alpha_gain():
     np.testing.assert_array_equal(wrapped.unwrapped.venv.alpha_gains, np.full(4, 0.7))
 
 
+def test_discrete_gains_over_single_envs():
+    """Over a DummyVecEnv of single envs (``--vec-env dummy``) the wrapper sets each env's gain
+    (``set_alpha_gain``): the episode is the env's at alpha_gain = g, bit for bit."""
+    import gymnasium as gym
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    def envs(**kwargs):
+        return DummyVecEnv([lambda: gym.make("LorentzPendulumDiscrete-v0", **kwargs)] * 3)
+
+    actions = np.random.default_rng(3).integers(0, 7, size=(40, 3))
+    wrapped = ActuatorGainRandomization(envs(), fraction=1.0, low=0.8, high=0.8, seed=0)
+    np.testing.assert_array_equal(
+        rollout_observations(wrapped, actions), rollout_observations(envs(alpha_gain=0.8), actions)
+    )
+    assert wrapped.get_attr("alpha_gain") == [0.8, 0.8, 0.8]
+    assert np.abs(rollout_observations(envs(), actions) - rollout_observations(wrapped, actions)).max() > 1e-2
+
+
 def test_discrete_gains_follow_the_episodes():
     venv = ActuatorGainRandomization(
         lorentz_gym.make_sb3_vec_env(64, max_episode_steps=3, action_type="discrete"),
@@ -139,8 +157,8 @@ def test_yaml_spec_and_errors():
     import gymnasium as gym
     from stable_baselines3.common.vec_env import DummyVecEnv, VecEnvWrapper
 
-    with pytest.raises(ValueError, match="make_sb3_vec_env"):  # discrete: the gains go into the env itself
-        ActuatorGainRandomization(DummyVecEnv([lambda: gym.make("LorentzPendulumDiscrete-v0")]))
+    with pytest.raises(ValueError, match="set_alpha_gain"):  # discrete: the gains go into the env itself
+        ActuatorGainRandomization(DummyVecEnv([lambda: gym.make("CartPole-v1")]))
     with pytest.raises(ValueError, match="Box .* or Discrete"):
         ActuatorGainRandomization(DummyVecEnv([_multi_discrete_env]))
 

@@ -21,7 +21,8 @@ FAST = ["--timesteps", "1024", "--n-envs", "4", "--eval-freq", "1024", "--eval-e
 FAST += ["--no-progress-bar"]
 #: per algorithm: overrides that keep a smoke run to a few seconds
 SMALL = {
-    "ppo": ["n_steps=128", "batch_size=256", "n_epochs=1"],
+    # the shipped PPO entries' DP demonstrations on a 4-target bank (the full one is 128 DP solves on a cold cache)
+    "ppo": ["n_steps=128", "batch_size=256", "n_epochs=1", "imitation={aux_fraction: 0.8, n_targets: 4, steps: 16}"],
     "a2c": ["n_steps=8"],
     "sac": ["learning_starts=256", "gradient_steps=1", "batch_size=64"],
     "td3": ["learning_starts=256", "gradient_steps=1", "batch_size=64"],
@@ -60,6 +61,8 @@ def test_smoke_training_every_algorithm_through_the_cli(tmp_path, algo, action_t
     assert manifest["numpy_vs_sb3_action_difference"] <= (1e-4 if action_type == "continuous" else 0.02)
     if algo in ("sac", "td3", "dqn"):
         assert manifest["replay_ratio"] == pytest.approx(1 / 4)
+    if algo == "ppo":  # both shipped PPO entries train with the DP's demonstrations
+        assert manifest["imitation"]["settings"]["n_targets"] == 4 and manifest["imitation"]["cloning_steps"] > 0
     env = gym.make("LorentzPendulum-v0", action_type=action_type)
     policy = make_policy(algo, env, directory=out)
     obs, _ = env.reset(seed=0)
