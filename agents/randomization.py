@@ -15,8 +15,9 @@ an episode of the env with ``alpha_gain = g``, up to the rounding of one float64
 keeps the scaled action in [-1, 1]; hence ``high`` <= 1). On discrete actions (a level index cannot be
 scaled) it sets the gains in the env itself: :meth:`lorentz_gym.vector.LorentzPendulumVectorEnv.set_alpha_gains`
 under :func:`lorentz_gym.make_sb3_vec_env`'s VecEnv, ``LorentzPendulumEnv.set_alpha_gain`` per env under a VecEnv
-of single envs (``--vec-env dummy``); the episode is exactly the env's at ``alpha_gain = g``. ``high`` <= 1
-there too, one range for both action types.
+of single envs (``--vec-env dummy``), ``g`` times the env's own ``alpha_gain`` as on continuous actions; the
+episode is exactly the env's at ``alpha_gain = g`` (for an env at the default gain 1). ``high`` <= 1 there too,
+one range for both action types.
 The agent is not told ``g``: it sees the env's observation only. The env, its defaults and every evaluation
 (model selection, held-out, learning curves, benchmarks) are unchanged; only the training episodes' plants
 vary. Gains above 1 are not drawn (the shipped agents lose little there: ``benchmarks/robustness.py``).
@@ -68,22 +69,25 @@ class ActuatorGainRandomization(VecEnvWrapper):
         space = venv.action_space
         self._plant: LorentzPendulumVectorEnv | None = None  # discrete actions on the batched adapter
         self._single_envs: VecEnv | None = None  # discrete actions on a VecEnv of single envs (DummyVecEnv, ...)
+        self._env_gains = np.ones(venv.num_envs)  # discrete: each env's own alpha_gain, which g multiplies
         if isinstance(space, spaces.Discrete):
             base = venv.unwrapped
             if isinstance(base, LorentzSB3VecEnv):
                 self._plant = base.venv
+                self._env_gains = self._plant.alpha_gains
             else:
                 try:
-                    gains = base.env_method("set_alpha_gain", 1.0)
+                    env_gains = base.get_attr("alpha_gain")
                 except AttributeError:
-                    gains = None
-                if gains is None or len(gains) != venv.num_envs:
+                    env_gains = None
+                if env_gains is None or len(env_gains) != venv.num_envs:
                     raise ValueError(
                         "ActuatorGainRandomization on discrete actions sets the env's own gain: it needs "
                         "lorentz_gym.make_sb3_vec_env's VecEnv or a VecEnv of LorentzPendulum-v0 envs "
                         f"(with set_alpha_gain) underneath, got {type(base).__name__}"
                     ) from None
                 self._single_envs = base
+                self._env_gains = np.asarray(env_gains, dtype=np.float64)
         elif not isinstance(space, spaces.Box):
             raise ValueError(
                 "ActuatorGainRandomization needs a Box (continuous) or Discrete action space, "
@@ -112,10 +116,10 @@ class ActuatorGainRandomization(VecEnvWrapper):
         self.gains[idx] = np.where(drawn, self.rng.uniform(self.low, self.high, idx.size), 1.0)
         self.n_randomized += int(drawn.sum())
         if self._plant is not None:
-            self._plant.set_alpha_gains(self.gains)
+            self._plant.set_alpha_gains(self._env_gains * self.gains)
         elif self._single_envs is not None:
             for i in idx.tolist():
-                self._single_envs.env_method("set_alpha_gain", float(self.gains[i]), indices=i)
+                self._single_envs.env_method("set_alpha_gain", float(self._env_gains[i] * self.gains[i]), indices=i)
 
     def reset(self) -> VecEnvObs:
         """Reset every env; every env starts an episode, with a new gain."""

@@ -69,11 +69,9 @@ def test_discrete_gain_episode_is_the_env_at_that_alpha_gain():
 def test_discrete_gains_over_single_envs():
     """Over a DummyVecEnv of single envs (``--vec-env dummy``) the wrapper sets each env's gain
     (``set_alpha_gain``): the episode is the env's at alpha_gain = g, bit for bit."""
-    import gymnasium as gym
-    from stable_baselines3.common.vec_env import DummyVecEnv
 
     def envs(**kwargs):
-        return DummyVecEnv([lambda: gym.make("LorentzPendulumDiscrete-v0", **kwargs)] * 3)
+        return _dummy(3, **kwargs)
 
     actions = np.random.default_rng(3).integers(0, 7, size=(40, 3))
     wrapped = ActuatorGainRandomization(envs(), fraction=1.0, low=0.8, high=0.8, seed=0)
@@ -82,6 +80,26 @@ def test_discrete_gains_over_single_envs():
     )
     assert wrapped.get_attr("alpha_gain") == [0.8, 0.8, 0.8]
     assert np.abs(rollout_observations(envs(), actions) - rollout_observations(wrapped, actions)).max() > 1e-2
+
+
+def test_discrete_gain_multiplies_the_envs_own_gain():
+    """As on continuous actions (the scaled action times the env's alpha_gain), g multiplies the env's own gain."""
+    actions = np.random.default_rng(4).integers(0, 7, size=(30, 2))
+    for make in (
+        lambda g: lorentz_gym.make_sb3_vec_env(2, action_type="discrete", alpha_gain=g),
+        lambda g: _dummy(2, alpha_gain=g),
+    ):
+        wrapped = ActuatorGainRandomization(make(0.9), fraction=1.0, low=0.8, high=0.8, seed=0)
+        np.testing.assert_array_equal(
+            rollout_observations(wrapped, actions), rollout_observations(make(0.9 * 0.8), actions)
+        )
+
+
+def _dummy(n, **kwargs):
+    import gymnasium as gym
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    return DummyVecEnv([lambda: gym.make("LorentzPendulumDiscrete-v0", **kwargs)] * n)
 
 
 def test_discrete_gains_follow_the_episodes():
