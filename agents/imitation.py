@@ -31,11 +31,12 @@ What the trainer does when a YAML entry has an ``imitation`` key (:class:`Imitat
    ``learning_rate`` to 0 over the first ``aux_fraction`` of the run, so the last updates are PPO's alone.
 
 The teacher is the DP, so an agent trained this way is PPO with DP demonstrations, not pure RL; the project
-says so wherever it reports one (its manifest's ``imitation`` entry, the learning report). The continuous PPO
-entry of ``agents/hyperparams/ppo.yml`` uses it since round 23 (probe IM8: ``aux_fraction: 0.8``, with actuator-gain
-randomization; agents/README.md, "Round 23"); ``--hp imitation=null`` trains that entry without it, ``--hp
-'imitation={}'`` with the defaults here, round 22's probe IM5 ("Round 22": what it buys in capture time and what it
-costs). PPO and A2C, on either action type (round 23's probe DI on the discrete entry: agents/README.md).
+says so wherever it reports one (its manifest's ``imitation`` entry, the learning report). Both PPO entries of
+``agents/hyperparams/ppo.yml`` use it, with ``aux_fraction: 0.8`` and actuator-gain randomization: the continuous
+one since round 23 (probe IM8), the discrete one since round 24 (probe DIG; agents/README.md, "Round 23" and
+"Round 24"); ``--hp imitation=null`` trains an entry without it, ``--hp 'imitation={}'`` with the defaults here,
+round 22's probe IM5 ("Round 22": what it buys in capture time and what it costs). PPO and A2C, on either action
+type.
 """
 
 from __future__ import annotations

@@ -47,6 +47,25 @@ def _leaves(res: StepResult) -> list[np.ndarray]:
 
 #: The keys of ``info`` (as in the single env), each an array of length ``num_envs``
 #: with a boolean ``"_" + key`` mask (Gymnasium's vector-info convention).
+def _per_env_reals(label: str, value: Any, n: int) -> np.ndarray:
+    """``value`` (a real number for every env, or an array of ``n``) as float64 ``(n,)``, or ``ValueError``
+    naming ``label``; whether the entries are finite is the caller's check (reset options check only the
+    envs they reset)."""
+    if isinstance(value, (str, bytes)):
+        raise ValueError(f"{label} must be a real number or an array of {n}, got {value!r}")
+    if np.asarray(value).dtype == np.bool_:
+        raise ValueError(f"{label} must be real numbers, got booleans")
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"{label} must be a real number or an array of {n}, got {value!r}") from None
+    if arr.ndim == 0:
+        arr = np.full(n, float(arr))
+    if arr.shape != (n,):
+        raise ValueError(f"{label} must be a scalar or have shape ({n},), got {arr.shape}")
+    return arr
+
+
 INFO_KEYS = ("theta", "theta_dot", "target", "alpha", "q_over_m", "energy", "distance", "time", "is_success")
 
 
@@ -214,20 +233,7 @@ class LorentzPendulumVectorEnv(VectorEnv):
                     f"unknown reset option(s) {sorted(unknown)}; allowed: {list(RESET_OPTION_KEYS)} and 'reset_mask'"
                 )
             for key, value in options.items():
-                if isinstance(value, bool) or isinstance(value, (str, bytes)):
-                    raise ValueError(f"reset option {key!r} must be a real number or an array of {n}, got {value!r}")
-                try:
-                    arr = np.asarray(value, dtype=np.float64)
-                except (TypeError, ValueError):
-                    raise ValueError(
-                        f"reset option {key!r} must be a real number or an array of {n}, got {value!r}"
-                    ) from None
-                if np.asarray(value).dtype == np.bool_:
-                    raise ValueError(f"reset option {key!r} must be real numbers, got booleans")
-                if arr.ndim == 0:
-                    arr = np.full(n, float(arr))
-                if arr.shape != (n,):
-                    raise ValueError(f"reset option {key!r} must be a scalar or have shape ({n},), got {arr.shape}")
+                arr = _per_env_reals(f"reset option {key!r}", value, n)
                 if not np.all(np.isfinite(arr[mask])):
                     raise ValueError(f"reset option {key!r} must be finite, got {value!r}")
                 values[key] = arr
@@ -330,16 +336,7 @@ class LorentzPendulumVectorEnv(VectorEnv):
         if gains is None:
             self._alpha_gains = None
             return
-        if isinstance(gains, (bool, np.bool_)) or np.asarray(gains).dtype == np.bool_:
-            raise ValueError(f"gains must be real numbers, got {gains!r}")
-        try:
-            arr = np.array(gains, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise ValueError(f"gains must be a real number or an array of {self.num_envs}, got {gains!r}") from None
-        if arr.ndim == 0:
-            arr = np.full(self.num_envs, float(arr))
-        if arr.shape != (self.num_envs,):
-            raise ValueError(f"gains must be a scalar or have shape ({self.num_envs},), got {arr.shape}")
+        arr = np.array(_per_env_reals("gains", gains, self.num_envs))  # a copy
         if not np.all(np.isfinite(arr)):
             raise ValueError(f"gains must be finite, got {gains!r}")
         self._alpha_gains = arr
