@@ -106,6 +106,12 @@ LorentzPendulum-v0:
   # of the standard suite's 119 (G99S0 112-115), 103-114 at actuator gain 0.7 (G99S0 106-112) and 99.6-100 % on
   # the fresh 50M draw (agents/README.md, "Round 23": the probes IM6-IM9 and every command). Pure RL, G99S0, is
   # this entry with --hp imitation=null and without the gain randomization (the same README, "Round 20").
+  # Round 25's IM11 (shipped): IM8 with minibatch 4 096 x 3 epochs (12 gradient steps per update instead of 32), for
+  # the training throughput target: 5 seeds at 100 % on the curve draw, captures 1.29-1.33x the DP time (the median
+  # seed 1.31x; IM8 1.33-1.50x, 1.35x), 115-116 of the standard suite's 119 (IM8 115-117), 99-113 at actuator gain
+  # 0.7 (mean 107.4; IM8 111.2) and 99.6-100 % on the fresh 50M draw (IM8 99.6-100), at about 1.5x IM8's training
+  # speed (agents/README.md, "Round 25"). Not taken: minibatch 4 096 x 4 epochs (IM10: 99, 98, 100, 100, 100 %, seed
+  # 0 below the median).
   torch_threads: 2
   n_envs: 512
   n_timesteps: !!float 3e6
@@ -125,10 +131,10 @@ LorentzPendulum-v0:
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': True}"
   n_steps: 32
-  batch_size: 2048
+  batch_size: 4096
   gamma: 0.99
   gae_lambda: 0.95
-  n_epochs: 4
+  n_epochs: 3
   ent_coef: 1.248e-06
   learning_rate: lin_4e-3
   clip_range: 0.2
