@@ -23,10 +23,11 @@
 # update instead of 12; smooth, monotone curves on seeds 0, 100 and 101, where the 12-step recipe
 # stalled or collapsed on one seed in two at 2M steps, with or without an entropy bonus; it costs
 # about half the steps/s). The trainer now selects the shipped checkpoint on 300 episodes every 100k
-# steps (agents.train.PERIODIC_EVAL_EPISODES), not 100. The regime: 256 envs on
+# steps (agents.train.PERIODIC_EVAL_EPISODES), not 100. The regime then: 256 envs on
 # lorentz_gym.make_sb3_vec_env x 32 steps = 8 192 samples per update; continuous 8 minibatches x 10
 # epochs = 80 gradient steps per update, discrete 4 x 10 = 40 (round 2's 64 x 128 / minibatch 1 024 /
-# 10 epochs took 80).
+# 10 epochs took 80). Now (round 25): continuous 512 envs x 32 steps = 16 384 samples, 4 minibatches x 3
+# epochs = 12 gradient steps per update; discrete as then, 40.
 
 LorentzPendulum-v0:
   # study ppo-continuous, trial 1 of 10 (97% on the tuner's 100 held-out episodes at 1M steps, 45 s),
@@ -105,7 +106,8 @@ LorentzPendulum-v0:
   # at 100 % on the curve draw, captures 1.33-1.50x the DP time (the median seed 1.35x; G99S0 1.70-2.02x), 115-117
   # of the standard suite's 119 (G99S0 112-115), 103-114 at actuator gain 0.7 (G99S0 106-112) and 99.6-100 % on
   # the fresh 50M draw (agents/README.md, "Round 23": the probes IM6-IM9 and every command). Pure RL, G99S0, is
-  # this entry with --hp imitation=null and without the gain randomization (the same README, "Round 20").
+  # this entry with --hp imitation=null and without the gain randomization (the same README, "Round 20"; since round
+  # 25 also --hp batch_size=2048 --hp n_epochs=4).
   # Round 25's IM11 (shipped): IM8 with minibatch 4 096 x 3 epochs (12 gradient steps per update instead of 32), for
   # the training throughput target: 5 seeds at 100 % on the curve draw, captures 1.29-1.33x the DP time (the median
   # seed 1.31x; IM8 1.33-1.50x, 1.35x), 115-116 of the standard suite's 119 (IM8 115-117), 99-113 at actuator gain
@@ -174,7 +176,8 @@ LorentzPendulumDiscrete-v0:
   # 1.61-1.87x, 1.66x), 112-115 of the standard suite's 119 (d11 112-114), 109-114 at actuator gain 0.7 (mean
   # 111.6; DI 92.8, d11's shipped seed 113) and 99.2-99.6 % on the fresh 50M draw (agents/README.md, "Round 24").
   # Not pure RL (the teacher is the DP): pure-RL d11 is this entry with --hp imitation=null and without the gain
-  # randomization.
+  # randomization. Round 25, not taken (agents/README.md, "Round 25"): DIG with 5 epochs (captures 1.70-1.89x) and
+  # with imitation {aux_fraction: 0.9} (1.38-1.54x, the median seed 1.53x).
   n_envs: 256
   n_timesteps: !!float 3e6
   imitation:
