@@ -177,7 +177,8 @@ LorentzPendulumDiscrete-v0:
   # 111.6; DI 92.8, d11's shipped seed 113) and 99.2-99.6 % on the fresh 50M draw (agents/README.md, "Round 24").
   # Not pure RL (the teacher is the DP): pure-RL d11 is this entry with --hp imitation=null and without the gain
   # randomization. Round 25, not taken (agents/README.md, "Round 25"): DIG with 5 epochs (captures 1.70-1.89x) and
-  # with imitation {aux_fraction: 0.9} (1.38-1.54x, the median seed 1.53x).
+  # with imitation {aux_fraction: 0.9} (1.38-1.54x, the median seed 1.53x) and with the gain randomization's fraction
+  # 0.15 (1.46-1.63x, the median seed 1.51x, as DIG).
   n_envs: 256
   n_timesteps: !!float 3e6
   imitation:
