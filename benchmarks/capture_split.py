@@ -18,11 +18,12 @@ the success rule), and *re-entries* how often it leaves the tolerance and comes 
 ``|alpha| / alpha_max`` over the charge commands before the first entry, and the share of them at
 ``|alpha| >= 0.95 alpha_max`` (a minimum-time swing-up is bang-bang: the DP sits at full charge).
 Medians over the episodes. *Return*: the env's own reward summed over each episode, discounted at
-``--gamma`` (default 0.995, the learned recipes' discount) and not discounted, the means over all the
-suite's episodes (successful or not; every policy runs the same episodes): whether the reward the agents
-are trained on prefers the DP's fast captures to their own slower ones. *DP periods lost* (:func:`time_lost`):
-where along the approach a policy falls behind the DP, by the charge it commanded there. Writes ``capture-split.md`` and
-``capture-split.json`` into ``--out-dir`` (default ``benchmarks/results``).
+``--gamma`` (default 0.995, a 200-step horizon: DQN's and TD3's discount; both PPO entries train at 0.99)
+and not discounted, the means over all the suite's episodes (successful or not; every policy runs the same
+episodes): whether the reward the agents are trained on prefers the DP's fast captures to their own slower
+ones. *DP periods lost* (:func:`time_lost`): where along the approach a policy falls behind the DP, by the
+charge it commanded there. Writes ``capture-split.md`` and ``capture-split.json`` into ``--out-dir``
+(default ``benchmarks/results``).
 """
 
 from __future__ import annotations

@@ -179,6 +179,13 @@ LorentzPendulumDiscrete-v0:
   # randomization. Round 25, not taken (agents/README.md, "Round 25"): DIG with 5 epochs (captures 1.70-1.89x) and
   # with imitation {aux_fraction: 0.9} (1.38-1.54x, the median seed 1.53x) and with the gain randomization's fraction
   # 0.15 (1.46-1.63x, the median seed 1.51x, as DIG).
+  # Round 26's DIG99 (shipped): DIG with gamma 0.99 and GAE lambda 0.95 (a 100-step horizon instead of 200; round 20's
+  # DG99 change, which sped up pure-RL d11 but cost it at actuator gain 0.7, now with the gain randomization): 5 seeds
+  # at 100, 100, 99, 99, 100 % on the curve draw, captures 1.31-1.41x the DP time (the median seed 1.37x; DIG
+  # 1.45-1.61x, 1.51x), 112-116 of the standard suite's 119 (mean 114.6; DIG 113.4), 112-115 at actuator gain 0.7
+  # (mean 113.2; DIG 111.6) and 99.6-99.8 % on the fresh 50M draw (DIG 99.2-99.6). Not taken: DIG with 15 epochs
+  # (DIG-E15: 100 % x 5, captures 1.37-1.55x, the median seed 1.46x, at about two thirds of the speed;
+  # agents/README.md, "Round 26").
   n_envs: 256
   n_timesteps: !!float 3e6
   imitation:
@@ -197,8 +204,8 @@ LorentzPendulumDiscrete-v0:
   normalize: "{'norm_obs': True, 'norm_reward': True}"
   n_steps: 32
   batch_size: 2048
-  gamma: 0.995
-  gae_lambda: 0.97
+  gamma: 0.99
+  gae_lambda: 0.95
   n_epochs: 10
   ent_coef: 1.517e-06
   learning_rate: lin_2.84e-3
