@@ -34,8 +34,8 @@ The teacher is the DP, so an agent trained this way is PPO with DP demonstration
 says so wherever it reports one (its manifest's ``imitation`` entry, the learning report). Both PPO entries of
 ``agents/hyperparams/ppo.yml`` use it, with ``aux_fraction: 0.8`` and actuator-gain randomization: the continuous
 one since round 23 (probe IM8; since round 25 probe IM11, IM8 with minibatch 4 096 x 3 epochs), the discrete one
-since round 24 (probe DIG; agents/README.md, "Round 23", "Round 24" and "Round 25"); ``--hp imitation=null`` trains
-an entry without it, ``--hp 'imitation={}'`` with the defaults here,
+since round 24 (probe DIG; since round 26 probe DIG99, DIG at gamma 0.99; agents/README.md, "Round 23" to
+"Round 26"); ``--hp imitation=null`` trains an entry without it, ``--hp 'imitation={}'`` with the defaults here,
 round 22's probe IM5 ("Round 22": what it buys in capture time and what it costs). PPO and A2C, on either action
 type.
 """

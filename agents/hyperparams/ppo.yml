@@ -175,7 +175,7 @@ LorentzPendulumDiscrete-v0:
   # gains): 5 seeds at 100 % on the curve draw, captures 1.45-1.61x the DP time (the median seed 1.51x; d11
   # 1.61-1.87x, 1.66x), 112-115 of the standard suite's 119 (d11 112-114), 109-114 at actuator gain 0.7 (mean
   # 111.6; DI 92.8, d11's shipped seed 113) and 99.2-99.6 % on the fresh 50M draw (agents/README.md, "Round 24").
-  # Not pure RL (the teacher is the DP): pure-RL d11 is this entry with --hp imitation=null and without the gain
+  # Not pure RL (the teacher is the DP): pure-RL d11 was that entry with --hp imitation=null and without the gain
   # randomization. Round 25, not taken (agents/README.md, "Round 25"): DIG with 5 epochs (captures 1.70-1.89x) and
   # with imitation {aux_fraction: 0.9} (1.38-1.54x, the median seed 1.53x) and with the gain randomization's fraction
   # 0.15 (1.46-1.63x, the median seed 1.51x, as DIG).
@@ -184,8 +184,9 @@ LorentzPendulumDiscrete-v0:
   # at 100, 100, 99, 99, 100 % on the curve draw, captures 1.31-1.41x the DP time (the median seed 1.37x; DIG
   # 1.45-1.61x, 1.51x), 112-116 of the standard suite's 119 (mean 114.6; DIG 113.4), 112-115 at actuator gain 0.7
   # (mean 113.2; DIG 111.6) and 99.6-99.8 % on the fresh 50M draw (DIG 99.2-99.6). Not taken: DIG with 15 epochs
-  # (DIG-E15: 100 % x 5, captures 1.37-1.55x, the median seed 1.46x, at about two thirds of the speed;
-  # agents/README.md, "Round 26").
+  # (DIG-E15: 100 % x 5, captures 1.37-1.55x, the median seed 1.46x, at about three quarters of the speed;
+  # agents/README.md, "Round 26"). Pure-RL d11 is now this entry with --hp imitation=null --hp gamma=0.995
+  # --hp gae_lambda=0.97 and without the gain randomization.
   n_envs: 256
   n_timesteps: !!float 3e6
   imitation:
