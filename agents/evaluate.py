@@ -9,7 +9,8 @@ document. The names of both modules are re-exported here.
 Streaming: :func:`evaluate` with ``partial=PATH`` appends each episode to the JSON-lines file PATH
 as it ends (after a header line with the run's settings), so an interrupted run loses only the
 episodes in flight; run again with the same settings, it skips the episodes already there (with
-other settings it refuses: ``ValueError``).
+other settings it refuses: ``ValueError``). For a learned policy the settings include the SHA-256 of its
+files (its manifest's ``files``), so a retrained agent never resumes an older agent's episodes.
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.policies import make_policy
+from agents.policies import LEARNED_POLICY_NAMES, make_policy
 from agents.rollouts import (
     BACKENDS,
     ENV_ID,
@@ -142,6 +143,15 @@ def results_document(
     return doc
 
 
+def policy_files(policy: Any) -> dict[str, str] | None:
+    """``{role: SHA-256}`` of a learned policy's files (its manifest's ``files``); None for any other policy."""
+    manifest = getattr(policy, "manifest", None)
+    files = manifest.get("files") if isinstance(manifest, Mapping) else None
+    if not isinstance(files, Mapping) or not files:
+        return None
+    return {str(role): str(entry.get("sha256")) for role, entry in sorted(files.items()) if isinstance(entry, Mapping)}
+
+
 def _settings(
     policy_name: str,
     scenarios: Sequence[Scenario],
@@ -149,8 +159,12 @@ def _settings(
     seed: int,
     max_episode_steps: int | None,
     env_id: str = ENV_ID,
+    files: Mapping[str, str] | None = None,
 ) -> dict[str, Any]:
-    """What the episodes of a run depend on (the header of its stream; resuming needs it equal)."""
+    """What the episodes of a run depend on (the header of its stream; resuming needs it equal).
+
+    ``files``: a learned policy's :func:`policy_files` (absent from the header for the analytic policies).
+    """
     import hashlib
     import json
 
@@ -169,6 +183,7 @@ def _settings(
         "scenarios": len(scenarios),
         "scenarios_sha256": hashlib.sha256(rows.encode()).hexdigest(),
         "lorentz_gym_version": lorentz_gym.__version__,
+        **({} if files is None else {"policy_files_sha256": dict(files)}),
     }
 
 
@@ -216,7 +231,9 @@ def evaluate(
     stream = None
     done: dict[int, EpisodeResult] = {}
     if partial is not None:
-        settings = _settings(policy_name, scenarios, kwargs, seed, max_episode_steps, env_id)
+        if isinstance(policy, str) and policy in LEARNED_POLICY_NAMES:
+            obj = make_policy(policy, _make_env(kwargs, max_episode_steps, env_id))  # its files go into the header
+        settings = _settings(policy_name, scenarios, kwargs, seed, max_episode_steps, env_id, policy_files(obj))
         stream = EpisodeStream(partial, settings, len(scenarios))
         for i, entry in stream.done.items():
             if keep_trajectories is True or (callable(keep_trajectories) and keep_trajectories(scenarios[i])):
@@ -230,7 +247,7 @@ def evaluate(
         todo = [i for i in range(len(scenarios)) if i not in done]
         if done and progress:
             print(f"resuming from {stream.path}: {len(done)} of {len(scenarios)} episodes done", file=sys.stderr)
-        if isinstance(policy, str) and (todo or optimal is True):
+        if isinstance(obj, str) and (todo or optimal is True):
             obj = make_policy(policy, _make_env(kwargs, max_episode_steps, env_id))
 
         def streamed(j: int, ep: EpisodeResult) -> None:

@@ -498,3 +498,33 @@ def test_measure_success_rate_is_the_evaluate_rule(monkeypatch, name, action_typ
     assert doc["summary"]["success_rate"] == m["success_rate"]
     if name == "energy-switching":
         assert 0 < sum(per["success"]) < len(scs)  # the comparison covers both outcomes
+
+
+def test_a_retrained_agent_does_not_resume_an_older_agents_episodes(tmp_path):
+    """A learned policy's stream header holds its files' SHA-256: other files refuse to resume; the same files do."""
+    from agents.evaluate import policy_files
+    from agents.learned import load_learned_policy
+    from agents.policies import make_policy
+
+    env = gym.make("LorentzPendulum-v0", action_type="discrete")
+    scs = [Scenario(f"s{i}", 0.5 + 0.6 * i, 0.0, 0.3 + 0.8 * i) for i in range(3)]
+    kw = {"action_type": "discrete"}
+    stream = tmp_path / "run.partial.jsonl"
+    args = dict(policy_name="ppo", optimal=False, max_episode_steps=20, progress=False, partial=stream)
+    shipped = load_learned_policy("ppo", env)
+    files = policy_files(shipped)
+    assert files is not None and set(files) == {"model", "vecnormalize"} and all(len(h) == 64 for h in files.values())
+    assert policy_files(make_policy("energy-switching", env)) is None
+    first, _ = evaluate("ppo", scs, kw, **args)  # by name: the shipped agent's files go into the header
+    lines = stream.read_text().splitlines()
+    assert json.loads(lines[0])["settings"]["policy_files_sha256"] == files and len(lines) == 1 + len(scs)
+    stream.write_text("\n".join(lines[:2]) + "\n")  # as if interrupted after the first episode
+    # "retrained" files (other hashes) do not resume that stream
+    shipped.manifest = dict(
+        shipped.manifest, files={k: dict(v, sha256="0" * 64) for k, v in shipped.manifest["files"].items()}
+    )
+    with pytest.raises(ValueError, match="other settings"):
+        evaluate(shipped, scs, kw, **args)
+    # the same files resume it and give the uninterrupted run's episodes
+    again, _ = evaluate("ppo", scs, kw, **args)
+    assert again["resumed_episodes"] == 1 and again["episodes"] == first["episodes"]
