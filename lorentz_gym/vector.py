@@ -47,6 +47,9 @@ def _leaves(res: StepResult) -> list[np.ndarray]:
 
 #: The keys of ``info`` (as in the single env), each an array of length ``num_envs``
 #: with a boolean ``"_" + key`` mask (Gymnasium's vector-info convention).
+INFO_KEYS = ("theta", "theta_dot", "target", "alpha", "q_over_m", "energy", "distance", "time", "is_success")
+
+
 def _per_env_reals(label: str, value: Any, n: int) -> np.ndarray:
     """``value`` (a real number for every env, or an array of ``n``) as float64 ``(n,)``, or ``ValueError``
     naming ``label``; whether the entries are finite is the caller's check (reset options check only the
@@ -64,9 +67,6 @@ def _per_env_reals(label: str, value: Any, n: int) -> np.ndarray:
     if arr.shape != (n,):
         raise ValueError(f"{label} must be a scalar or have shape ({n},), got {arr.shape}")
     return arr
-
-
-INFO_KEYS = ("theta", "theta_dot", "target", "alpha", "q_over_m", "energy", "distance", "time", "is_success")
 
 
 class LorentzPendulumVectorEnv(VectorEnv):
