@@ -74,7 +74,20 @@ def optimal_times(runs_dir: Path, n: int) -> list[float | None]:
     cache = runs_dir / f"optimal-times-{CURVE_EVAL_SEED}-{n}.json"
     if cache.is_file():
         data = json.loads(cache.read_text())
-        return data["optimal_time_s"]
+        times = data.get("optimal_time_s") if isinstance(data, dict) else None
+        if (
+            not isinstance(data, dict)
+            or data.get("seed") != CURVE_EVAL_SEED
+            or data.get("n") != n
+            or not isinstance(times, list)
+            or len(times) != n
+            or not all(t is None or (isinstance(t, (int, float)) and math.isfinite(t) and t >= 0) for t in times)
+        ):
+            raise ValueError(
+                f"{cache} is not the DP times of the curve draw (seed {CURVE_EVAL_SEED}, {n} episodes, one time "
+                "in seconds >= 0 or null per episode): delete it to recompute"
+            )
+        return times
     from agents.evaluate import compute_optimal_times
     from agents.scenarios import Scenario
 
@@ -125,7 +138,8 @@ def failures(
     return out
 
 
-def _ratio(capture: list[float | None], optimal: list[float | None]) -> float | None:
+def capture_over_optimal(capture: list[float | None], optimal: list[float | None]) -> float | None:
+    """Median over the episodes captured (and feasible for the DP) of capture time / DP minimum time; None if none."""
     r = [c / o for c, o in zip(capture, optimal, strict=True) if c is not None and o]
     return float(np.median(r)) if r else None
 
@@ -274,7 +288,7 @@ def report(runs_dir: Path, out_dir: Path) -> dict[str, Any]:
     for runs in groups.values():
         for r in runs:
             for point in r["points"]:
-                point["median_capture_over_optimal"] = _ratio(point["capture_time_s"], optimal)
+                point["median_capture_over_optimal"] = capture_over_optimal(point["capture_time_s"], optimal)
             r["final"] = r["points"][-1]
             r["selected"] = next(p for p in r["points"] if p["timesteps"] == r["selected"]["timesteps"])
     starts = curve_starts(runs_dir, n_curve)

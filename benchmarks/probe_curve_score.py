@@ -23,6 +23,10 @@ comparisons of two runs on the same draw. ``--scenarios SUITE`` (a shipped suite
 ``--suite-env-kwargs JSON`` rolls the suite out on a changed env (e.g. ``'{"alpha_gain": 0.7}'``, a
 weaker actuator the policy is not told about; merged over the manifest's env kwargs, recorded as the
 suite's ``env_kwargs``; the curve draw stays on the trained env).
+``--dp-times DIR`` (on the default curve draw only) adds ``curve_median_capture_over_optimal``: the median over
+the captured episodes of capture time / the DP minimum time from the same start, the learning report's
+per-seed *capture / optimal* column; the DP times are read from DIR's cache of ``benchmarks/learning.py
+--runs-dir DIR`` (``optimal-times-<seed>-<n>.json``), or computed and cached there as that script does.
 ``--reference RUN`` scores RUN on the same draw too and adds
 ``paired``: over the episodes both capture, their count, each run's median capture (s), the median
 of the per-episode ratio (run / reference) and the share of them the run captures later.
@@ -119,6 +123,27 @@ def score_suite(run_dir: Path, suite: str, env_kwargs: dict[str, Any] | None = N
     }
 
 
+def _learning_script() -> Any:
+    """``benchmarks/learning.py`` as a module (benchmarks/ holds scripts, not a package)."""
+    import importlib.util
+
+    name = "_probe_curve_score_learning"
+    if name in sys.modules:
+        return sys.modules[name]
+    spec = importlib.util.spec_from_file_location(name, Path(__file__).resolve().parent / "learning.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def capture_over_dp(capture: list[float | None], dp_dir: Path) -> float | None:
+    """The learning report's capture / optimal of per-episode capture times (s) on the curve draw, with the DP
+    times of ``dp_dir`` (cached there by :func:`benchmarks.learning.optimal_times`)."""
+    learning = _learning_script()
+    return learning.capture_over_optimal(capture, learning.optimal_times(dp_dir, len(capture)))
+
+
 def paired_capture(times: list[float | None], reference: list[float | None]) -> dict[str, Any]:
     """Capture times (s) of two runs on the same episodes, over the episodes both capture."""
     if len(times) != len(reference):
@@ -159,6 +184,14 @@ def main(argv: list[str] | None = None) -> int:
         help="a train --out folder scored on the same draw; adds paired capture-time statistics",
     )
     p.add_argument(
+        "--dp-times",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="add the capture / DP minimum time of the curve draw (default --seed only), with the DP times cached "
+        "in DIR (a benchmarks/learning.py --runs-dir; computed there if missing)",
+    )
+    p.add_argument(
         "--scenarios",
         default=None,
         metavar="SUITE",
@@ -185,6 +218,8 @@ def main(argv: list[str] | None = None) -> int:
         p.error(f"--curve-episodes must be an integer >= 1, got {args.curve_episodes}")
     if args.seed < 0:
         p.error(f"--seed must be an integer >= 0, got {args.seed}")
+    if args.dp_times is not None and args.seed != CURVE_EVAL_SEED:
+        p.error(f"--dp-times scores the curve draw only (--seed {CURVE_EVAL_SEED}), got --seed {args.seed}")
     try:
         ref = None if args.reference is None else score_run(args.reference, args.curve_episodes, args.seed, True)
     except (OSError, ValueError) as exc:
@@ -192,14 +227,17 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     for run in args.runs:
         try:
-            row = score_run(run, args.curve_episodes, args.seed, args.per_episode or ref is not None)
+            need_times = args.per_episode or ref is not None or args.dp_times is not None
+            row = score_run(run, args.curve_episodes, args.seed, need_times)
+            if args.dp_times is not None:
+                row["curve_median_capture_over_optimal"] = capture_over_dp(row["curve_capture_s"], args.dp_times)
             if ref is not None:
                 row["paired"] = {
                     "reference": str(args.reference),
                     **paired_capture(row["curve_capture_s"], ref["curve_capture_s"]),
                 }
-                if not args.per_episode:
-                    del row["curve_capture_s"]
+            if not args.per_episode and "curve_capture_s" in row:
+                del row["curve_capture_s"]
             if args.scenarios is not None:
                 row["suite"] = score_suite(run, args.scenarios, suite_kwargs)
         except (OSError, ValueError) as exc:

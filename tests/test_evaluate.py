@@ -235,7 +235,7 @@ def test_evaluate_is_deterministic_and_json_schema(tmp_path):
 
 
 def test_runner_input_validation():
-    with pytest.raises(ValueError, match="backend"):
+    with pytest.raises(ValueError, match="backend"), pytest.warns(DeprecationWarning, match="rollout="):
         run_episodes(ConstantPolicy(0.0), SCEN, backend="gpu")
     with pytest.raises(ValueError, match="batch_size"):
         run_episodes(ConstantPolicy(0.0), SCEN, batch_size=0)

@@ -7,6 +7,7 @@ import shutil
 from pathlib import Path
 
 import gymnasium as gym
+import numpy as np
 import pytest
 from _benchmark_scripts import load_benchmark
 
@@ -161,3 +162,30 @@ def test_bad_suite_env_kwargs_exit_2(tmp_path, capsys, extra, message):
         _script().main([str(tmp_path), *extra])
     assert exc.value.code == 2
     assert message in capsys.readouterr().err
+
+
+def test_dp_times_add_the_reports_capture_over_optimal(tmp_path, capsys):
+    from agents.learned_eval import CURVE_EVAL_SEED
+
+    script = _script()
+    run, dp = tmp_path, tmp_path / "dp"  # the run folder's one manifest is at its top; the DP times in a subfolder
+    dp.mkdir()
+    _copy(run, "ppo-continuous")
+    cache = dp / f"optimal-times-{CURVE_EVAL_SEED}-4.json"
+    optimal = [1000.0, None, 2000.0, 500.0]
+    cache.write_text(json.dumps({"seed": CURVE_EVAL_SEED, "n": 4, "start": [], "optimal_time_s": optimal}))
+    assert script.main([str(run), "--curve-episodes", "4", "--per-episode"]) == 0
+    times = json.loads(capsys.readouterr().out.strip())["curve_capture_s"]
+    assert script.main([str(run), "--curve-episodes", "4", "--dp-times", str(dp)]) == 0
+    row = json.loads(capsys.readouterr().out.strip())
+    assert "curve_capture_s" not in row
+    ratios = sorted(t / o for t, o in zip(times, optimal, strict=True) if t is not None and o)
+    expected = None if not ratios else float(np.median(ratios))
+    assert row["curve_median_capture_over_optimal"] == expected
+    # a cache of another draw is refused, not read
+    cache.write_text(json.dumps({"seed": CURVE_EVAL_SEED, "n": 4, "start": [], "optimal_time_s": optimal[:3]}))
+    assert script.main([str(run), "--curve-episodes", "4", "--dp-times", str(dp)]) == 2
+    assert "DP times of the curve draw" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exc:
+        script.main([str(run), "--dp-times", str(dp), "--seed", "40000000"])
+    assert exc.value.code == 2

@@ -187,6 +187,10 @@ LorentzPendulumDiscrete-v0:
   # (DIG-E15: 100 % x 5, captures 1.37-1.55x, the median seed 1.46x, at about three quarters of the speed;
   # agents/README.md, "Round 26"). Pure-RL d11 is now this entry with --hp imitation=null --hp gamma=0.995
   # --hp gae_lambda=0.97 and without the gain randomization.
+  # Round 27, not taken (agents/README.md, "Round 27"): four cheaper updates of DIG99, each over 5 seeds, all slower
+  # to capture: 32-32 FastTanh networks (DW32: captures 1.62-1.74x the DP time), the same with 512 envs and minibatch
+  # 4 096 (DW32B: 1.67-1.84x), and the continuous entry's few passes with 32-32 networks at 512 envs, lin_4e-3 and
+  # minibatch 2 048 x 4 (DF4: 1.79-1.89x) or 4 096 x 3 epochs (DF3: 88-91 % on the curve draw).
   n_envs: 256
   n_timesteps: !!float 3e6
   imitation:
